@@ -1,0 +1,5 @@
+//! Image buffers and image algorithms.
+
+mod buffer;
+
+pub use buffer::{AnyImage, ImageBuf};
