@@ -39,6 +39,7 @@
 //! **Files.** Every file written carries `"schema": "lidarstereo/<kind>/v1"` and provenance
 //! (tool version, command line, input hashes); outputs are deterministic.
 
+pub mod calib;
 pub mod camera;
 pub mod cli;
 pub mod geom;

@@ -58,6 +58,10 @@ pub fn rotation_from_matrix_checked(
     if det <= 0.0 {
         return Err(RotationError::Reflection { det });
     }
+    if deviation < 1e-12 {
+        // Already a rotation to rounding: keep the values exactly as given.
+        return Ok(Rotation3::from_matrix_unchecked(*m));
+    }
     let svd = m.svd(true, true);
     let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
         return Err(RotationError::NonFinite);

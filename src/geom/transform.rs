@@ -4,9 +4,7 @@ use std::fmt;
 use std::marker::PhantomData;
 use std::ops::Mul;
 
-use nalgebra::{
-    Isometry3, Matrix3, Matrix4, Point3, Rotation3, Translation3, UnitQuaternion, Vector3,
-};
+use nalgebra::{IsometryMatrix3, Matrix3, Matrix4, Point3, Rotation3, Translation3, Vector3};
 
 use super::frames::Frame;
 use super::rotation::{self, RotationError};
@@ -31,7 +29,9 @@ use super::rotation::{self, RotationError};
 /// let wrong = left_from_lidar * right_from_left; // Lidar != Right: does not compile
 /// ```
 pub struct Transform<To: Frame, From: Frame> {
-    iso: Isometry3<f64>,
+    // Rotation kept as a matrix (not a quaternion) so that values read from files survive a
+    // round trip bit for bit.
+    iso: IsometryMatrix3<f64>,
     frames: PhantomData<fn(From) -> To>,
 }
 
@@ -67,15 +67,15 @@ impl<To: Frame, From: Frame> Transform<To, From> {
     /// The identity transform.
     #[must_use]
     pub fn identity() -> Self {
-        Self::from_isometry(Isometry3::identity())
+        Self::from_isometry(IsometryMatrix3::identity())
     }
 
     /// From a rotation and a translation in metres.
     #[must_use]
     pub fn new(rotation: Rotation3<f64>, translation_m: Vector3<f64>) -> Self {
-        Self::from_isometry(Isometry3::from_parts(
+        Self::from_isometry(IsometryMatrix3::from_parts(
             Translation3::from(translation_m),
-            UnitQuaternion::from_rotation_matrix(&rotation),
+            rotation,
         ))
     }
 
@@ -103,7 +103,7 @@ impl<To: Frame, From: Frame> Transform<To, From> {
 
     /// Wraps an isometry that maps `From` points into `To`.
     #[must_use]
-    pub fn from_isometry(iso: Isometry3<f64>) -> Self {
+    pub fn from_isometry(iso: IsometryMatrix3<f64>) -> Self {
         Self {
             iso,
             frames: PhantomData,
@@ -112,14 +112,14 @@ impl<To: Frame, From: Frame> Transform<To, From> {
 
     /// The underlying isometry.
     #[must_use]
-    pub fn isometry(&self) -> &Isometry3<f64> {
+    pub fn isometry(&self) -> &IsometryMatrix3<f64> {
         &self.iso
     }
 
     /// The rotation part.
     #[must_use]
     pub fn rotation(&self) -> Rotation3<f64> {
-        self.iso.rotation.to_rotation_matrix()
+        self.iso.rotation
     }
 
     /// The translation part in metres (the origin of `From` expressed in `To`).

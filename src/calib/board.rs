@@ -1,0 +1,243 @@
+//! Calibration board description: the pattern and its backing board.
+
+use nalgebra::Point3;
+use serde::{Deserialize, Serialize};
+
+/// The pattern printed on the board.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum BoardKind {
+    /// A chessboard of black and white squares; corners are the inner corners.
+    Checkerboard,
+}
+
+/// A board that fails its checks.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum BoardError {
+    /// Too few inner corners.
+    #[error("board must have at least 2x2 inner corners, got {cols}x{rows}")]
+    TooFewCorners {
+        /// Inner corners per row.
+        cols: u32,
+        /// Inner corners per column.
+        rows: u32,
+    },
+    /// A length is not a positive finite number.
+    #[error("{name} must be a positive length in metres, got {value}")]
+    BadLength {
+        /// Key name.
+        name: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// The pattern does not fit on the backing board.
+    #[error(
+        "pattern of {pattern_w_m:.3} x {pattern_h_m:.3} m at offset ({off_x_m:.3}, {off_y_m:.3}) m does not fit on the {board_w_m:.3} x {board_h_m:.3} m backing board"
+    )]
+    PatternOffBoard {
+        /// Pattern width (all squares), metres.
+        pattern_w_m: f64,
+        /// Pattern height, metres.
+        pattern_h_m: f64,
+        /// Offset x of the pattern's outer corner, metres.
+        off_x_m: f64,
+        /// Offset y, metres.
+        off_y_m: f64,
+        /// Backing board width, metres.
+        board_w_m: f64,
+        /// Backing board height, metres.
+        board_h_m: f64,
+    },
+}
+
+/// A calibration board (`calib/boards/*.json`, schema `lidarstereo/board/v1`).
+///
+/// Board frame ([`crate::geom::Board`]): origin at the first inner corner (top-left as printed),
+/// x along a row of corners (`cols` of them), y down the columns (`rows`), z into the board.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BoardSpec {
+    /// Always `lidarstereo/board/v1`.
+    pub schema: String,
+    /// The pattern.
+    pub kind: BoardKind,
+    /// Inner corners along x (OpenCV's `patternSize.width`).
+    pub cols: u32,
+    /// Inner corners along y (OpenCV's `patternSize.height`).
+    pub rows: u32,
+    /// Side of one square, metres.
+    pub square_m: f64,
+    /// Width of the backing board (along x), metres; the LiDAR sees this outline.
+    pub board_width_m: f64,
+    /// Height of the backing board (along y), metres.
+    pub board_height_m: f64,
+    /// Position of the pattern's outer top-left corner (one square up-left of the first inner
+    /// corner) from the backing board's top-left corner, metres; absent when the pattern is
+    /// centred.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pattern_offset_m: Option<[f64; 2]>,
+}
+
+/// The schema id of board files.
+pub const BOARD_SCHEMA: &str = "lidarstereo/board/v1";
+
+impl BoardSpec {
+    /// Checks the counts and lengths and that the pattern fits on the backing board.
+    ///
+    /// # Errors
+    /// [`BoardError`] naming the value at fault.
+    pub fn validate(&self) -> Result<(), BoardError> {
+        if self.cols < 2 || self.rows < 2 {
+            return Err(BoardError::TooFewCorners {
+                cols: self.cols,
+                rows: self.rows,
+            });
+        }
+        for (name, value) in [
+            ("square_m", self.square_m),
+            ("board_width_m", self.board_width_m),
+            ("board_height_m", self.board_height_m),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(BoardError::BadLength { name, value });
+            }
+        }
+        let [off_x_m, off_y_m] = self.pattern_offset_m();
+        let (pattern_w_m, pattern_h_m) = self.pattern_size_m();
+        let eps = 1e-9;
+        if off_x_m < -eps
+            || off_y_m < -eps
+            || off_x_m + pattern_w_m > self.board_width_m + eps
+            || off_y_m + pattern_h_m > self.board_height_m + eps
+        {
+            return Err(BoardError::PatternOffBoard {
+                pattern_w_m,
+                pattern_h_m,
+                off_x_m,
+                off_y_m,
+                board_w_m: self.board_width_m,
+                board_h_m: self.board_height_m,
+            });
+        }
+        Ok(())
+    }
+
+    /// Size of the printed pattern (all squares, `(cols + 1) × (rows + 1)` of them), metres.
+    #[must_use]
+    pub fn pattern_size_m(&self) -> (f64, f64) {
+        (
+            f64::from(self.cols + 1) * self.square_m,
+            f64::from(self.rows + 1) * self.square_m,
+        )
+    }
+
+    /// The pattern's offset on the backing board (centred when not given), metres.
+    #[must_use]
+    pub fn pattern_offset_m(&self) -> [f64; 2] {
+        self.pattern_offset_m.unwrap_or_else(|| {
+            let (w, h) = self.pattern_size_m();
+            [
+                (self.board_width_m - w) / 2.0,
+                (self.board_height_m - h) / 2.0,
+            ]
+        })
+    }
+
+    /// Number of inner corners.
+    #[must_use]
+    pub fn corner_count(&self) -> usize {
+        self.cols as usize * self.rows as usize
+    }
+
+    /// The inner corners in the board frame (z = 0), row by row: index `r * cols + c` is at
+    /// `(c · square, r · square, 0)`.
+    #[must_use]
+    pub fn corners_board_m(&self) -> Vec<Point3<f64>> {
+        (0..self.rows)
+            .flat_map(|r| {
+                (0..self.cols).map(move |c| {
+                    Point3::new(
+                        f64::from(c) * self.square_m,
+                        f64::from(r) * self.square_m,
+                        0.0,
+                    )
+                })
+            })
+            .collect()
+    }
+
+    /// The backing board's four outline corners in the board frame (z = 0), clockwise from the
+    /// top-left as printed.
+    #[must_use]
+    pub fn outline_board_m(&self) -> [Point3<f64>; 4] {
+        let [ox, oy] = self.pattern_offset_m();
+        // Board-frame origin is one square right and down of the pattern's outer corner.
+        let x0 = -(ox + self.square_m);
+        let y0 = -(oy + self.square_m);
+        let (x1, y1) = (x0 + self.board_width_m, y0 + self.board_height_m);
+        [
+            Point3::new(x0, y0, 0.0),
+            Point3::new(x1, y0, 0.0),
+            Point3::new(x1, y1, 0.0),
+            Point3::new(x0, y1, 0.0),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn board() -> BoardSpec {
+        BoardSpec {
+            schema: BOARD_SCHEMA.into(),
+            kind: BoardKind::Checkerboard,
+            cols: 9,
+            rows: 6,
+            square_m: 0.025,
+            board_width_m: 0.3,
+            board_height_m: 0.2,
+            pattern_offset_m: None,
+        }
+    }
+
+    #[test]
+    fn corners_and_outline() {
+        let b = board();
+        b.validate().unwrap();
+        let c = b.corners_board_m();
+        assert_eq!(c.len(), 54);
+        assert!((c[53] - Point3::new(0.2, 0.125, 0.0)).norm() < 1e-12);
+        // Pattern 0.25 x 0.175 centred on 0.3 x 0.2: outer corner at (0.025, 0.0125) on the board,
+        // so the board's top-left is at (-0.05, -0.0375) in the board frame.
+        let o = b.outline_board_m();
+        assert!((o[0] - Point3::new(-0.05, -0.0375, 0.0)).norm() < 1e-12);
+        assert!((o[2] - Point3::new(0.25, 0.1625, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn rejects_bad_boards() {
+        let mut b = board();
+        b.board_width_m = 0.2;
+        assert!(matches!(
+            b.validate(),
+            Err(BoardError::PatternOffBoard { .. })
+        ));
+        let mut b = board();
+        b.square_m = f64::NAN;
+        assert!(matches!(
+            b.validate(),
+            Err(BoardError::BadLength {
+                name: "square_m",
+                ..
+            })
+        ));
+        let mut b = board();
+        b.rows = 1;
+        assert!(matches!(
+            b.validate(),
+            Err(BoardError::TooFewCorners { .. })
+        ));
+    }
+}

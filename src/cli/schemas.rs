@@ -1,0 +1,75 @@
+//! The JSON Schemas of every file and JSON report the tool writes, generated from the Rust types.
+//! `schemas/` in the repository holds them; a test fails when they differ from the generated ones
+//! (regenerate with `UPDATE_SCHEMAS=1 cargo test --release schemas`).
+
+use schemars::{JsonSchema, Schema, SchemaGenerator};
+
+use super::inspect::InspectRig;
+use crate::calib::BoardSpec;
+use crate::io::rig_file::RigFile;
+
+fn schema_of<T: JsonSchema>(id: &str) -> Schema {
+    let mut s = SchemaGenerator::default().into_root_schema_for::<T>();
+    s.insert("$id".to_owned(), serde_json::Value::String(id.to_owned()));
+    s
+}
+
+/// Every schema: file name in `schemas/` and the schema.
+#[must_use]
+pub fn all() -> Vec<(&'static str, Schema)> {
+    vec![
+        ("rig.v1.json", schema_of::<RigFile>("lidarstereo/rig/v1")),
+        (
+            "board.v1.json",
+            schema_of::<BoardSpec>("lidarstereo/board/v1"),
+        ),
+        (
+            "inspect-rig.v1.json",
+            schema_of::<InspectRig>("lidarstereo/inspect-rig/v1"),
+        ),
+    ]
+}
+
+/// The schema as committed: pretty JSON with a trailing newline.
+#[must_use]
+pub fn to_text(schema: &Schema) -> String {
+    let mut s = serde_json::to_string_pretty(schema).unwrap_or_default();
+    s.push('\n');
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn committed_schemas_match_the_types() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas");
+        let update = std::env::var_os("UPDATE_SCHEMAS").is_some();
+        let mut stale = Vec::new();
+        for (name, schema) in all() {
+            let path = dir.join(name);
+            let text = to_text(&schema);
+            if update {
+                std::fs::create_dir_all(&dir).unwrap();
+                std::fs::write(&path, &text).unwrap();
+            } else if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+                stale.push(name);
+            }
+        }
+        assert!(
+            stale.is_empty(),
+            "schemas differ from the types: {stale:?}; rerun with UPDATE_SCHEMAS=1"
+        );
+        let committed: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(
+            committed.len(),
+            all().len(),
+            "schemas/ holds files no type generates"
+        );
+    }
+}
