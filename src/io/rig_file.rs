@@ -463,4 +463,30 @@ mod tests {
         let msg = err.to_string();
         assert!(msg.contains("line 2") && msg.ends_with("r.json"), "{msg}");
     }
+
+    #[test]
+    fn truncation_at_every_byte_is_an_error_not_a_panic() {
+        let json = std::fs::read(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/calib/zed2i-mid70.json"
+        ))
+        .unwrap();
+        rig_from_json(&json, Path::new("zed.json")).unwrap();
+        for n in 0..json.len() - 1 {
+            assert!(
+                rig_from_json(&json[..n], Path::new("zed.json")).is_err(),
+                "prefix {n} accepted"
+            );
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn corruption_never_panics(pos in 0usize..4000, byte in proptest::num::u8::ANY) {
+            let mut json = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/calib/zed2i-mid70.json")).unwrap();
+            let i = pos % json.len();
+            json[i] = byte;
+            let _ = rig_from_json(&json, Path::new("zed.json"));
+        }
+    }
 }
