@@ -45,3 +45,4 @@ pub mod cli;
 pub mod geom;
 pub mod image;
 pub mod io;
+pub mod stats;

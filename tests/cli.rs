@@ -1,5 +1,7 @@
 //! End-to-end tests of the command line: exit codes, messages, outputs.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code: failures should panic
+
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;

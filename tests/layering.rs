@@ -1,6 +1,8 @@
 //! Enforces DESIGN.md's module layers: each module may `use crate::` only the modules its row of
 //! the table allows. A violation names the file, the line and the forbidden edge.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code: failures should panic
+
 use std::collections::BTreeMap;
 use std::path::Path;
 

@@ -1,0 +1,8 @@
+//! Descriptive statistics shared by the solvers, filters and evaluators: mean, standard
+//! deviation, RMS, median, percentiles, MAD, and a residual summary for reports.
+
+mod percentile;
+mod summary;
+
+pub use percentile::{mad, median, percentile};
+pub use summary::{Summary, mean, rms, sample_std};
