@@ -10,3 +10,17 @@ mod error;
 
 pub use atomic::write_atomic;
 pub use error::IoError;
+mod disparity_file;
+mod disparity_kitti;
+mod image_file;
+mod pfm;
+pub use disparity_file::{DisparityFormat, read_disparity, write_disparity};
+pub use disparity_kitti::{
+    KittiOverflow, KittiOverflowError, disparity_from_kitti_values, kitti_values_from_disparity,
+    read_kitti_disparity, write_kitti_disparity,
+};
+pub use image_file::{JPEG_QUALITY, MAX_DECODED_BYTES, MAX_IMAGE_SIDE_PX, read_image, write_image};
+pub use pfm::{
+    PfmImage, disparity_from_pfm, encode_pfm_disparity, parse_pfm, read_pfm, read_pfm_disparity,
+    write_pfm_disparity,
+};
