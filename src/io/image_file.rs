@@ -64,6 +64,15 @@ pub(crate) fn decode_image(bytes: &[u8], path: &Path) -> Result<Decoded, IoError
             });
         }
     };
+    if format == "JPEG" && !jpeg_is_complete(bytes) {
+        // zune-jpeg fills a cut-off scan with made-up pixels instead of failing.
+        return Err(IoError::format(
+            format,
+            path,
+            Some(format!("byte {}", bytes.len())),
+            "truncated: no end-of-image marker after the last scan",
+        ));
+    }
     let mut reader = reader;
     // Width/height are checked by hand below so that the error carries the claimed size; the
     // allocation limit also bounds what the decoders allocate for ancillary chunks.
@@ -110,6 +119,15 @@ pub(crate) fn decode_image(bytes: &[u8], path: &Path) -> Result<Decoded, IoError
         file_color,
         format,
     })
+}
+
+/// Whether an end-of-image marker (`FF D9`) follows the last start-of-scan (`FF DA`).
+/// Entropy-coded data never holds `FF D9` (an `FF` there is stuffed as `FF 00`), and markers
+/// of embedded thumbnails come before the main image's scans.
+fn jpeg_is_complete(bytes: &[u8]) -> bool {
+    let last_sos = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]);
+    let last_eoi = bytes.windows(2).rposition(|w| w == [0xFF, 0xD9]);
+    matches!((last_sos, last_eoi), (Some(s), Some(e)) if e > s)
 }
 
 /// Maps a decoder error to ours: limits become `TooLarge`, everything else a format error.
@@ -398,6 +416,47 @@ mod tests {
             std::fs::write(&p, &png[..cut]).unwrap();
             let err = read_image(&p).unwrap_err();
             assert!(err.to_string().contains("cut.png"), "{err}");
+        }
+    }
+
+    #[test]
+    fn truncation_at_every_byte_is_an_error_or_the_whole_image() {
+        // A PNG cut just before IEND, or a JPEG cut inside its end marker, still holds every
+        // pixel, and decoders accept it; any other cut must be an error.
+        for name in ["a.png", "a.jpg"] {
+            let bytes = encode_image(Path::new(name), &AnyImage::Rgb8(rgb_small())).unwrap();
+            let full = decode_image(&bytes, Path::new("t")).unwrap().image;
+            let mut accepted = Vec::new();
+            for cut in 0..bytes.len() {
+                if let Ok(d) = decode_image(&bytes[..cut], Path::new("t")) {
+                    assert_eq!(d.image, full, "{name} cut at {cut} of {}", bytes.len());
+                    accepted.push(bytes.len() - cut);
+                }
+            }
+            assert!(
+                accepted.iter().all(|&missing| missing <= 12),
+                "{name}: {accepted:?}"
+            );
+        }
+    }
+
+    fn rgb_small() -> ImageBuf<[u8; 3]> {
+        ImageBuf::from_fn(5, 4, |x, y| [x as u8 * 50, y as u8 * 60, 7])
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn corruption_never_panics(
+            edits in proptest::collection::vec((0usize..4096, proptest::num::u8::ANY), 1..6),
+            jpeg in proptest::bool::ANY,
+        ) {
+            let name = if jpeg { "a.jpg" } else { "a.png" };
+            let mut bytes = encode_image(Path::new(name), &AnyImage::Rgb8(rgb_small())).unwrap();
+            for (i, b) in edits {
+                let n = bytes.len();
+                bytes[i % n] = b;
+            }
+            let _ = decode_image(&bytes, Path::new("t"));
         }
     }
 

@@ -24,3 +24,11 @@ pub use pfm::{
     PfmImage, disparity_from_pfm, encode_pfm_disparity, parse_pfm, read_pfm, read_pfm_disparity,
     write_pfm_disparity,
 };
+mod kitti_calib;
+mod kitti_calib_object;
+mod kitti_calib_raw;
+pub use kitti_calib_object::{
+    KITTI_OBJECT_HEIGHT_PX, KITTI_OBJECT_WIDTH_PX, KittiExportError, kitti_object_calib_from_rig,
+    parse_kitti_object_calib, read_kitti_object_calib, write_kitti_object_calib,
+};
+pub use kitti_calib_raw::{parse_kitti_raw_calib, read_kitti_raw_calib};
