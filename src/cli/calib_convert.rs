@@ -6,7 +6,9 @@ use std::process::ExitCode;
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 
+use super::args::ImageSize;
 use super::output;
+use crate::io::calib_file::CalibReadOptions;
 use crate::io::{self, CalibFormat, Provenance};
 
 /// Output formats of `calib convert`.
@@ -14,12 +16,15 @@ use crate::io::{self, CalibFormat, Provenance};
 pub enum ToFormat {
     /// rig.json (schema lidarstereo/rig/v1).
     Rig,
+    /// KITTI object-benchmark calib.txt (P0..P3, R0_rect, Tr_velo_to_cam); needs a rectification.
+    Kitti,
 }
 
 impl From<ToFormat> for CalibFormat {
     fn from(t: ToFormat) -> Self {
         match t {
             ToFormat::Rig => CalibFormat::Rig,
+            ToFormat::Kitti => CalibFormat::KittiObject,
         }
     }
 }
@@ -32,9 +37,15 @@ pub struct ConvertArgs {
     /// Output file.
     #[arg(long)]
     pub out: PathBuf,
-    /// Output format (default: from the extension of --out).
+    /// Output format (default: from the extension of --out: .json rig, .txt KITTI).
     #[arg(long, value_enum)]
     pub to: Option<ToFormat>,
+    /// Image size for inputs that carry none (KITTI object calib; default 1242x375).
+    #[arg(long, value_name = "WxH")]
+    pub image_size: Option<ImageSize>,
+    /// KITTI raw: the LiDAR extrinsics file (default: calib_velo_to_cam.txt beside the input).
+    #[arg(long, value_name = "FILE")]
+    pub lidar: Option<PathBuf>,
     /// Overwrite --out if it exists.
     #[arg(long)]
     pub force: bool,
@@ -52,10 +63,19 @@ fn output_format(to: Option<ToFormat>, out: &Path) -> anyhow::Result<CalibFormat
         .as_deref()
     {
         Some("json") => Ok(CalibFormat::Rig),
+        Some("txt") => Ok(CalibFormat::KittiObject),
         _ => bail!(
             "cannot tell the output format from the name {}; give --to",
             out.display()
         ),
+    }
+}
+
+/// The reader options from the flags.
+fn read_options(args: &ConvertArgs) -> CalibReadOptions {
+    CalibReadOptions {
+        image_size_px: args.image_size.map(|s| (s.width, s.height)),
+        lidar_file: args.lidar.clone(),
     }
 }
 
@@ -68,8 +88,11 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
             args.out.display()
         );
     }
-    let (rig, from) = io::read_calibration(&args.input).context("calib convert")?;
-    let provenance = Provenance::for_run(std::env::args().collect(), &[&args.input])?;
+    let options = read_options(args);
+    let (rig, from) = io::read_calibration(&args.input, &options).context("calib convert")?;
+    let mut inputs = vec![args.input.as_path()];
+    inputs.extend(options.lidar_file.as_deref());
+    let provenance = Provenance::for_run(std::env::args().collect(), &inputs)?;
     io::write_calibration(&args.out, &rig, format, provenance)?;
     output::line(&format!(
         "Wrote {} ({} from {})",
@@ -89,6 +112,10 @@ mod tests {
         assert_eq!(
             output_format(None, Path::new("a/b.JSON")).unwrap(),
             CalibFormat::Rig
+        );
+        assert_eq!(
+            output_format(None, Path::new("calib.txt")).unwrap(),
+            CalibFormat::KittiObject
         );
         assert_eq!(
             output_format(Some(ToFormat::Rig), Path::new("x.txt")).unwrap(),

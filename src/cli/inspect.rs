@@ -1,6 +1,6 @@
 //! `lidarstereo inspect FILE [--json]`: what a file holds.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
@@ -11,6 +11,8 @@ use super::output;
 use crate::camera::Rig;
 use crate::geom::Frame;
 use crate::geom::rotation::rodrigues_from_rotation;
+use crate::image::AnyImage;
+use crate::io::calib_file::CalibReadOptions;
 use crate::io::rig_file::{CameraFile, RectificationFile, RigFile, TransformFile};
 use crate::io::{self, IoError};
 
@@ -164,24 +166,183 @@ fn print_rig(r: &InspectRig, path: &std::path::Path) {
     }
 }
 
+/// `inspect` output for an image (schema `lidarstereo/inspect-image/v1`).
+#[derive(Debug, Serialize, schemars::JsonSchema)]
+pub struct InspectImage {
+    /// Always `image`.
+    pub kind: &'static str,
+    /// `png` or `jpeg`.
+    pub format: &'static str,
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// `gray8`, `gray16`, `rgb8` or `rgb16`.
+    pub pixel: &'static str,
+    /// For a 16-bit gray PNG: its content read as a KITTI disparity map.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub as_kitti_disparity: Option<DisparityStats>,
+}
+
+/// `inspect` output for a disparity map (schema `lidarstereo/inspect-disparity/v1`).
+#[derive(Debug, Serialize, schemars::JsonSchema)]
+pub struct InspectDisparity {
+    /// Always `disparity`.
+    pub kind: &'static str,
+    /// `pfm`.
+    pub format: &'static str,
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// The values.
+    #[serde(flatten)]
+    pub stats: DisparityStats,
+}
+
+/// Statistics of a disparity map's valid pixels.
+#[derive(Debug, Serialize, schemars::JsonSchema)]
+pub struct DisparityStats {
+    /// Pixels with a disparity.
+    pub valid_px: u64,
+    /// Fraction of pixels with a disparity.
+    pub density: f64,
+    /// Smallest disparity, pixels.
+    pub min_px: Option<f64>,
+    /// Largest disparity, pixels.
+    pub max_px: Option<f64>,
+    /// Mean disparity, pixels.
+    pub mean_px: Option<f64>,
+}
+
+fn disparity_stats(d: &crate::image::ImageBuf<f32>) -> DisparityStats {
+    let valid: Vec<f64> = d
+        .as_slice()
+        .iter()
+        .filter(|v| v.is_finite())
+        .map(|&v| f64::from(v))
+        .collect();
+    let total = d.as_slice().len().max(1);
+    #[allow(clippy::cast_precision_loss)]
+    DisparityStats {
+        valid_px: valid.len() as u64,
+        density: valid.len() as f64 / total as f64,
+        min_px: valid.iter().copied().reduce(f64::min),
+        max_px: valid.iter().copied().reduce(f64::max),
+        mean_px: crate::stats::mean(&valid),
+    }
+}
+
+fn print_disparity_stats(s: &DisparityStats) {
+    let f = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |x| format!("{x:.3}"));
+    output::line(&format!(
+        "valid {} px ({:.2} %)  min {}  max {}  mean {} px",
+        s.valid_px,
+        s.density * 100.0,
+        f(s.min_px),
+        f(s.max_px),
+        f(s.mean_px)
+    ));
+}
+
+fn inspect_image(path: &Path) -> Result<InspectImage, IoError> {
+    let image = io::read_image(path)?;
+    let pixel = match &image {
+        AnyImage::Gray8(_) => "gray8",
+        AnyImage::Gray16(_) => "gray16",
+        AnyImage::Rgb8(_) => "rgb8",
+        AnyImage::Rgb16(_) => "rgb16",
+    };
+    let mut magic = [0u8; 4];
+    let png = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic))
+        .is_ok()
+        && &magic == b"\x89PNG";
+    let as_kitti_disparity = match (&image, png) {
+        (AnyImage::Gray16(values), true) => {
+            Some(disparity_stats(&io::disparity_from_kitti_values(values)))
+        }
+        _ => None,
+    };
+    Ok(InspectImage {
+        kind: "image",
+        format: if png { "png" } else { "jpeg" },
+        width: image.width(),
+        height: image.height(),
+        pixel,
+        as_kitti_disparity,
+    })
+}
+
+fn extension(path: &Path) -> String {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default()
+}
+
 /// Runs `inspect`.
 pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
-    let path = &args.file;
-    match io::read_calibration(path) {
-        Ok((rig, format)) => {
+    let path = args.file.as_path();
+    match extension(path).as_str() {
+        "png" | "jpg" | "jpeg" => {
+            let report = inspect_image(path).context("inspect")?;
+            if args.json {
+                output::json(&report)?;
+            } else {
+                output::line(&format!(
+                    "{}: image ({}) {}x{} {}",
+                    path.display(),
+                    report.format,
+                    report.width,
+                    report.height,
+                    report.pixel
+                ));
+                if let Some(s) = &report.as_kitti_disparity {
+                    output::line("as a KITTI disparity map (value/256 px, 0 invalid):");
+                    print_disparity_stats(s);
+                }
+            }
+        }
+        "pfm" => {
+            let d = io::read_pfm_disparity(path).context("inspect")?;
+            let report = InspectDisparity {
+                kind: "disparity",
+                format: "pfm",
+                width: d.width(),
+                height: d.height(),
+                stats: disparity_stats(&d),
+            };
+            if args.json {
+                output::json(&report)?;
+            } else {
+                output::line(&format!(
+                    "{}: disparity (pfm) {}x{}",
+                    path.display(),
+                    report.width,
+                    report.height
+                ));
+                print_disparity_stats(&report.stats);
+            }
+        }
+        _ => {
+            let (rig, format) = io::read_calibration(path, &CalibReadOptions::default())
+                .map_err(|e| match e {
+                    IoError::UnknownFormat { path, .. } => IoError::UnknownFormat {
+                        reason: "not a point cloud, image, disparity map or calibration file"
+                            .into(),
+                        path,
+                    },
+                    e => e,
+                })
+                .context("inspect")?;
             let report = inspect_rig(&rig, format.name());
             if args.json {
                 output::json(&report)?;
             } else {
                 print_rig(&report, path);
             }
-            Ok(ExitCode::SUCCESS)
         }
-        Err(IoError::UnknownFormat { .. }) => Err(IoError::UnknownFormat {
-            reason: "not a point cloud, image, disparity map or calibration file".into(),
-            path: path.clone(),
-        })
-        .context("inspect"),
-        Err(e) => Err(e).context("inspect"),
     }
+    Ok(ExitCode::SUCCESS)
 }

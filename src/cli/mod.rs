@@ -3,6 +3,7 @@
 //! Exit codes: 0 ok, 1 a quality gate failed, 2 bad input or any other error (the message names
 //! the file and what is wrong).
 
+mod args;
 mod calib_convert;
 mod inspect;
 mod output;

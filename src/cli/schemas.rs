@@ -4,7 +4,7 @@
 
 use schemars::{JsonSchema, Schema, SchemaGenerator};
 
-use super::inspect::InspectRig;
+use super::inspect::{InspectDisparity, InspectImage, InspectRig};
 use crate::calib::BoardSpec;
 use crate::io::rig_file::RigFile;
 
@@ -26,6 +26,14 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "inspect-rig.v1.json",
             schema_of::<InspectRig>("lidarstereo/inspect-rig/v1"),
+        ),
+        (
+            "inspect-image.v1.json",
+            schema_of::<InspectImage>("lidarstereo/inspect-image/v1"),
+        ),
+        (
+            "inspect-disparity.v1.json",
+            schema_of::<InspectDisparity>("lidarstereo/inspect-disparity/v1"),
         ),
     ]
 }
