@@ -6,6 +6,7 @@
 //! nested sequence items, `type_id` attributes, comments and the five standard entities. That is
 //! read here directly, into the same tree as the YAML reader.
 
+use std::collections::HashSet;
 use std::path::Path;
 
 use super::IoError;
@@ -261,10 +262,11 @@ impl Xml<'_> {
             .any(|i| matches!(i, Item::Child(n, _) if n != "_"));
         if named {
             let mut map = FsMap::default();
+            let mut seen = HashSet::new();
             for item in items {
                 match item {
                     Item::Child(k, v) if k != "_" => {
-                        if map.get(&k).is_some() {
+                        if !seen.insert(k.clone()) {
                             return Err(self.err(at, format!("duplicate key `{k}`")));
                         }
                         map.entries.push((k, v));

@@ -8,6 +8,7 @@
 //! plain, single- and double-quoted scalars, comments, tags. Anchors, aliases and block scalars
 //! (`|`, `>`) are refused; FileStorage never writes them.
 
+use std::collections::HashSet;
 use std::path::Path;
 
 use super::IoError;
@@ -174,6 +175,7 @@ impl Parser<'_> {
     fn block_map(&mut self, indent: usize, parent: &str) -> Result<FsMap, IoError> {
         self.enter()?;
         let mut map = FsMap::default();
+        let mut seen = HashSet::new();
         loop {
             self.skip_ws();
             if self.peek().is_none() || self.at_doc_end() {
@@ -197,7 +199,7 @@ impl Parser<'_> {
             }
             let at = self.pos;
             let key = self.block_key()?;
-            if map.get(&key).is_some() {
+            if !seen.insert(key.clone()) {
                 return Err(self.err(at, format!("duplicate key `{key}`")));
             }
             let full = if parent.is_empty() {
@@ -474,6 +476,7 @@ impl Parser<'_> {
         self.pos += 1;
         self.enter()?;
         let mut map = FsMap::default();
+        let mut seen = HashSet::new();
         loop {
             self.skip_ws();
             match self.peek() {
@@ -499,7 +502,7 @@ impl Parser<'_> {
                 return Err(self.err(at, "expected `key: value` in a `{ }` map"));
             }
             self.pos += 1;
-            if map.get(&k).is_some() {
+            if !seen.insert(k.clone()) {
                 return Err(self.err(at, format!("duplicate key `{k}`")));
             }
             let full = format!("{key}.{k}");
