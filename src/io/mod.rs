@@ -8,6 +8,8 @@
 mod atomic;
 pub mod board_file;
 pub mod calib_file;
+#[cfg(test)]
+mod calib_formats_tests;
 mod disparity_file;
 mod disparity_kitti;
 mod error;
@@ -15,9 +17,16 @@ mod image_file;
 mod kitti_calib;
 mod kitti_calib_object;
 mod kitti_calib_raw;
+mod opencv_rig;
+mod opencv_storage;
+mod opencv_xml_parse;
+mod opencv_yaml_parse;
+mod opencv_yaml_write;
 mod pfm;
 pub mod provenance;
 pub mod rig_file;
+mod ros_camera_info;
+mod ros_rig;
 
 pub use atomic::write_atomic;
 pub use board_file::read_board;
@@ -34,9 +43,27 @@ pub use kitti_calib_object::{
     parse_kitti_object_calib, read_kitti_object_calib, write_kitti_object_calib,
 };
 pub use kitti_calib_raw::{parse_kitti_raw_calib, read_kitti_raw_calib};
+pub use opencv_rig::{
+    LengthUnit, MAX_BASELINE_M, OpenCvReadOptions, opencv_storage_from_rig, opencv_yaml_from_rig,
+    q_from_projections, read_opencv_rig, read_opencv_rig_split, rig_from_opencv_storage,
+    write_opencv_rig,
+};
+pub use opencv_storage::{
+    FsMap, FsMatrix, FsNode, FsScalar, looks_like_opencv_storage, parse_opencv_storage,
+    read_opencv_storage,
+};
+pub use opencv_yaml_write::{format_opencv_double, opencv_yaml_from_storage};
 pub use pfm::{
     PfmImage, disparity_from_pfm, encode_pfm_disparity, parse_pfm, read_pfm, read_pfm_disparity,
     write_pfm_disparity,
 };
 pub use provenance::Provenance;
 pub use rig_file::{read_rig, write_rig};
+pub use ros_camera_info::{
+    RosCameraInfo, looks_like_ros_camera_info, parse_ros_camera_info, read_ros_camera_info,
+    ros_camera_info_yaml,
+};
+pub use ros_rig::{
+    RosExportError, Side, camera_info_from_rig, read_ros_rig_pair, rig_from_ros_pair,
+    rig_from_ros_single, ros_camera_info_from_rig, write_ros_camera_info,
+};
