@@ -44,3 +44,4 @@ pub mod cli;
 pub mod geom;
 pub mod image;
 pub mod io;
+pub mod solve;

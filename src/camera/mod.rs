@@ -1,8 +1,27 @@
 //! Camera models (pinhole + Brown–Conrady / rational, fisheye Kannala–Brandt), the stereo rig
 //! and its rectification.
 
+mod distortion;
+mod error;
+mod fisheye_rectify;
 mod model;
+mod pose_jacobian;
+mod project;
+mod rectify;
 mod rig;
+mod undistort_map;
+mod undistort_points;
+mod unproject;
 
+pub use distortion::DistortionJacobians;
+pub use error::CameraError;
+pub use fisheye_rectify::{
+    estimate_new_camera_matrix_for_undistort_rectify, fisheye_stereo_rectify,
+};
 pub use model::{CameraModel, Distortion, ModelKind};
+pub use pose_jacobian::d_point_d_pose;
+pub use project::ProjectionJacobians;
+pub use rectify::{PixelRect, StereoRectification, stereo_rectify};
 pub use rig::{Rectification, Rig, RigQuality};
+pub use undistort_map::{MAX_MAP_PIXELS, MapPair, rectification_maps, undistort_rectify_map};
+pub use unproject::UNPROJECT_TOL_PX;
