@@ -7,7 +7,12 @@
 //! per quantity (`cargo test --release --test camera_opencv -- --nocapture`).
 
 // Test helpers outside `#[test]` functions: failing loudly is their job.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::print_stdout)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::print_stdout
+)]
 
 use std::collections::BTreeMap;
 

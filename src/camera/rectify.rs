@@ -105,7 +105,7 @@ struct RealRect {
 /// side (OpenCV's `(0, 0)`), keeps the input size.
 ///
 /// # Errors
-/// [`CameraError::WrongModel`] for fisheye cameras (use [`fisheye_stereo_rectify`]),
+/// [`CameraError::WrongModel`] for fisheye cameras (use [`super::fisheye_stereo_rectify`]),
 /// [`CameraError::SizeMismatch`] when the cameras' image sizes differ,
 /// [`CameraError::ZeroBaseline`], and [`CameraError::NonFinite`] for a NaN alpha or a result
 /// that is not finite.

@@ -218,6 +218,23 @@ mod tests {
         );
     }
 
+    proptest::proptest! {
+        #[test]
+        fn any_map_values_give_an_image(
+            xs in proptest::collection::vec(proptest::prelude::any::<f32>(), 12),
+            ys in proptest::collection::vec(proptest::prelude::any::<f32>(), 12),
+        ) {
+            let src = gradient();
+            let mx = ImageBuf::from_vec(4, 3, xs).unwrap();
+            let my = ImageBuf::from_vec(4, 3, ys).unwrap();
+            let out = remap_bilinear(&src, &mx, &my).unwrap();
+            proptest::prop_assert_eq!((out.width(), out.height()), (4, 3));
+            let empty = ImageBuf::<u8>::from_vec(0, 0, vec![]).unwrap();
+            let out = remap_bilinear(&empty, &mx, &my).unwrap();
+            proptest::prop_assert!(out.as_slice().iter().all(|&v| v == 0));
+        }
+    }
+
     #[test]
     fn mismatched_maps_are_refused() {
         let src = gradient();
