@@ -45,4 +45,5 @@ pub mod cli;
 pub mod geom;
 pub mod image;
 pub mod io;
+pub mod solve;
 pub mod stats;
