@@ -9,6 +9,7 @@ mod pose_jacobian;
 mod project;
 mod rectify;
 mod rig;
+mod rig_rectify;
 mod undistort_map;
 mod undistort_points;
 mod unproject;

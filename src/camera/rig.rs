@@ -14,6 +14,10 @@ use crate::geom::{Left, Lidar, Right, Transform};
 /// `R2` the right one into the rectified right frame; `P1`, `P2` project rectified points to
 /// rectified pixels (`P2[0][3] = −fx·B` for a horizontal rig); `Q` maps `(u, v, d, 1)` to
 /// homogeneous 3D points in the rectified left frame.
+///
+/// As in OpenCV, `P2` takes points in the *rectified left* frame (its last column carries the
+/// baseline), not in the rectified right frame. For a fisheye rig, `alpha` holds OpenCV's
+/// fisheye `balance`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rectification {
     /// OpenCV's free scaling parameter: 0 keeps only valid pixels, 1 keeps every source pixel.

@@ -9,8 +9,14 @@ use super::kitti_calib_object::{
     write_kitti_object_calib,
 };
 use super::kitti_calib_raw::read_kitti_raw_calib;
+use super::opencv_rig::{
+    LengthUnit, OpenCvReadOptions, read_opencv_rig, read_opencv_rig_split, write_opencv_rig,
+};
+use super::opencv_storage::looks_like_opencv_storage;
 use super::provenance::Provenance;
 use super::rig_file::{self, RIG_SCHEMA};
+use super::ros_camera_info::{looks_like_ros_camera_info, read_ros_camera_info};
+use super::ros_rig::{Side, read_ros_rig_pair, rig_from_ros_single, write_ros_camera_info};
 use crate::camera::Rig;
 
 /// A calibration file format.
@@ -23,6 +29,10 @@ pub enum CalibFormat {
     KittiObject,
     /// KITTI raw `calib_cam_to_cam.txt` (with `calib_velo_to_cam.txt` beside it).
     KittiRaw,
+    /// OpenCV FileStorage YAML or XML (`M1 D1 M2 D2 R T R1 R2 P1 P2 Q`).
+    Opencv,
+    /// ROS `camera_info` YAML (one file per camera).
+    Ros,
 }
 
 impl CalibFormat {
@@ -33,6 +43,8 @@ impl CalibFormat {
             Self::Rig => "rig",
             Self::KittiObject => "kitti-object",
             Self::KittiRaw => "kitti-raw",
+            Self::Opencv => "opencv",
+            Self::Ros => "ros",
         }
     }
 }
@@ -45,10 +57,21 @@ pub struct CalibReadOptions {
     /// The LiDAR file of a KITTI raw calibration (default: `calib_velo_to_cam.txt` beside it,
     /// when present).
     pub lidar_file: Option<PathBuf>,
+    /// The second file of a two-file calibration: the right camera's ROS `camera_info`, or the
+    /// `extrinsics.yml` of OpenCV's `stereo_calib` sample.
+    pub second_file: Option<PathBuf>,
+    /// The unit of OpenCV translations (that of the square size used in calibration).
+    pub opencv_length_unit: LengthUnit,
 }
 
-fn has_line_starting(text: &str, key: &str) -> bool {
-    text.lines().any(|l| l.trim_start().starts_with(key))
+/// A KITTI line: `KEY: n n n …` with only numbers after the key.
+fn has_numeric_line(text: &str, key: &str) -> bool {
+    text.lines().any(|l| {
+        l.trim_start().strip_prefix(key).is_some_and(|rest| {
+            let mut values = rest.split_whitespace().peekable();
+            values.peek().is_some() && values.all(|v| v.parse::<f64>().is_ok())
+        })
+    })
 }
 
 /// Recognises a calibration file's format from its content.
@@ -58,11 +81,18 @@ pub fn sniff_calib_format(bytes: &[u8]) -> Option<CalibFormat> {
     if head.trim_start().starts_with('{') && head.contains(RIG_SCHEMA) {
         return Some(CalibFormat::Rig);
     }
-    if has_line_starting(&head, "P_rect_02:") {
+    if has_numeric_line(&head, "P_rect_02:") {
         return Some(CalibFormat::KittiRaw);
     }
-    if has_line_starting(&head, "P2:") {
+    if has_numeric_line(&head, "P2:") {
         return Some(CalibFormat::KittiObject);
+    }
+    // ROS first: ROS 1 files written by cvWrite also look like FileStorage.
+    if looks_like_ros_camera_info(bytes) {
+        return Some(CalibFormat::Ros);
+    }
+    if looks_like_opencv_storage(bytes) {
+        return Some(CalibFormat::Opencv);
     }
     None
 }
@@ -77,7 +107,9 @@ pub fn read_calibration(
 ) -> Result<(Rig, CalibFormat), IoError> {
     let bytes = std::fs::read(path).map_err(|e| IoError::os("read", path, e))?;
     let format = sniff_calib_format(&bytes).ok_or_else(|| IoError::UnknownFormat {
-        reason: format!("not a calibration file this tool reads ({RIG_SCHEMA}, KITTI calib)"),
+        reason: format!(
+            "not a calibration file this tool reads ({RIG_SCHEMA}, OpenCV FileStorage, ROS camera_info, KITTI calib)"
+        ),
         path: path.to_path_buf(),
     })?;
     let rig = match format {
@@ -96,11 +128,27 @@ pub fn read_calibration(
                 .or_else(|| sibling.is_file().then_some(sibling));
             read_kitti_raw_calib(path, lidar.as_deref())?
         }
+        CalibFormat::Opencv => {
+            let opts = OpenCvReadOptions {
+                length_unit: options.opencv_length_unit,
+                image_size_px: options.image_size_px,
+            };
+            match &options.second_file {
+                Some(extrinsics) => read_opencv_rig_split(path, extrinsics, &opts)?,
+                None => read_opencv_rig(path, &opts)?,
+            }
+        }
+        CalibFormat::Ros => match &options.second_file {
+            Some(right) => read_ros_rig_pair(path, right)?,
+            None => rig_from_ros_single(&read_ros_camera_info(path)?)?,
+        },
     };
     Ok((rig, format))
 }
 
-/// Writes a rig in the given format. Formats without provenance fields (KITTI) get none.
+/// Writes a rig in the given format. Formats without provenance fields (KITTI, OpenCV, ROS)
+/// get none. A stereo rig in ROS format is two files: `path` must then be a directory, which
+/// receives `left.yaml` and `right.yaml` (the names ROS stereo drivers' `camera_info_url`s use).
 ///
 /// # Errors
 /// [`IoError`] when the rig cannot be expressed in the format or the file cannot be written.
@@ -113,6 +161,19 @@ pub fn write_calibration(
     match format {
         CalibFormat::Rig => rig_file::write_rig(path, rig, Some(provenance)),
         CalibFormat::KittiObject => write_kitti_object_calib(path, rig),
+        CalibFormat::Opencv => write_opencv_rig(path, rig),
+        CalibFormat::Ros if rig.right.is_some() => {
+            if !path.is_dir() {
+                return Err(IoError::Unrepresentable {
+                    format: "ROS camera_info",
+                    reason: "a stereo rig is two camera_info files; give an existing directory as the output".into(),
+                    path: path.to_path_buf(),
+                });
+            }
+            write_ros_camera_info(&path.join("left.yaml"), rig, Side::Left)?;
+            write_ros_camera_info(&path.join("right.yaml"), rig, Side::Right)
+        }
+        CalibFormat::Ros => write_ros_camera_info(path, rig, Side::Left),
         CalibFormat::KittiRaw => Err(IoError::Unrepresentable {
             format: "KITTI raw calibration",
             reason: "writing KITTI raw calibration is not supported; write the object format (--to kitti)".into(),
