@@ -42,6 +42,7 @@
 pub mod calib;
 pub mod camera;
 pub mod cli;
+pub mod cloud;
 pub mod geom;
 pub mod image;
 pub mod io;

@@ -8,20 +8,32 @@
 mod atomic;
 pub mod board_file;
 pub mod calib_file;
+mod cloud_fields;
+mod cloud_file;
 mod disparity_file;
 mod disparity_kitti;
 mod error;
 mod image_file;
+mod kitti_bin;
 mod kitti_calib;
 mod kitti_calib_object;
 mod kitti_calib_raw;
+mod lzf;
+mod pcd_header;
+mod pcd_read;
+mod pcd_write;
 mod pfm;
+mod ply_read;
+mod ply_write;
 pub mod provenance;
 pub mod rig_file;
 
 pub use atomic::write_atomic;
 pub use board_file::read_board;
 pub use calib_file::{CalibFormat, read_calibration, write_calibration};
+pub use cloud_file::{
+    CloudFileInfo, CloudFormat, CloudWriteOptions, PcdViewpoint, read_cloud, write_cloud,
+};
 pub use disparity_file::{DisparityFormat, read_disparity, write_disparity};
 pub use disparity_kitti::{
     KittiOverflow, KittiOverflowError, disparity_from_kitti_values, kitti_values_from_disparity,
@@ -29,14 +41,20 @@ pub use disparity_kitti::{
 };
 pub use error::IoError;
 pub use image_file::{JPEG_QUALITY, MAX_DECODED_BYTES, MAX_IMAGE_SIDE_PX, read_image, write_image};
+pub use kitti_bin::{decode_kitti_bin, encode_kitti_bin, read_kitti_bin, write_kitti_bin};
 pub use kitti_calib_object::{
     KITTI_OBJECT_HEIGHT_PX, KITTI_OBJECT_WIDTH_PX, KittiExportError, kitti_object_calib_from_rig,
     parse_kitti_object_calib, read_kitti_object_calib, write_kitti_object_calib,
 };
 pub use kitti_calib_raw::{parse_kitti_raw_calib, read_kitti_raw_calib};
+pub use pcd_header::PcdEncoding;
+pub use pcd_read::{decode_pcd, read_pcd};
+pub use pcd_write::{encode_pcd, write_pcd};
 pub use pfm::{
     PfmImage, disparity_from_pfm, encode_pfm_disparity, parse_pfm, read_pfm, read_pfm_disparity,
     write_pfm_disparity,
 };
+pub use ply_read::{PlyEncoding, decode_ply, read_ply};
+pub use ply_write::{encode_ply, write_ply};
 pub use provenance::Provenance;
 pub use rig_file::{read_rig, write_rig};
