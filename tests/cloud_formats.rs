@@ -634,3 +634,125 @@ fn time_million_point_reads() {
     });
     eprintln!("KITTI .bin: read in {t:?}");
 }
+
+// ---- any field list ----------------------------------------------------------------------
+
+/// A field of a generated PCD: name, TYPE letter, SIZE, COUNT.
+type Field = (String, char, usize, usize);
+
+fn any_extra_field() -> impl Strategy<Value = Field> {
+    let names = prop_oneof![
+        Just("_"),
+        Just("rgb"),
+        Just("normal_x"),
+        Just("label"),
+        Just("curvature")
+    ];
+    let kinds = prop_oneof![
+        Just(('I', 1)),
+        Just(('U', 1)),
+        Just(('I', 2)),
+        Just(('U', 2)),
+        Just(('I', 4)),
+        Just(('U', 4)),
+        Just(('I', 8)),
+        Just(('U', 8)),
+        Just(('F', 4)),
+        Just(('F', 8)),
+    ];
+    (names, kinds, 1_usize..5).prop_map(|(n, (t, s), c)| (n.to_string(), t, s, c))
+}
+
+/// LZF made of literal runs only: valid input for any LZF decompressor.
+fn lzf_literals(data: &[u8]) -> Vec<u8> {
+    let mut out = Vec::new();
+    for chunk in data.chunks(32) {
+        out.push((chunk.len() - 1) as u8);
+        out.extend_from_slice(chunk);
+    }
+    out
+}
+
+proptest! {
+    /// x y z (F4 or F8) and intensity (any type) among random extra fields, padding and
+    /// multi-count fields, in every encoding, read back to the values written.
+    #[test]
+    fn any_field_list_reads_in_every_encoding(
+        extras in proptest::collection::vec((0_usize..5, any_extra_field()), 0..6),
+        f8 in any::<bool>(),
+        ikind in prop_oneof![Just(('U', 1)), Just(('U', 2)), Just(('F', 4)), Just(('F', 8)), Just(('I', 4))],
+        n in 0_usize..6,
+    ) {
+        let cs = if f8 { 8 } else { 4 };
+        let mut fields: Vec<Field> = vec![
+            ("x".into(), 'F', cs, 1),
+            ("y".into(), 'F', cs, 1),
+            ("z".into(), 'F', cs, 1),
+            ("intensity".into(), ikind.0, ikind.1, 1),
+        ];
+        for (at, f) in extras {
+            fields.insert(at.min(fields.len()), f);
+        }
+        // Point i, field value k of field f: role fields get their value, others a filler.
+        let value = |name: &str, i: usize, k: usize| -> f64 {
+            match name {
+                "x" => x(i),
+                "y" => y(i),
+                "z" => z(i),
+                "intensity" => (10 * i + 1) as f64,
+                _ => (i + k) as f64,
+            }
+        };
+        let bytes_of = |t: char, s: usize, v: f64| -> Vec<u8> {
+            match (t, s) {
+                ('F', 4) => (v as f32).to_le_bytes().to_vec(),
+                ('F', 8) => v.to_le_bytes().to_vec(),
+                ('I' | 'U', 1) => vec![v as u8],
+                ('I' | 'U', 2) => (v as u16).to_le_bytes().to_vec(),
+                ('I' | 'U', 4) => (v as u32).to_le_bytes().to_vec(),
+                _ => (v as u64).to_le_bytes().to_vec(),
+            }
+        };
+        let col = |f: &dyn Fn(&Field) -> String| fields.iter().map(f).collect::<Vec<_>>().join(" ");
+        let header = |data: &str| format!(
+            "# .PCD v0.7\nVERSION 0.7\nFIELDS {}\nSIZE {}\nTYPE {}\nCOUNT {}\nWIDTH {n}\nHEIGHT 1\nPOINTS {n}\nDATA {data}\n",
+            col(&|f| f.0.clone()), col(&|f| f.2.to_string()), col(&|f| f.1.to_string()), col(&|f| f.3.to_string()),
+        ).into_bytes();
+        let mut binary = header("binary");
+        let mut ascii = header("ascii");
+        for i in 0..n {
+            let mut tokens = Vec::new();
+            for (name, t, s, c) in &fields {
+                for k in 0..*c {
+                    binary.extend(bytes_of(*t, *s, value(name, i, k)));
+                    tokens.push(format!("{}", value(name, i, k)));
+                }
+            }
+            ascii.extend(format!("{}\n", tokens.join(" ")).into_bytes());
+        }
+        // binary_compressed: the non-padding fields, field-major, as PCL lays them out.
+        let mut planes = Vec::new();
+        for (name, t, s, c) in fields.iter().filter(|f| f.0 != "_") {
+            for i in 0..n {
+                for k in 0..*c {
+                    planes.extend(bytes_of(*t, *s, value(name, i, k)));
+                }
+            }
+        }
+        let mut compressed = header("binary_compressed");
+        let lzf = lzf_literals(&planes);
+        compressed.extend((lzf.len() as u32).to_le_bytes());
+        compressed.extend((planes.len() as u32).to_le_bytes());
+        compressed.extend(lzf);
+        for (what, bytes) in [("binary", binary), ("ascii", ascii), ("binary_compressed", compressed)] {
+            let (c, info) = decode_pcd(&bytes, Path::new("g.pcd"))
+                .unwrap_or_else(|e| panic!("{what}: {e}\n{fields:?}"));
+            prop_assert_eq!(c.len(), n);
+            prop_assert_eq!(info.fields.len(), fields.iter().filter(|f| f.0 != "_").count());
+            for i in 0..n {
+                prop_assert_eq!(c.xyz_m()[i], [x(i) as f32, y(i) as f32, z(i) as f32], "{}", what);
+                prop_assert_eq!(c.intensity().unwrap()[i], (10 * i + 1) as f32, "{}", what);
+            }
+        }
+    }
+}
