@@ -139,3 +139,157 @@ fn every_board_file_is_valid() {
         lidarstereo::io::read_board(&path).unwrap_or_else(|e| panic!("{e}"));
     }
 }
+
+#[test]
+fn committed_rigs_carry_their_current_rectification() {
+    for entry in std::fs::read_dir(repo("calib")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "json") {
+            continue;
+        }
+        let rig = lidarstereo::io::read_rig(&path).unwrap();
+        let (Some(stored), false) = (rig.rectification, rig.images_rectified) else {
+            continue;
+        };
+        let derived = rig.derive_rectification(stored.alpha).unwrap().unwrap();
+        let diff = (derived.p2 - stored.p2)
+            .abs()
+            .max()
+            .max((derived.r1 - stored.r1).abs().max());
+        assert!(
+            diff < 1e-9,
+            "{}: stored rectification is stale by {diff}",
+            path.display()
+        );
+    }
+}
+
+#[test]
+fn inspect_cloud_json_matches_open3d_counts() {
+    let expected: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo("tests/data/pcl/expected.json")).unwrap(),
+    )
+    .unwrap();
+    for (name, e) in expected["files"].as_object().unwrap() {
+        let out = lidarstereo()
+            .args(["inspect", "--json"])
+            .arg(repo(&format!("tests/data/pcl/{name}")))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["kind"], "cloud");
+        assert_eq!(v["points"], e["points"], "{name}");
+        for axis in 0..3 {
+            // JSON carries the f32 coordinates in their shortest f32 form.
+            #[allow(clippy::cast_possible_truncation)]
+            let (ours, theirs) = (
+                v["bounds_m"]["min"][axis].as_f64().unwrap() as f32,
+                e["min_xyz"][axis].as_f64().unwrap() as f32,
+            );
+            assert_eq!(ours, theirs, "{name} min[{axis}]");
+        }
+    }
+}
+
+#[test]
+fn truncated_cloud_exits_2_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("cut.pcd");
+    let bytes = std::fs::read(repo("tests/data/pcl/car6.pcd")).unwrap();
+    std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
+    let out = lidarstereo().arg("inspect").arg(&p).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cut.pcd"));
+}
+
+/// rig.json → OpenCV YAML → ROS pair → rig.json keeps the cameras and `right_from_left`.
+#[test]
+fn convert_through_opencv_and_ros_keeps_the_rig() {
+    let dir = tempfile::tempdir().unwrap();
+    let yaml = dir.path().join("zed.yaml");
+    let ros = dir.path().join("ros");
+    std::fs::create_dir(&ros).unwrap();
+    let back = dir.path().join("back.json");
+    let run = |args: &[&std::ffi::OsStr]| {
+        let out = lidarstereo().args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let s = |p: &Path| p.as_os_str().to_owned();
+    run(&[
+        "calib".as_ref(),
+        "convert".as_ref(),
+        s(&repo("calib/zed2i-mid70.json")).as_ref(),
+        "--out".as_ref(),
+        s(&yaml).as_ref(),
+    ]);
+    run(&[
+        "calib".as_ref(),
+        "convert".as_ref(),
+        s(&yaml).as_ref(),
+        "--to".as_ref(),
+        "ros".as_ref(),
+        "--out".as_ref(),
+        s(&ros).as_ref(),
+    ]);
+    run(&[
+        "calib".as_ref(),
+        "convert".as_ref(),
+        s(&ros.join("left.yaml")).as_ref(),
+        "--right".as_ref(),
+        s(&ros.join("right.yaml")).as_ref(),
+        "--out".as_ref(),
+        s(&back).as_ref(),
+    ]);
+    let a = lidarstereo::io::read_rig(&repo("calib/zed2i-mid70.json")).unwrap();
+    let b = lidarstereo::io::read_rig(&back).unwrap();
+    assert_eq!(a.left, b.left);
+    assert_eq!(a.right, b.right);
+    let (ta, tb) = (a.right_from_left.unwrap(), b.right_from_left.unwrap());
+    assert!((ta.to_homogeneous() - tb.to_homogeneous()).abs().max() < 1e-12);
+    let (ra, rb) = (a.rectification.unwrap(), b.rectification.unwrap());
+    assert!((ra.p2 - rb.p2).abs().max() < 1e-9 && (ra.q - rb.q).abs().max() < 1e-9);
+}
+
+/// A KITTI raw calibration converts to a rig whose LiDAR projection equals P2·R0_rect·Tr.
+#[test]
+fn convert_kitti_raw_to_rig_and_back_to_kitti_object() {
+    let dir = tempfile::tempdir().unwrap();
+    let rig_path = dir.path().join("kitti.json");
+    let txt = dir.path().join("calib.txt");
+    lidarstereo()
+        .args(["calib", "convert"])
+        .arg(repo("tests/data/kitti/2011_09_26/calib_cam_to_cam.txt"))
+        .arg("--out")
+        .arg(&rig_path)
+        .assert()
+        .success();
+    lidarstereo()
+        .args(["calib", "convert"])
+        .arg(&rig_path)
+        .arg("--out")
+        .arg(&txt)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&txt).unwrap();
+    assert!(
+        text.starts_with("P0: ") && text.contains("\nTr_velo_to_cam: "),
+        "{text}"
+    );
+    let out = lidarstereo()
+        .args(["inspect", "--json"])
+        .arg(&txt)
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["format"], "kitti-object");
+    assert!((v["baseline_m"].as_f64().unwrap() - 0.532_725).abs() < 1e-5);
+}

@@ -120,12 +120,6 @@ fn read_options(args: &ConvertArgs) -> CalibReadOptions {
 /// Runs `calib convert`.
 pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
     let format = output_format(args.to, &args.out)?;
-    if args.out.exists() && !args.force {
-        bail!(
-            "{} exists; give --force to overwrite it",
-            args.out.display()
-        );
-    }
     let options = read_options(args);
     let (mut rig, from) = io::read_calibration(&args.input, &options).context("calib convert")?;
     if !rig.images_rectified && (args.alpha.is_some() || rig.rectification.is_none()) {
@@ -137,6 +131,20 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
             rig.rectification = Some(rect);
             output::line(&format!("Rectification computed with alpha {alpha}"));
         }
+    }
+    // A stereo rig in ROS format is left.yaml + right.yaml in the --out directory.
+    let targets = if format == CalibFormat::Ros && rig.right.is_some() {
+        std::fs::create_dir_all(&args.out)
+            .with_context(|| format!("cannot create {}", args.out.display()))?;
+        vec![args.out.join("left.yaml"), args.out.join("right.yaml")]
+    } else {
+        vec![args.out.clone()]
+    };
+    if let Some(existing) = targets.iter().find(|t| t.exists()).filter(|_| !args.force) {
+        bail!(
+            "{} exists; give --force to overwrite it",
+            existing.display()
+        );
     }
     let mut inputs = vec![args.input.as_path()];
     inputs.extend(options.lidar_file.as_deref());

@@ -274,6 +274,121 @@ fn inspect_image(path: &Path) -> Result<InspectImage, IoError> {
     })
 }
 
+/// `inspect` output for a point cloud (schema `lidarstereo/inspect-cloud/v1`).
+#[derive(Debug, Serialize, schemars::JsonSchema)]
+pub struct InspectCloud {
+    /// Always `cloud`.
+    pub kind: &'static str,
+    /// `pcd`, `ply` or `kitti-bin`.
+    pub format: &'static str,
+    /// The data encoding as the file names it (`binary_compressed`, `binary_little_endian`, …).
+    pub encoding: String,
+    /// Number of points (records) in the file.
+    pub points: usize,
+    /// Organised width (the number of points when unorganised).
+    pub width: u32,
+    /// Organised height (1 when unorganised).
+    pub height: u32,
+    /// The point fields in file order.
+    pub fields: Vec<String>,
+    /// Bounds of the finite points, metres; absent when there are none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bounds_m: Option<Bounds>,
+    /// Points at exactly (0, 0, 0): LiDAR no-returns, which the pipeline drops first.
+    pub no_return_points: usize,
+    /// Points with a NaN or infinite coordinate.
+    pub non_finite_points: usize,
+    /// The field read as intensity, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub intensity_field: Option<String>,
+    /// The field read as per-point time, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_field: Option<String>,
+    /// The field read as ring (laser line), if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ring_field: Option<String>,
+    /// Span of the per-point times, seconds, when the cloud has them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_span_s: Option<f64>,
+}
+
+/// Axis-aligned bounds.
+#[derive(Debug, Serialize, schemars::JsonSchema)]
+pub struct Bounds {
+    /// Smallest x, y, z.
+    pub min: [f32; 3],
+    /// Largest x, y, z.
+    pub max: [f32; 3],
+}
+
+fn inspect_cloud(path: &Path) -> Result<InspectCloud, IoError> {
+    let (cloud, info) = io::read_cloud(path)?;
+    let xyz = cloud.xyz_m();
+    let non_finite_points = xyz
+        .iter()
+        .filter(|p| p.iter().any(|c| !c.is_finite()))
+        .count();
+    let no_return_points = xyz.iter().filter(|p| p.iter().all(|&c| c == 0.0)).count();
+    let time_span_s = cloud.time_s().and_then(|t| {
+        let finite = t.iter().copied().filter(|v| v.is_finite());
+        let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+        (lo <= hi).then_some(hi - lo)
+    });
+    Ok(InspectCloud {
+        kind: "cloud",
+        format: info.format.name(),
+        encoding: info.encoding,
+        points: info.points,
+        width: info.width,
+        height: info.height,
+        fields: info.fields,
+        bounds_m: cloud.bounds_m().map(|(min, max)| Bounds { min, max }),
+        no_return_points,
+        non_finite_points,
+        intensity_field: info.intensity_field,
+        time_field: info.time_field,
+        ring_field: info.ring_field,
+        time_span_s,
+    })
+}
+
+fn print_cloud(r: &InspectCloud, path: &Path) {
+    output::line(&format!(
+        "{}: point cloud ({} {}) {} points ({}x{})",
+        path.display(),
+        r.format,
+        r.encoding,
+        r.points,
+        r.width,
+        r.height
+    ));
+    output::line(&format!("fields           {}", r.fields.join(" ")));
+    if let Some(b) = &r.bounds_m {
+        output::line(&format!(
+            "bounds           x [{:.3}, {:.3}]  y [{:.3}, {:.3}]  z [{:.3}, {:.3}] m",
+            b.min[0], b.max[0], b.min[1], b.max[1], b.min[2], b.max[2]
+        ));
+    }
+    output::line(&format!(
+        "no-return (0,0,0) {}  non-finite {}",
+        r.no_return_points, r.non_finite_points
+    ));
+    for (name, field) in [
+        ("intensity", &r.intensity_field),
+        ("time", &r.time_field),
+        ("ring", &r.ring_field),
+    ] {
+        if let Some(f) = field {
+            output::line(&format!("{name:<16} from field `{f}`"));
+        }
+    }
+    if let Some(span) = r.time_span_s {
+        output::line(&format!("time span        {span:.6} s"));
+    }
+}
+
 fn extension(path: &Path) -> String {
     path.extension()
         .and_then(|e| e.to_str())
@@ -285,6 +400,14 @@ fn extension(path: &Path) -> String {
 pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
     let path = args.file.as_path();
     match extension(path).as_str() {
+        "pcd" | "ply" | "bin" => {
+            let report = inspect_cloud(path).context("inspect")?;
+            if args.json {
+                output::json(&report)?;
+            } else {
+                print_cloud(&report, path);
+            }
+        }
         "png" | "jpg" | "jpeg" => {
             let report = inspect_image(path).context("inspect")?;
             if args.json {

@@ -4,7 +4,7 @@
 
 use schemars::{JsonSchema, Schema, SchemaGenerator};
 
-use super::inspect::{InspectDisparity, InspectImage, InspectRig};
+use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
 use crate::calib::BoardSpec;
 use crate::io::rig_file::RigFile;
 
@@ -26,6 +26,10 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "inspect-rig.v1.json",
             schema_of::<InspectRig>("lidarstereo/inspect-rig/v1"),
+        ),
+        (
+            "inspect-cloud.v1.json",
+            schema_of::<InspectCloud>("lidarstereo/inspect-cloud/v1"),
         ),
         (
             "inspect-image.v1.json",

@@ -39,7 +39,7 @@ impl CloudFormat {
         match self {
             Self::Pcd => "pcd",
             Self::Ply => "ply",
-            Self::KittiBin => "kitti_bin",
+            Self::KittiBin => "kitti-bin",
         }
     }
 }
@@ -82,53 +82,6 @@ pub struct CloudFileInfo {
     pub ring_field: Option<String>,
     /// PCD only: the `VIEWPOINT` line (not applied).
     pub viewpoint: Option<PcdViewpoint>,
-}
-
-impl CloudFileInfo {
-    /// The description `lidarstereo inspect` prints: `{"kind": "cloud", "format": "pcd",
-    /// "encoding": …, "points": N, "width": …, "height": …, "fields": […], "bounds_m": {"min":
-    /// [x, y, z], "max": [x, y, z]}}`, `bounds_m` over finite points and `null` when there are
-    /// none; intensity/time/ring fields and the PCD viewpoint where present.
-    #[must_use]
-    pub fn inspect_json(&self, cloud: &PointCloud) -> serde_json::Value {
-        let bounds = cloud
-            .bounds_m()
-            .map(|(min, max)| serde_json::json!({ "min": min, "max": max }));
-        let mut v = serde_json::json!({
-            "kind": "cloud",
-            "format": self.format.name(),
-            "encoding": self.encoding,
-            "points": self.points,
-            "width": self.width,
-            "height": self.height,
-            "fields": self.fields,
-            "bounds_m": bounds,
-        });
-        if let Some(map) = v.as_object_mut() {
-            for (key, value) in [
-                ("intensity_field", &self.intensity_field),
-                ("time_field", &self.time_field),
-                ("ring_field", &self.ring_field),
-            ] {
-                if let Some(value) = value {
-                    map.insert(key.into(), value.clone().into());
-                }
-            }
-            if let Some(unit) = self.time_unit {
-                map.insert("time_unit".into(), unit.into());
-            }
-            if let Some(vp) = &self.viewpoint {
-                map.insert(
-                    "viewpoint".into(),
-                    serde_json::json!({
-                        "translation_m": vp.translation_m,
-                        "rotation_wxyz": vp.rotation_wxyz,
-                    }),
-                );
-            }
-        }
-        v
-    }
 }
 
 /// How [`write_cloud`] encodes each format.
@@ -217,31 +170,6 @@ mod tests {
             assert_eq!(back.xyz_m()[0], [1.0, 2.0, 3.0]);
             assert!(back.xyz_m()[1][2].is_nan());
         }
-    }
-
-    #[test]
-    fn inspect_json_has_the_documented_keys() {
-        let cloud = PointCloud::from_xyz(vec![
-            [1.0, 2.0, 3.0],
-            [-1.0, 5.0, f32::NAN],
-            [0.0, -2.0, 0.5],
-        ])
-        .unwrap();
-        let bytes = super::super::encode_pcd(&cloud, PcdEncoding::Ascii).unwrap();
-        let (back, info) = super::super::decode_pcd(&bytes, Path::new("x.pcd")).unwrap();
-        let v = info.inspect_json(&back);
-        assert_eq!(v["kind"], "cloud");
-        assert_eq!(v["format"], "pcd");
-        assert_eq!(v["points"], 3);
-        assert_eq!(v["fields"], serde_json::json!(["x", "y", "z"]));
-        assert_eq!(v["bounds_m"]["min"], serde_json::json!([0.0, -2.0, 0.5]));
-        assert_eq!(v["bounds_m"]["max"], serde_json::json!([1.0, 2.0, 3.0]));
-        assert_eq!(
-            v["viewpoint"]["rotation_wxyz"],
-            serde_json::json!([1.0, 0.0, 0.0, 0.0])
-        );
-        let empty = PointCloud::from_xyz(vec![]).unwrap();
-        assert!(info.inspect_json(&empty)["bounds_m"].is_null());
     }
 
     #[test]
