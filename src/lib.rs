@@ -42,6 +42,7 @@
 pub mod calib;
 pub mod camera;
 pub mod cli;
+pub mod eval;
 pub mod geom;
 pub mod image;
 pub mod io;
