@@ -121,6 +121,9 @@ impl CocoResult {
     }
 }
 
+/// One image and class: kept detections (sorted), GT (input order), IoU `[det][gt]`.
+type ImageCell<'a> = (Vec<usize>, &'a [usize], Vec<Vec<f64>>);
+
 /// What `evaluateImg` returns for one image, class and area range.
 struct ImgEval {
     /// Scores of the kept detections, best first.
@@ -150,7 +153,7 @@ pub fn evaluate_coco(set: &DetectionSet) -> Result<CocoResult, EvalError> {
 
     for k in 0..k_n {
         // evaluate(): per image, detections sorted by score (stable) and capped; IoU once.
-        let per_image: Vec<Option<(Vec<usize>, &[usize], Vec<Vec<f64>>)>> = (0..set.num_images)
+        let per_image: Vec<Option<ImageCell<'_>>> = (0..set.num_images)
             .map(|i| {
                 let gts = grouped.gt(i, k);
                 let mut dts = grouped.dets(i, k).to_vec();

@@ -73,9 +73,9 @@ pub(crate) fn assign(cost: &[Vec<f64>], cols: usize) -> Vec<usize> {
         }
     }
     let mut row_to_col = vec![0_usize; n];
-    for j in 1..=m {
-        if p[j] > 0
-            && let Some(slot) = row_to_col.get_mut(p[j] - 1)
+    for (j, &row) in p.iter().enumerate().skip(1) {
+        if row > 0
+            && let Some(slot) = row_to_col.get_mut(row - 1)
         {
             *slot = j - 1;
         }

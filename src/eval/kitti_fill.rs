@@ -16,13 +16,16 @@ fn valid(d: f32) -> bool {
 }
 
 /// Fills `data` (`width × height`, row-major) in place as the devkit does. Invalid pixels are
-/// those failing `d >= 0`; the ones the devkit leaves unfilled are set to `-1.0`.
+/// non-finite ones (set to the devkit's `-1.0`) and negative ones; those the devkit cannot fill
+/// keep their value.
 pub(crate) fn fill_devkit(data: &mut [f32], width: usize, height: usize) {
     if width == 0 || data.len() < width * height {
         return;
     }
+    // Our missing value (NaN, or ±inf from a PFM) becomes the devkit's −1, as its PNG reader
+    // makes it; negative values stay as they are (invalid to the devkit, scored as they are).
     for d in data.iter_mut() {
-        if !valid(*d) {
+        if !d.is_finite() {
             *d = -1.0;
         }
     }
@@ -83,15 +86,15 @@ fn fill_row(row: &mut [f32]) {
 }
 
 /// A disparity map with its missing predictions filled as the KITTI devkit fills them before
-/// scoring (`interpolateBackground`). Missing means NaN or negative (the devkit's `d >= 0`
-/// test); pixels the devkit cannot fill stay NaN.
+/// scoring (`interpolateBackground`). Missing means not finite or negative (the devkit's
+/// `d >= 0` test); pixels the devkit cannot fill are NaN.
 #[must_use]
 pub fn kitti_interpolate_background(disp: &ImageBuf<f32>) -> ImageBuf<f32> {
     let mut out = disp.clone();
     let (w, h) = (disp.width() as usize, disp.height() as usize);
     fill_devkit(out.as_mut_slice(), w, h);
     for d in out.as_mut_slice() {
-        if *d == -1.0 {
+        if !valid(*d) {
             *d = f32::NAN;
         }
     }

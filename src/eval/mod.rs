@@ -23,6 +23,7 @@ mod kitti_fill;
 pub mod locate;
 pub mod middlebury;
 pub mod stereo;
+mod stereo_kernel;
 
 pub use boxes::{BoxXywh, DetBox, DetectionSet, GtBox};
 pub use detection_coco::{CocoClassAp, CocoResult, evaluate_coco};

@@ -4,9 +4,10 @@
 //! - **Valid GT**: finite, `> 0` and, with `max_disp_px`, `< max_disp_px` — the trainers' masks
 //!   (GwcNet `(gt < maxdisp) & (gt > 0)`, PSMNet `gt < maxdisp`: strict `<`, so GT at the
 //!   cap is excluded), restricted to the optional mask.
-//! - **Prediction present**: finite. With `kitti_fill`, the devkit's test `d >= 0` instead, and
+//! - **Prediction present**: finite. With `kitti_fill`, also the devkit's test `d >= 0`, and
 //!   missing pixels are filled by [`super::kitti_interpolate_background`]'s rule; pixels it
-//!   cannot fill are scored as the devkit's invalid value −1 (the devkit does exactly that).
+//!   cannot fill are scored with the devkit's invalid value (−1 for a missing pixel, the value
+//!   itself for a negative one), exactly as the devkit scores them.
 //! - **Error** `e = |pred − gt|` in `f32`, as the devkit (`fabs` of floats); bad-t is `e > t`;
 //!   D1 is `e > 3 && e / |gt| > 0.05` with both comparisons made in `f64`, as C promotes the
 //!   float to the double constants `ABS_THRESH`, `REL_THRESH`.
@@ -15,13 +16,14 @@
 //! - **Pooled** (KITTI devkit): `Σ errors / Σ pixels` over all frames. **Per image** (GwcNet):
 //!   the mean of the per-frame figures, over frames that have pixels to score.
 //!
-//! Sums are `f64` per frame in row-major order, then summed in frame order, so results do not
-//! depend on the thread count.
+//! Sums are `f64` per frame in a fixed order (8 interleaved lanes, see the kernel), then summed
+//! in frame order, so results do not depend on the thread count.
 
 use rayon::prelude::*;
 
 use super::EvalError;
 use super::kitti_fill::fill_devkit;
+use super::stereo_kernel::{self as kernel, Kernel, MAX_THRESHOLDS, f32_above, f32_below};
 use crate::image::ImageBuf;
 
 /// What to score and how.
@@ -29,7 +31,8 @@ use crate::image::ImageBuf;
 pub struct StereoEvalConfig {
     /// GT at or above this is excluded (the trainers' `maxdisp`, default 192); `None`: no cap.
     pub max_disp_px: Option<f64>,
-    /// bad-t thresholds, px (default 0.5, 1, 2, 3, 4); a pixel is bad if its error is `> t`.
+    /// bad-t thresholds, px (default 0.5, 1, 2, 3, 4; at most 8); a pixel is bad if its error
+    /// is `> t`.
     pub thresholds_px: Vec<f64>,
     /// Fill missing predictions as the KITTI devkit does and score every valid-GT pixel.
     pub kitti_fill: bool,
@@ -79,6 +82,8 @@ pub struct StereoFrameCounts {
     pub bad_px: Vec<u64>,
     /// Pixels failing the D1 rule.
     pub d1_px: u64,
+    /// Of those, pixels that had a prediction before any fill (KITTI's "D1 (result)" count).
+    pub d1_predicted_px: u64,
 }
 
 impl StereoFrameCounts {
@@ -91,6 +96,7 @@ impl StereoFrameCounts {
             sq_err_sum_px2: 0.0,
             bad_px: vec![0; n_thresholds],
             d1_px: 0,
+            d1_predicted_px: 0,
         }
     }
 
@@ -124,6 +130,9 @@ pub struct StereoSummary {
     pub bad: Vec<Option<f64>>,
     /// Fraction failing the D1 rule.
     pub d1: Option<f64>,
+    /// D1 over the pixels that had a prediction (KITTI's "D1-all (result)"; equals `d1`
+    /// without `kitti_fill`).
+    pub d1_predicted: Option<f64>,
     /// Valid-GT pixels over all frames.
     pub valid_px: u64,
     /// Scored pixels over all frames.
@@ -149,7 +158,8 @@ fn check_size(what: &'static str, gt: (u32, u32), got: (u32, u32)) -> Result<(),
 /// Scores one frame.
 ///
 /// # Errors
-/// [`EvalError::SizeMismatch`] when the prediction or mask differs in size from the GT.
+/// [`EvalError::SizeMismatch`] when the prediction or mask differs in size from the GT;
+/// [`EvalError::BadValue`] for more than 8 thresholds or a NaN one.
 pub fn evaluate_stereo_frame(
     frame: StereoFrame<'_>,
     cfg: &StereoEvalConfig,
@@ -164,51 +174,56 @@ pub fn evaluate_stereo_frame(
     if let Some(m) = frame.mask {
         check_size("mask", size, (m.width(), m.height()))?;
     }
-    let filled;
-    let (pred, present): (&[f32], fn(f32) -> bool) = if cfg.kitti_fill {
-        let mut p = frame.pred.as_slice().to_vec();
-        fill_devkit(&mut p, size.0 as usize, size.1 as usize);
-        filled = p;
-        (&filled, |d| d >= 0.0)
-    } else {
-        (frame.pred.as_slice(), f32::is_finite)
+    if cfg.thresholds_px.len() > MAX_THRESHOLDS || cfg.thresholds_px.iter().any(|t| t.is_nan()) {
+        return Err(EvalError::BadValue {
+            what: "config",
+            index: 0,
+            reason: format!(
+                "thresholds_px {:?}: at most {MAX_THRESHOLDS}, none NaN",
+                cfg.thresholds_px
+            ),
+        });
+    }
+    let mut thresholds = [f32::INFINITY; MAX_THRESHOLDS];
+    for (t, &c) in thresholds.iter_mut().zip(&cfg.thresholds_px) {
+        *t = f32_below(c);
+    }
+    let k = Kernel {
+        cap: cfg.max_disp_px.map_or(f32::INFINITY, f32_above),
+        thresholds,
+        d1_abs: f32_below(cfg.d1_abs_px),
+        d1_rel: f32_below(cfg.d1_rel),
+        fill: cfg.kitti_fill,
+    };
+    let n = gt.as_slice().len();
+    let all_true;
+    let mask = match frame.mask {
+        Some(m) => m.as_slice(),
+        None => {
+            all_true = vec![true; n];
+            &all_true
+        }
     };
     let original = frame.pred.as_slice();
-    let cap = cfg.max_disp_px.unwrap_or(f64::INFINITY);
-    let thresholds = &cfg.thresholds_px;
-    let mut c = StereoFrameCounts::zero(thresholds.len());
-    let mask = frame.mask.map(ImageBuf::as_slice);
-    for (i, (&g, &p)) in gt.as_slice().iter().zip(pred).enumerate() {
-        if !(g.is_finite() && g > 0.0 && f64::from(g) < cap) {
-            continue;
-        }
-        if let Some(m) = mask
-            && !m.get(i).copied().unwrap_or(false)
-        {
-            continue;
-        }
-        c.gt_valid_px += 1;
-        let has_pred = original.get(i).is_some_and(|&o| present(o));
-        if has_pred {
-            c.predicted_px += 1;
-        } else if !cfg.kitti_fill {
-            continue;
-        }
-        c.scored_px += 1;
-        let e = (g - p).abs();
-        let e64 = f64::from(e);
-        c.abs_err_sum_px += e64;
-        c.sq_err_sum_px2 += e64 * e64;
-        for (b, &t) in c.bad_px.iter_mut().zip(thresholds) {
-            if e64 > t {
-                *b += 1;
-            }
-        }
-        if e64 > cfg.d1_abs_px && f64::from(e / g.abs()) > cfg.d1_rel {
-            c.d1_px += 1;
-        }
-    }
-    Ok(c)
+    let sums = if cfg.kitti_fill {
+        let mut filled = original.to_vec();
+        fill_devkit(&mut filled, size.0 as usize, size.1 as usize);
+        kernel::run(gt.as_slice(), &filled, original, mask, &k, |d: f32| {
+            d.is_finite() && d >= 0.0
+        })
+    } else {
+        kernel::run(gt.as_slice(), original, original, mask, &k, f32::is_finite)
+    };
+    Ok(StereoFrameCounts {
+        gt_valid_px: sums.valid,
+        predicted_px: sums.predicted,
+        scored_px: sums.scored,
+        abs_err_sum_px: sums.abs_sum,
+        sq_err_sum_px2: sums.sq_sum,
+        bad_px: sums.bad[..cfg.thresholds_px.len()].to_vec(),
+        d1_px: sums.d1,
+        d1_predicted_px: sums.d1_predicted,
+    })
 }
 
 /// Scores frames in parallel (rayon); the result is in frame order and independent of the
@@ -246,6 +261,7 @@ pub fn summarize_stereo(counts: &[StereoFrameCounts], agg: Aggregation) -> Stere
                 total.abs_err_sum_px += c.abs_err_sum_px;
                 total.sq_err_sum_px2 += c.sq_err_sum_px2;
                 total.d1_px += c.d1_px;
+                total.d1_predicted_px += c.d1_predicted_px;
                 for (t, b) in total.bad_px.iter_mut().zip(&c.bad_px) {
                     *t += b;
                 }
@@ -257,6 +273,7 @@ pub fn summarize_stereo(counts: &[StereoFrameCounts], agg: Aggregation) -> Stere
                 rmse_px: ratio(total.sq_err_sum_px2, n).map(f64::sqrt),
                 bad: total.bad_px.iter().map(|&b| ratio(b as f64, n)).collect(),
                 d1: ratio(total.d1_px as f64, n),
+                d1_predicted: ratio(total.d1_predicted_px as f64, total.predicted_px),
                 valid_px,
                 scored_px,
                 density: ratio(total.predicted_px as f64, total.gt_valid_px),
@@ -275,6 +292,7 @@ pub fn summarize_stereo(counts: &[StereoFrameCounts], agg: Aggregation) -> Stere
                     .map(|i| mean(&|s| s.bad.get(i).copied().flatten()))
                     .collect(),
                 d1: mean(&|s| s.d1),
+                d1_predicted: mean(&|s| s.d1_predicted),
                 valid_px,
                 scored_px,
                 density: mean(&|s| s.density),
@@ -358,6 +376,7 @@ mod tests {
         assert_eq!(c.scored_px, 10);
         assert_eq!(c.predicted_px, 8);
         assert_eq!(c.d1_px, 4);
+        assert_eq!(c.d1_predicted_px, 2);
         assert!((c.abs_err_sum_px - (14.5 + 100.0 + 40.0)).abs() < 1e-9);
 
         // A mask keeping only the first row: 3 valid GT, errors 0.5, 4, 4.
@@ -386,6 +405,7 @@ mod tests {
             sq_err_sum_px2: 100.0,
             bad_px: vec![1],
             d1_px: 1,
+            d1_predicted_px: 1,
         };
         let b = StereoFrameCounts {
             gt_valid_px: 3,
@@ -395,6 +415,7 @@ mod tests {
             sq_err_sum_px2: 0.0,
             bad_px: vec![0],
             d1_px: 0,
+            d1_predicted_px: 0,
         };
         let pooled = summarize_stereo(&[a.clone(), b.clone()], Aggregation::Pooled);
         let per = summarize_stereo(&[a, b], Aggregation::PerImage);
@@ -434,5 +455,86 @@ mod tests {
         .summary();
         assert_eq!(s.epe_px, None);
         assert_eq!(s.density, None);
+    }
+
+    /// A reproducible pseudo-random map (LCG), with NaN holes.
+    fn noisy(w: u32, h: u32, seed: u64, holes: f32) -> ImageBuf<f32> {
+        let mut s = seed;
+        ImageBuf::from_fn(w, h, |_, _| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let r = (s >> 40) as f32 / (1u64 << 24) as f32;
+            if r < holes { N } else { 1.0 + 200.0 * r }
+        })
+    }
+
+    #[test]
+    fn same_result_at_any_thread_count() {
+        let maps: Vec<(ImageBuf<f32>, ImageBuf<f32>)> = (0..8)
+            .map(|i| (noisy(64, 40, i, 0.1), noisy(64, 40, 100 + i, 0.3)))
+            .collect();
+        let frames: Vec<StereoFrame<'_>> = maps
+            .iter()
+            .map(|(p, g)| StereoFrame {
+                pred: p,
+                gt: g,
+                mask: None,
+            })
+            .collect();
+        let cfg = StereoEvalConfig {
+            kitti_fill: true,
+            ..StereoEvalConfig::default()
+        };
+        let run = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| evaluate_stereo_frames(&frames, &cfg).unwrap())
+        };
+        let one = run(1);
+        let four = run(4);
+        assert_eq!(one, four);
+        let (a, b) = (
+            summarize_stereo(&one, Aggregation::Pooled),
+            summarize_stereo(&four, Aggregation::Pooled),
+        );
+        assert_eq!(a.epe_px.map(f64::to_bits), b.epe_px.map(f64::to_bits));
+    }
+
+    /// 400 frames of 1280 × 720 (40 distinct maps, each scored 10 times), with and without the
+    /// devkit fill. `cargo test --release --lib eval::stereo -- --ignored --nocapture`
+    #[test]
+    #[ignore = "timing; run by hand"]
+    fn speed_400_frames_720p() {
+        let maps: Vec<(ImageBuf<f32>, ImageBuf<f32>)> = (0..40)
+            .map(|i| (noisy(1280, 720, i, 0.05), noisy(1280, 720, 1000 + i, 0.6)))
+            .collect();
+        let frames: Vec<StereoFrame<'_>> = (0..400)
+            .map(|i| {
+                let (p, g) = &maps[i % 40];
+                StereoFrame {
+                    pred: p,
+                    gt: g,
+                    mask: None,
+                }
+            })
+            .collect();
+        for fill in [false, true] {
+            let cfg = StereoEvalConfig {
+                kitti_fill: fill,
+                ..StereoEvalConfig::default()
+            };
+            let t = std::time::Instant::now();
+            let c = evaluate_stereo_frames(&frames, &cfg).unwrap();
+            let s = summarize_stereo(&c, Aggregation::Pooled);
+            eprintln!(
+                "kitti_fill={fill}: 400 frames 1280x720 in {:.3} s on {} threads (epe {:?})",
+                t.elapsed().as_secs_f64(),
+                rayon::current_num_threads(),
+                s.epe_px
+            );
+        }
     }
 }
