@@ -395,6 +395,38 @@ mod tests {
     }
 
     #[test]
+    fn d1_boundaries_follow_the_devkit_promotion() {
+        // e = 4, gt = 80: e/gt is the f32 nearest 0.05, which is above 0.05 as a double, so the
+        // devkit counts it (C compares the float promoted to double). e = 3 exactly is not > 3.
+        // bad-0.5 with e = 0.5 exactly is not bad.
+        let gt = img(3, 1, vec![80.0, 10.0, 50.0]);
+        let pred = img(3, 1, vec![84.0, 13.0, 50.5]);
+        let c = evaluate_stereo_frame(
+            StereoFrame {
+                pred: &pred,
+                gt: &gt,
+                mask: None,
+            },
+            &StereoEvalConfig::default(),
+        )
+        .unwrap();
+        assert_eq!(c.d1_px, 1);
+        assert_eq!(c.bad_px, vec![2, 2, 2, 1, 0]);
+        // The cap is strict: GT = 192 is out, just below is in.
+        let gt = img(2, 1, vec![192.0, 191.99]);
+        let c = evaluate_stereo_frame(
+            StereoFrame {
+                pred: &gt,
+                gt: &gt,
+                mask: None,
+            },
+            &StereoEvalConfig::default(),
+        )
+        .unwrap();
+        assert_eq!(c.gt_valid_px, 1);
+    }
+
+    #[test]
     fn pooled_differs_from_per_image() {
         // Frame A: 1 px, error 10 (bad); frame B: 3 px, error 0.
         let a = StereoFrameCounts {
