@@ -87,6 +87,10 @@ fn modules_use_only_lower_layers() {
         };
         let text = std::fs::read_to_string(&file).unwrap();
         for (i, line) in text.lines().enumerate() {
+            // Doc links name other modules without depending on them.
+            if line.trim_start().starts_with("//") {
+                continue;
+            }
             for (pos, _) in line.match_indices("crate::") {
                 let rest = &line[pos + "crate::".len()..];
                 let used: String = rest
