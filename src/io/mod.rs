@@ -15,11 +15,13 @@ mod cloud_file;
 mod disparity_file;
 mod disparity_kitti;
 mod error;
+mod fruit_csv;
 mod image_file;
 mod kitti_bin;
 mod kitti_calib;
 mod kitti_calib_object;
 mod kitti_calib_raw;
+mod labels_yolo;
 mod lzf;
 mod opencv_rig;
 mod opencv_storage;
@@ -49,6 +51,9 @@ pub use disparity_kitti::{
     read_kitti_disparity, write_kitti_disparity,
 };
 pub use error::IoError;
+pub use fruit_csv::{
+    FRUIT_CSV_HEADER, FruitRow, fruit_csv_text, parse_fruit_csv, read_fruit_csv, write_fruit_csv,
+};
 pub use image_file::{JPEG_QUALITY, MAX_DECODED_BYTES, MAX_IMAGE_SIDE_PX, read_image, write_image};
 pub use kitti_bin::{decode_kitti_bin, encode_kitti_bin, read_kitti_bin, write_kitti_bin};
 pub use kitti_calib_object::{
@@ -56,6 +61,9 @@ pub use kitti_calib_object::{
     parse_kitti_object_calib, read_kitti_object_calib, write_kitti_object_calib,
 };
 pub use kitti_calib_raw::{parse_kitti_raw_calib, read_kitti_raw_calib};
+pub use labels_yolo::{
+    YoloLabel, parse_yolo_labels, read_yolo_labels, write_yolo_labels, yolo_labels_text,
+};
 pub use opencv_rig::{
     LengthUnit, MAX_BASELINE_M, OpenCvReadOptions, opencv_storage_from_rig, opencv_yaml_from_rig,
     q_from_projections, read_opencv_rig, read_opencv_rig_split, rig_from_opencv_storage,
