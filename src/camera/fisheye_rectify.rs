@@ -1,11 +1,11 @@
 //! Stereo rectification of fisheye rigs as `cv::fisheye::stereoRectify` computes it.
 
-use nalgebra::{Matrix3, Matrix3x4, Matrix4, Point2};
+use nalgebra::{Matrix3, Matrix3x4, Point2};
 
 use super::error::CameraError;
 use super::model::{CameraModel, ModelKind};
 use super::rectify::{check_finite, check_sizes, effective_size, split_rotation};
-use super::rig::Rectification;
+use super::rig::{Rectification, q_from_projections};
 use crate::geom::{Left, Right, Transform};
 
 /// `cv2.fisheye.stereoRectify(K1, D1, K2, D2, (w, h), R, T, flags=cv2.CALIB_ZERO_DISPARITY,
@@ -73,24 +73,7 @@ pub fn fisheye_stereo_rectify(
     );
     let mut p2 = p1;
     p2[(0, 3)] = t_new.x * fc_new;
-    let q = Matrix4::new(
-        1.0,
-        0.0,
-        0.0,
-        -cc.x,
-        0.0,
-        1.0,
-        0.0,
-        -cc.y,
-        0.0,
-        0.0,
-        0.0,
-        fc_new,
-        0.0,
-        0.0,
-        -1.0 / t_new.x,
-        0.0 / t_new.x,
-    );
+    let q = q_from_projections(&p1, &p2).ok_or(CameraError::NonFinite { what: "Q" })?;
     let (width, height) = effective_size(new_size, left);
     let r = Rectification {
         alpha: balance,

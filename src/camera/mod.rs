@@ -23,6 +23,6 @@ pub use model::{CameraModel, Distortion, ModelKind};
 pub use pose_jacobian::d_point_d_pose;
 pub use project::ProjectionJacobians;
 pub use rectify::{PixelRect, StereoRectification, stereo_rectify};
-pub use rig::{Rectification, Rig, RigQuality};
+pub use rig::{Rectification, Rig, RigQuality, q_from_projections};
 pub use undistort_map::{MAX_MAP_PIXELS, MapPair, rectification_maps, undistort_rectify_map};
 pub use unproject::UNPROJECT_TOL_PX;

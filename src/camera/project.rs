@@ -80,7 +80,7 @@ impl CameraModel {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::solve::check_jacobian;
     use nalgebra::{DMatrix, DVector};

@@ -21,11 +21,11 @@
 //! corner points to `f32`; both are reproduced so that the results agree to ~1e-12, not just
 //! to the millipixels those shortcuts cost.
 
-use nalgebra::{Matrix3, Matrix3x4, Matrix4, Point2, Vector3};
+use nalgebra::{Matrix3, Matrix3x4, Point2, Vector3};
 
 use super::error::CameraError;
 use super::model::{CameraModel, ModelKind};
-use super::rig::Rectification;
+use super::rig::{Rectification, q_from_projections};
 use crate::geom::{Left, Right, Transform};
 
 /// An integer pixel rectangle (OpenCV's `cv::Rect`): columns `x .. x + width`, rows
@@ -231,25 +231,7 @@ pub fn stereo_rectify(
     let roi_left = roi(&inner1, cx1, cy1, cx1_0, cy1_0);
     let roi_right = roi(&inner2, cx2, cy2, cx2_0, cy2_0);
 
-    let shift = if idx == 0 { cx1 - cx2 } else { cy1 - cy2 };
-    let q = Matrix4::new(
-        1.0,
-        0.0,
-        0.0,
-        -cx1,
-        0.0,
-        1.0,
-        0.0,
-        -cy1,
-        0.0,
-        0.0,
-        0.0,
-        fc_new,
-        0.0,
-        0.0,
-        -1.0 / t[idx],
-        shift / t[idx],
-    );
+    let q = q_from_projections(&p1, &p2).ok_or(CameraError::NonFinite { what: "Q" })?;
     let rectification = Rectification {
         alpha,
         width: new_w,

@@ -94,3 +94,41 @@ impl Rig {
         self.right_from_left.map(|t| t.translation_m().norm())
     }
 }
+
+/// `Q` exactly as OpenCV's `stereoRectify` builds it from the rectified projections:
+/// `[1 0 0 −cx1; 0 1 0 −cy1; 0 0 0 f; 0 0 −1/T (c1 − c2)/T]`, where `T = P2[i][3] / P2[i][i]` and
+/// `c` is the principal point's x (`i = 0`, horizontal rig) or y (`i = 1`, vertical rig).
+///
+/// Returns `None` for a zero baseline or a non-positive focal length.
+#[must_use]
+pub fn q_from_projections(p1: &Matrix3x4<f64>, p2: &Matrix3x4<f64>) -> Option<Matrix4<f64>> {
+    let f = p1[(0, 0)];
+    if !(f > 0.0 && p2[(0, 0)] > 0.0 && p2[(1, 1)] > 0.0) {
+        return None;
+    }
+    let idx = usize::from(p2[(1, 3)].abs() > p2[(0, 3)].abs());
+    let t = p2[(idx, 3)] / p2[(idx, idx)];
+    if t == 0.0 || !t.is_finite() {
+        return None;
+    }
+    let (cx1, cy1) = (p1[(0, 2)], p1[(1, 2)]);
+    let dc = p1[(idx, 2)] - p2[(idx, 2)];
+    Some(Matrix4::new(
+        1.0,
+        0.0,
+        0.0,
+        -cx1,
+        0.0,
+        1.0,
+        0.0,
+        -cy1,
+        0.0,
+        0.0,
+        0.0,
+        f,
+        0.0,
+        0.0,
+        -1.0 / t,
+        dc / t,
+    ))
+}

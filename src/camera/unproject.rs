@@ -215,33 +215,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn cameras() -> Vec<CameraModel> {
-        let base = CameraModel::pinhole(1280, 720, 905.0, 903.5, 641.2, 362.7);
-        vec![
-            base,
-            CameraModel {
-                distortion: Distortion::BrownConrady {
-                    k: [-0.35, 0.15, -0.03],
-                    p: [1e-3, -5e-4],
-                },
-                ..base
-            },
-            CameraModel {
-                distortion: Distortion::Rational {
-                    k_num: [-0.35, 0.15, -0.03],
-                    k_den: [0.04, -0.02, 0.006],
-                    p: [1e-3, -5e-4],
-                },
-                ..base
-            },
-            CameraModel {
-                fx_px: 420.5,
-                fy_px: 419.8,
-                distortion: Distortion::Fisheye {
-                    k: [0.045, -0.012, 0.0031, -0.0006],
-                },
-                ..base
-            },
-        ]
+        crate::camera::project::tests::test_cameras()
     }
 
     /// The angle between two rays, radians.

@@ -9,7 +9,7 @@ use nalgebra::{Matrix3, Matrix3x4, Matrix4, Vector3};
 use proptest::prelude::*;
 
 use super::*;
-use crate::camera::{Distortion, ModelKind, Rig};
+use crate::camera::{Distortion, ModelKind, Rig, q_from_projections};
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

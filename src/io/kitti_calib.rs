@@ -15,7 +15,7 @@ use std::path::Path;
 use nalgebra::{Matrix3, Matrix3x4, Matrix4, Rotation3, Vector3};
 
 use super::IoError;
-use crate::camera::{CameraModel, Rectification, Rig, RigQuality};
+use crate::camera::{CameraModel, Rectification, Rig, RigQuality, q_from_projections};
 use crate::geom::rotation::{FILE_ROTATION_TOL, rotation_from_matrix_checked};
 use crate::geom::{Left, Lidar, Right, Transform};
 
@@ -305,6 +305,8 @@ pub(crate) fn rig_from_kitti(kt: &KittiText<'_>, k: &KittiProjections<'_>) -> Re
     let mut p2_rect = Matrix3x4::zeros();
     p2_rect.fixed_view_mut::<3, 3>(0, 0).copy_from(&k_right);
     p2_rect[(0, 3)] = -l.fx * baseline_m;
+    // Positive baseline and focal length were checked above, so Q exists.
+    let q = q_from_projections(&p1, &p2_rect).unwrap_or_else(Matrix4::zeros);
     let rectification = Rectification {
         alpha: 0.0,
         width: lw,
@@ -313,7 +315,7 @@ pub(crate) fn rig_from_kitti(kt: &KittiText<'_>, k: &KittiProjections<'_>) -> Re
         r2: Matrix3::identity(),
         p1,
         p2: p2_rect,
-        q: q_matrix(l.fx, l.cx, l.cy, r.cx, baseline_m),
+        q,
     };
     Ok(Rig {
         left,
@@ -324,30 +326,6 @@ pub(crate) fn rig_from_kitti(kt: &KittiText<'_>, k: &KittiProjections<'_>) -> Re
         rectification: Some(rectification),
         quality: RigQuality::default(),
     })
-}
-
-/// OpenCV's `Q` for a horizontal rig (`stereoRectify`): `(u, v, d, 1) ↦ (X, Y, Z, W)` with
-/// `Tx = −B`: `[1 0 0 −cx1; 0 1 0 −cy; 0 0 0 f; 0 0 −1/Tx (cx1 − cx2)/Tx]`.
-fn q_matrix(f: f64, cx1: f64, cy: f64, cx2: f64, baseline_m: f64) -> Matrix4<f64> {
-    let tx = -baseline_m;
-    Matrix4::new(
-        1.0,
-        0.0,
-        0.0,
-        -cx1, //
-        0.0,
-        1.0,
-        0.0,
-        -cy, //
-        0.0,
-        0.0,
-        0.0,
-        f, //
-        0.0,
-        0.0,
-        -1.0 / tx,
-        (cx1 - cx2) / tx,
-    )
 }
 
 /// A number as KITTI's object files print it: C's `%.12e` (13 significant digits, a signed
@@ -398,7 +376,9 @@ mod tests {
     #[test]
     fn q_maps_disparity_to_depth() {
         let (f, cx1, cy, cx2, b) = (700.0, 600.0, 180.0, 610.0, 0.5);
-        let q = q_matrix(f, cx1, cy, cx2, b);
+        let p1 = Matrix3x4::new(f, 0.0, cx1, 0.0, 0.0, f, cy, 0.0, 0.0, 0.0, 1.0, 0.0);
+        let p2 = Matrix3x4::new(f, 0.0, cx2, -f * b, 0.0, f, cy, 0.0, 0.0, 0.0, 1.0, 0.0);
+        let q = q_from_projections(&p1, &p2).unwrap();
         // A point at z = 10 m, x = 1 m: u_l = f x/z + cx1, u_r = f (x − b)/z + cx2.
         let (x, z) = (1.0, 10.0);
         let (ul, ur) = (f * x / z + cx1, f * (x - b) / z + cx2);

@@ -66,8 +66,7 @@ pub use labels_yolo::{
 };
 pub use opencv_rig::{
     LengthUnit, MAX_BASELINE_M, OpenCvReadOptions, opencv_storage_from_rig, opencv_yaml_from_rig,
-    q_from_projections, read_opencv_rig, read_opencv_rig_split, rig_from_opencv_storage,
-    write_opencv_rig,
+    read_opencv_rig, read_opencv_rig_split, rig_from_opencv_storage, write_opencv_rig,
 };
 pub use opencv_storage::{
     FsMap, FsMatrix, FsNode, FsScalar, looks_like_opencv_storage, parse_opencv_storage,

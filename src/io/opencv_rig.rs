@@ -18,13 +18,15 @@
 
 use std::path::Path;
 
-use nalgebra::{Matrix3, Matrix3x4, Matrix4, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 use super::IoError;
 use super::atomic::write_atomic;
 use super::opencv_storage::{FsMap, FsMatrix, FsNode, FsScalar, OPENCV_YAML, read_opencv_storage};
 use super::opencv_yaml_write::opencv_yaml_from_storage;
-use crate::camera::{CameraModel, Distortion, ModelKind, Rectification, Rig, RigQuality};
+use crate::camera::{
+    CameraModel, Distortion, ModelKind, Rectification, Rig, RigQuality, q_from_projections,
+};
 use crate::geom::rotation::{FILE_ROTATION_TOL, rotation_from_matrix_checked};
 use crate::geom::{Left, Right, Transform};
 
@@ -494,44 +496,6 @@ fn rectification(
         p2,
         q,
     })
-}
-
-/// `Q` exactly as OpenCV's `stereoRectify` builds it from the rectified projections:
-/// `[1 0 0 −cx1; 0 1 0 −cy1; 0 0 0 f; 0 0 −1/T (c1 − c2)/T]`, where `T = P2[i][3] / P2[i][i]` and
-/// `c` is the principal point's x (`i = 0`, horizontal rig) or y (`i = 1`, vertical rig).
-///
-/// Returns `None` for a zero baseline or a non-positive focal length.
-#[must_use]
-pub fn q_from_projections(p1: &Matrix3x4<f64>, p2: &Matrix3x4<f64>) -> Option<Matrix4<f64>> {
-    let f = p1[(0, 0)];
-    if !(f > 0.0 && p2[(0, 0)] > 0.0 && p2[(1, 1)] > 0.0) {
-        return None;
-    }
-    let idx = usize::from(p2[(1, 3)].abs() > p2[(0, 3)].abs());
-    let t = p2[(idx, 3)] / p2[(idx, idx)];
-    if t == 0.0 || !t.is_finite() {
-        return None;
-    }
-    let (cx1, cy1) = (p1[(0, 2)], p1[(1, 2)]);
-    let dc = p1[(idx, 2)] - p2[(idx, 2)];
-    Some(Matrix4::new(
-        1.0,
-        0.0,
-        0.0,
-        -cx1,
-        0.0,
-        1.0,
-        0.0,
-        -cy1,
-        0.0,
-        0.0,
-        0.0,
-        f,
-        0.0,
-        0.0,
-        -1.0 / t,
-        dc / t,
-    ))
 }
 
 fn matrix_node<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> FsNode {

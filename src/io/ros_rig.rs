@@ -13,13 +13,13 @@ use nalgebra::{Matrix3, Matrix3x4, Vector3};
 
 use super::IoError;
 use super::atomic::write_atomic;
-use super::opencv_rig::{
-    camera_from_k, distortion_from_coefficients, model_from_name, q_from_projections,
-};
+use super::opencv_rig::{camera_from_k, distortion_from_coefficients, model_from_name};
 use super::ros_camera_info::{
     ROS_CAMERA_INFO, RosCameraInfo, read_ros_camera_info, ros_camera_info_yaml,
 };
-use crate::camera::{CameraModel, Distortion, ModelKind, Rectification, Rig, RigQuality};
+use crate::camera::{
+    CameraModel, Distortion, ModelKind, Rectification, Rig, RigQuality, q_from_projections,
+};
 use crate::geom::rotation::{FILE_ROTATION_TOL, rotation_from_matrix_checked};
 use crate::geom::{Left, Right, Transform};
 
