@@ -21,6 +21,7 @@ mod kitti_calib;
 mod kitti_calib_object;
 mod kitti_calib_raw;
 mod lzf;
+pub mod mcap_read;
 mod opencv_rig;
 mod opencv_storage;
 mod opencv_xml_parse;
@@ -33,7 +34,9 @@ mod pfm;
 mod ply_read;
 mod ply_write;
 pub mod provenance;
+pub mod recording;
 pub mod rig_file;
+pub mod ros;
 mod ros_camera_info;
 mod ros_rig;
 
