@@ -39,6 +39,7 @@ pub mod rig_file;
 pub mod ros;
 mod ros_camera_info;
 mod ros_rig;
+pub mod rosbag_read;
 
 pub use atomic::write_atomic;
 pub use board_file::read_board;
