@@ -592,3 +592,43 @@ fn pointcloud2_decode_speed() {
         );
     }
 }
+
+#[test]
+fn inspect_lists_topics_as_json_and_exits_2_on_corruption() {
+    let bytes = write_mcap(&fixture_topics(), Some(mcap::Compression::Zstd), true);
+    let f = write_temp(&bytes);
+    let out = assert_cmd::Command::cargo_bin("lidarstereo")
+        .unwrap()
+        .args(["inspect", f.path().to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["kind"], "recording");
+    assert_eq!(v["format"], "mcap");
+    let topics = v["topics"].as_array().unwrap();
+    assert_eq!(topics.len(), 8);
+    let a = topics.iter().find(|t| t["name"] == "/cloud_a").unwrap();
+    assert_eq!(a["type"], "sensor_msgs/msg/PointCloud2");
+    assert_eq!(a["messages"], 3);
+    assert_eq!(a["start_ns"], 1_700_000_000_000_000_000_u64);
+    assert_eq!(a["end_ns"], 1_700_000_000_200_000_000_u64);
+    // Truncated, summary gone: streaming reports where it broke.
+    let livox_at = bytes.windows(5).rposition(|w| w == b"/left").unwrap();
+    let f = write_temp(&bytes[..livox_at]);
+    let out = assert_cmd::Command::cargo_bin("lidarstereo")
+        .unwrap()
+        .args(["inspect", f.path().to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("byte") && err.contains(&f.path().display().to_string()),
+        "{err}"
+    );
+}

@@ -20,7 +20,7 @@ use crate::io::{self, IoError};
 #[derive(Debug, Args)]
 pub struct InspectArgs {
     /// The file: a point cloud (.pcd .ply .bin), a calibration (rig.json, OpenCV YAML, ROS
-    /// camera_info, KITTI calib.txt).
+    /// camera_info, KITTI calib.txt), a recording (.mcap, .bag).
     pub file: PathBuf,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -425,6 +425,16 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
                     output::line("as a KITTI disparity map (value/256 px, 0 invalid):");
                     print_disparity_stats(s);
                 }
+            }
+        }
+        ext @ ("mcap" | "bag") => {
+            let format = if ext == "bag" { "bag" } else { "mcap" };
+            let report =
+                super::inspect_recording::inspect_recording(path, format).context("inspect")?;
+            if args.json {
+                output::json(&report)?;
+            } else {
+                super::inspect_recording::print_recording(&report, path);
             }
         }
         "pfm" => {

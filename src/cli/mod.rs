@@ -6,6 +6,7 @@
 mod args;
 mod calib_convert;
 mod inspect;
+mod inspect_recording;
 mod output;
 pub mod schemas;
 

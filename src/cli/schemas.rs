@@ -5,6 +5,7 @@
 use schemars::{JsonSchema, Schema, SchemaGenerator};
 
 use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
+use super::inspect_recording::InspectRecording;
 use crate::calib::BoardSpec;
 use crate::io::rig_file::RigFile;
 
@@ -38,6 +39,10 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "inspect-disparity.v1.json",
             schema_of::<InspectDisparity>("lidarstereo/inspect-disparity/v1"),
+        ),
+        (
+            "inspect-recording.v1.json",
+            schema_of::<InspectRecording>("lidarstereo/inspect-recording/v1"),
         ),
     ]
 }
