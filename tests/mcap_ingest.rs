@@ -481,7 +481,7 @@ fn a_message_shorter_than_its_definition_names_topic_and_index() {
             .unwrap()
             .decode_sensor(&m.data, f.path(), &m.topic.name)
         {
-            let e = lidarstereo::io::mcap_read::message_error(f.path(), &m, &e).to_string();
+            let e = lidarstereo::io::recording::message_error("MCAP", f.path(), &m, &e).to_string();
             assert!(e.contains("topic /cloud_a, message 1"), "{e}");
             assert!(e.contains("field fields[") || e.contains("at byte"), "{e}");
             bad += 1;

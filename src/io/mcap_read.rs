@@ -20,7 +20,6 @@ use mcap::sans_io::{
 
 use super::IoError;
 use super::recording::{RawMessage, ReadOptions, SkipReport, TopicInfo, TopicMeta};
-use super::ros::MsgError;
 
 /// The format name in errors.
 pub const FORMAT: &str = "MCAP";
@@ -42,21 +41,6 @@ fn open(path: &Path) -> Result<(File, u64), IoError> {
 
 fn container_error(path: &Path, offset: u64, e: impl std::fmt::Display) -> IoError {
     IoError::format(FORMAT, path, Some(format!("byte {offset}")), e.to_string())
-}
-
-/// The error of a message that does not decode: names the topic, the message's index and
-/// where in the file it was read.
-#[must_use]
-pub fn message_error(path: &Path, msg: &RawMessage, e: &MsgError) -> IoError {
-    IoError::format(
-        FORMAT,
-        path,
-        Some(format!(
-            "topic {}, message {}, byte {}",
-            msg.topic.name, msg.index, msg.file_offset
-        )),
-        e.to_string(),
-    )
 }
 
 /// The topics of an MCAP file with their types, message counts and log-time ranges: from the

@@ -1,8 +1,10 @@
 //! What MCAP files and ROS 1 bags share: their topics, the raw messages they yield, and how a
 //! reader treats bad data.
 
+use std::path::Path;
 use std::sync::Arc;
 
+use super::IoError;
 use super::ros::{MsgError, TopicDecoder};
 
 /// One topic of a recording.
@@ -96,4 +98,19 @@ impl SkipReport {
             self.reasons.push(reason);
         }
     }
+}
+
+/// The error of a message that does not decode: names the file (`format` = `MCAP`, `ROS bag`),
+/// the topic, the message's index within it and where in the file it was read.
+#[must_use]
+pub fn message_error(format: &'static str, path: &Path, msg: &RawMessage, e: &MsgError) -> IoError {
+    IoError::format(
+        format,
+        path,
+        Some(format!(
+            "topic {}, message {}, byte {}",
+            msg.topic.name, msg.index, msg.file_offset
+        )),
+        e.to_string(),
+    )
 }
