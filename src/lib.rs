@@ -49,3 +49,4 @@ pub mod image;
 pub mod io;
 pub mod solve;
 pub mod stats;
+pub mod synth;

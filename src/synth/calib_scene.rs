@@ -1,0 +1,383 @@
+//! Calibration captures: a checkerboard on its backing board at random poses in view of both
+//! cameras and the LiDAR, in a room (floor and wall) lit unevenly by a lamp; exact corner pixels
+//! from the rig's camera models and exact board poses.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use nalgebra::{IsometryMatrix3, Matrix3, Point3, Rotation3, Translation3, Vector3};
+use parry3d::shape::Cuboid;
+use serde::{Deserialize, Serialize};
+
+use super::SynthError;
+use super::field::{render_pair, rig_poses};
+use super::hash::{hash_keys, stream, unit_f64};
+use super::lidar_effects::scan;
+use super::scene::{CheckerPattern, Lighting, Material, ObjectClass, Scene, SceneBuilder, Sway};
+use super::scene_config::{Effects, LidarConfig, RenderConfig};
+use super::shape::Shape;
+use super::truth::{render_disparity, render_left_truth};
+use super::writer::{
+    CAPTURE_SCHEMA, CaptureMeta, capture_dirs, transform_file, write_json, write_sensor_files,
+};
+use crate::calib::BoardSpec;
+use crate::camera::{CameraModel, Rig};
+use crate::image::AnyImage;
+use crate::io::rig_file::TransformFile;
+use crate::io::{self, Provenance};
+
+/// Board thickness, metres.
+const BOARD_THICKNESS_M: f64 = 0.005;
+/// Corners must project this far inside both images when a pose is drawn, pixels.
+const CORNER_MARGIN_PX: f64 = 8.0;
+
+/// What decides a calibration run besides the rig and board.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct CalibOptions {
+    /// The seed.
+    pub seed: u64,
+    /// Board distance range from the left camera, metres ([1.5, 3.5]).
+    pub distance_m: [f64; 2],
+    /// Largest board tilt about its x and y axes, degrees (35).
+    pub max_tilt_deg: f64,
+    /// Rendering (default: 3×3 supersampling, 0.6 px blur, noise σ 2).
+    pub render: RenderConfig,
+    /// The LiDAR (default as in the field).
+    pub lidar: LidarConfig,
+    /// Effects switched on (wind has no effect: nothing sways indoors).
+    pub effects: Effects,
+}
+
+impl Default for CalibOptions {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            distance_m: [1.5, 3.5],
+            max_tilt_deg: 35.0,
+            render: RenderConfig {
+                supersample: 3,
+                blur_px: 0.6,
+                ..RenderConfig::default()
+            },
+            lidar: LidarConfig::default(),
+            effects: Effects::default(),
+        }
+    }
+}
+
+/// `truth/NNNNNN/board_pose.json`.
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
+pub struct BoardPoseFile {
+    /// Always `lidarstereo/board-pose/v1`.
+    pub schema: String,
+    /// Where it came from.
+    pub provenance: Provenance,
+    /// Pose of the board (frame: origin at the first inner corner, x along a row, z into the
+    /// board) in the left camera frame.
+    pub left_from_board: TransformFile,
+    /// Pose of the board in the LiDAR frame.
+    pub lidar_from_board: TransformFile,
+}
+
+/// The left camera in the room: 1.2 m above the floor, looking horizontally along +y.
+#[must_use]
+pub fn room_from_left() -> IsometryMatrix3<f64> {
+    let rot = Matrix3::from_columns(&[Vector3::x(), -Vector3::z(), Vector3::y()]);
+    IsometryMatrix3::from_parts(
+        Translation3::new(0.0, 0.0, 1.2),
+        Rotation3::from_matrix_unchecked(rot),
+    )
+}
+
+fn corners_visible(cam: &CameraModel, pts: &[Point3<f64>]) -> bool {
+    pts.iter().all(|p| {
+        cam.project(p).is_some_and(|uv| {
+            uv.x >= CORNER_MARGIN_PX
+                && uv.y >= CORNER_MARGIN_PX
+                && uv.x <= f64::from(cam.width) - 1.0 - CORNER_MARGIN_PX
+                && uv.y <= f64::from(cam.height) - 1.0 - CORNER_MARGIN_PX
+        })
+    })
+}
+
+/// Draws view `k`'s board pose (`left_from_board`): the whole backing board in front of both
+/// cameras with every corner inside both images, and its centre within 30° of the LiDAR's axis.
+///
+/// # Errors
+/// [`SynthError::BadConfig`] when 500 draws find no such pose (board too large for the range).
+pub fn board_pose(
+    rig: &Rig,
+    board: &BoardSpec,
+    opts: &CalibOptions,
+    k: u32,
+) -> Result<IsometryMatrix3<f64>, SynthError> {
+    let (Some(right), Some(right_from_left), Some(left_from_lidar)) =
+        (&rig.right, rig.right_from_left, rig.left_from_lidar)
+    else {
+        return Err(SynthError::Rig {
+            reason: "a stereo rig with left_from_lidar is needed".into(),
+        });
+    };
+    let lidar_from_left = left_from_lidar.inverse();
+    let corners = board.corners_board_m();
+    let outline = board.outline_board_m();
+    let centre_board = Point3::new(
+        f64::from(board.cols - 1) * board.square_m / 2.0,
+        f64::from(board.rows - 1) * board.square_m / 2.0,
+        0.0,
+    );
+    let tilt = opts.max_tilt_deg.to_radians();
+    for attempt in 0..500u64 {
+        let u = |i: u64| {
+            unit_f64(hash_keys(
+                opts.seed,
+                &[stream::POSE, u64::from(k), attempt, i],
+            ))
+        };
+        let d = opts.distance_m[0] + (opts.distance_m[1] - opts.distance_m[0]) * u(0);
+        let lateral = Vector3::new((u(1) - 0.5) * d * 0.8, (u(2) - 0.5) * d * 0.5, d);
+        let rvec = Vector3::new(
+            tilt * (2.0 * u(3) - 1.0),
+            tilt * (2.0 * u(4) - 1.0),
+            0.3 * (2.0 * u(5) - 1.0),
+        );
+        let rot = Rotation3::new(rvec);
+        let t = lateral - rot * centre_board.coords;
+        let left_from_board = IsometryMatrix3::from_parts(Translation3::from(t), rot);
+        let in_left: Vec<_> = corners
+            .iter()
+            .chain(outline.iter())
+            .map(|p| left_from_board * p)
+            .collect();
+        let in_right: Vec<_> = in_left
+            .iter()
+            .map(|p| right_from_left.transform_point(p))
+            .collect();
+        let c_lidar = lidar_from_left.transform_point(&(left_from_board * centre_board));
+        let lidar_angle = (c_lidar.x / c_lidar.coords.norm()).acos();
+        if corners_visible(&rig.left, &in_left)
+            && corners_visible(right, &in_right)
+            && lidar_angle < 30f64.to_radians()
+        {
+            return Ok(left_from_board);
+        }
+    }
+    Err(SynthError::BadConfig {
+        reason: format!(
+            "no board pose with every corner in both images in 500 draws (distance {:?} m)",
+            opts.distance_m
+        ),
+    })
+}
+
+/// The room with the board at `room_from_board`.
+///
+/// # Errors
+/// [`SynthError::TooManyObjects`] never in practice (three objects).
+pub fn calib_scene(
+    board: &BoardSpec,
+    room_from_board: &IsometryMatrix3<f64>,
+    seed: u64,
+) -> Result<Scene, SynthError> {
+    let mut b = SceneBuilder::default();
+    let [o0, _, o2, _] = board.outline_board_m();
+    let half = Vector3::new(
+        (o2.x - o0.x) / 2.0,
+        (o2.y - o0.y) / 2.0,
+        BOARD_THICKNESS_M / 2.0,
+    );
+    let centre = Translation3::new(
+        (o0.x + o2.x) / 2.0,
+        (o0.y + o2.y) / 2.0,
+        BOARD_THICKNESS_M / 2.0,
+    );
+    let room_from_box =
+        room_from_board * IsometryMatrix3::from_parts(centre, Rotation3::identity());
+    let to_f32 = |iso: &IsometryMatrix3<f64>| {
+        let q = nalgebra::UnitQuaternion::from_rotation_matrix(&iso.rotation.cast::<f32>());
+        nalgebra::Isometry3::from_parts(iso.translation.cast::<f32>(), q)
+    };
+    let pattern = CheckerPattern {
+        board_from_scene: to_f32(&room_from_board.inverse()),
+        cols: board.cols,
+        rows: board.rows,
+        square_m: board.square_m as f32,
+    };
+    let o = b.add_object(
+        ObjectClass::Board,
+        Material::Checker(pattern),
+        Sway::default(),
+        0.6,
+    )?;
+    b.add_shape(
+        o,
+        Shape::Cuboid {
+            pose: to_f32(&room_from_box),
+            cuboid: Cuboid::new(half.cast::<f32>()),
+        },
+    );
+    let matte = |albedo: [f32; 3], freq: f32| Material::Textured {
+        albedo,
+        freq_per_m: freq,
+        contrast: 0.35,
+    };
+    let floor = b.add_object(
+        ObjectClass::Floor,
+        matte([0.45, 0.42, 0.38], 8.0),
+        Sway::default(),
+        0.3,
+    )?;
+    b.add_shape(
+        floor,
+        Shape::Cuboid {
+            pose: nalgebra::Isometry3::translation(0.0, 4.0, -0.05),
+            cuboid: Cuboid::new(Vector3::new(8.0, 8.0, 0.05)),
+        },
+    );
+    let wall = b.add_object(
+        ObjectClass::Wall,
+        matte([0.70, 0.69, 0.66], 5.0),
+        Sway::default(),
+        0.5,
+    )?;
+    b.add_shape(
+        wall,
+        Shape::Cuboid {
+            pose: nalgebra::Isometry3::translation(0.0, 6.05, 2.0),
+            cuboid: Cuboid::new(Vector3::new(8.0, 0.05, 3.0)),
+        },
+    );
+    let lighting = Lighting {
+        sun_dir: Vector3::new(0.3, -0.5, 0.8).normalize(),
+        ambient: 0.45,
+        direct: 0.25,
+        outdoor: false,
+        lamp: Some((Point3::new(1.8, 0.5, 2.4), 2.5)),
+    };
+    Ok(b.build(lighting, hash_keys(seed, &[stream::TEXTURE])))
+}
+
+/// Corner pixels as CSV `index,row,col,u_px,v_px`: `NaN` for a corner behind the camera or
+/// outside the image (`u, v` outside `[-0.5, W - 0.5] × [-0.5, H - 0.5]`).
+#[must_use]
+pub fn corners_csv(
+    cam: &CameraModel,
+    board: &BoardSpec,
+    cam_from_board: &IsometryMatrix3<f64>,
+) -> String {
+    let mut s = String::from("index,row,col,u_px,v_px\n");
+    for (i, p) in board.corners_board_m().iter().enumerate() {
+        let (r, c) = (i as u32 / board.cols.max(1), i as u32 % board.cols.max(1));
+        let uv = cam.project(&(cam_from_board * p)).filter(|uv| {
+            uv.x >= -0.5
+                && uv.y >= -0.5
+                && uv.x <= f64::from(cam.width) - 0.5
+                && uv.y <= f64::from(cam.height) - 0.5
+        });
+        match uv {
+            Some(uv) => {
+                let _ = writeln!(s, "{i},{r},{c},{:.6},{:.6}", uv.x, uv.y);
+            }
+            None => {
+                let _ = writeln!(s, "{i},{r},{c},NaN,NaN");
+            }
+        }
+    }
+    s
+}
+
+/// Renders and writes calibration view `k` into `out`.
+///
+/// # Errors
+/// As [`board_pose`], and [`SynthError::Io`].
+pub fn write_calib_view(
+    out: &Path,
+    rig: &Rig,
+    board: &BoardSpec,
+    opts: &CalibOptions,
+    provenance: &Provenance,
+    k: u32,
+) -> Result<(), SynthError> {
+    let Some(rect) = &rig.rectification else {
+        return Err(SynthError::Rig {
+            reason: "the rig has no rectification block".into(),
+        });
+    };
+    let (Some(right), Some(right_from_left), Some(left_from_lidar)) =
+        (&rig.right, rig.right_from_left, rig.left_from_lidar)
+    else {
+        return Err(SynthError::Rig {
+            reason: "a stereo rig with left_from_lidar is needed".into(),
+        });
+    };
+    let left_from_board = board_pose(rig, board, opts, k)?;
+    let room_from_left = room_from_left();
+    let scene = calib_scene(board, &(room_from_left * left_from_board), opts.seed)?;
+    let poses = rig_poses(rig, &room_from_left)?;
+    let (left, right_img) = render_pair(
+        &scene,
+        rig,
+        &room_from_left,
+        &opts.render,
+        &opts.effects,
+        opts.seed,
+        k,
+    )?;
+    let cloud = scan(
+        &scene,
+        &poses.scene_from_lidar,
+        &opts.lidar,
+        &opts.effects,
+        hash_keys(opts.seed, &[u64::from(k)]),
+    )?;
+    let truth = render_left_truth(&scene, &rig.left, &room_from_left);
+    let disp = render_disparity(&scene, rect, &room_from_left, &poses.right_centre_left);
+
+    let (cap_dir, truth_dir) = capture_dirs(out, k)?;
+    write_sensor_files(&cap_dir, &left, &right_img, &cloud)?;
+    let no_return = cloud.xyz_m().iter().filter(|p| **p == [0.0; 3]).count();
+    let meta = CaptureMeta {
+        schema: CAPTURE_SCHEMA.into(),
+        provenance: provenance.clone(),
+        kind: "calib".into(),
+        capture: k,
+        camera_time_s: 0.0,
+        lidar_window_s: [0.0, opts.lidar.window_s],
+        scene_from_left: transform_file(&room_from_left),
+        image_size_px: [rig.left.width, rig.left.height],
+        cloud_points: [cloud.len(), no_return],
+        field: None,
+        calib: Some(opts.clone()),
+    };
+    write_json(&cap_dir.join("meta.json"), &meta)?;
+    io::write_pfm_disparity(&truth_dir.join("depth.pfm"), &truth.depth_m)?;
+    io::write_pfm_disparity(&truth_dir.join("disparity.pfm"), &disp.disparity_px)?;
+    io::write_pfm_disparity(&truth_dir.join("disparity_noc.pfm"), &disp.disparity_noc_px)?;
+    io::write_image(
+        &truth_dir.join("sky_mask.png"),
+        &AnyImage::Gray8(truth.sky_mask),
+    )?;
+    io::write_image(
+        &truth_dir.join("instances.png"),
+        &AnyImage::Gray16(truth.instance),
+    )?;
+    let right_from_board = right_from_left.isometry() * left_from_board;
+    io::write_atomic(
+        &truth_dir.join("corners_left.csv"),
+        corners_csv(&rig.left, board, &left_from_board).as_bytes(),
+    )?;
+    io::write_atomic(
+        &truth_dir.join("corners_right.csv"),
+        corners_csv(right, board, &right_from_board).as_bytes(),
+    )?;
+    let lidar_from_board = left_from_lidar.inverse().isometry() * left_from_board;
+    let pose = BoardPoseFile {
+        schema: "lidarstereo/board-pose/v1".into(),
+        provenance: provenance.clone(),
+        left_from_board: transform_file(&left_from_board),
+        lidar_from_board: transform_file(&lidar_from_board),
+    };
+    write_json(&truth_dir.join("board_pose.json"), &pose)?;
+    Ok(())
+}

@@ -1,0 +1,143 @@
+//! Exact truth of a capture: left depth, instance ids and sky mask per raw left pixel (one ray
+//! through each pixel centre), and disparity in the rig's rectified left frame (rays through the
+//! rectified left camera) with its non-occluded version.
+
+use nalgebra::{IsometryMatrix3, Point2, Point3, Vector3};
+use rayon::prelude::*;
+
+use super::scene::{ObjectClass, Scene};
+use crate::camera::{CameraModel, Rectification};
+use crate::image::ImageBuf;
+
+/// A surface is occluded in the right view when something lies more than this before it on the
+/// line of sight from the right camera, metres.
+pub const OCCLUSION_MARGIN_M: f64 = 1e-3;
+
+/// Truth per raw left pixel.
+#[derive(Clone, Debug)]
+pub struct LeftTruth {
+    /// z in the left camera frame, metres; NaN where there is no surface (sky).
+    pub depth_m: ImageBuf<f32>,
+    /// Instance id of the surface (0: sky).
+    pub instance: ImageBuf<u16>,
+    /// 255 where the pixel sees the sky, else 0.
+    pub sky_mask: ImageBuf<u8>,
+    /// Unit ray of each pixel centre in the left camera frame (zero where unprojection failed),
+    /// row-major.
+    pub rays_cam: Vec<Vector3<f64>>,
+}
+
+/// Casts one ray through each raw left pixel centre (wind time 0).
+#[must_use]
+pub fn render_left_truth(
+    scene: &Scene,
+    camera: &CameraModel,
+    scene_from_left: &IsometryMatrix3<f64>,
+) -> LeftTruth {
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    let origin: Point3<f64> = scene_from_left.translation.vector.into();
+    let rows: Vec<Vec<(f32, u16, Vector3<f64>)>> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            (0..w)
+                .map(|x| {
+                    let Ok(r) = camera.unproject(&Point2::new(x as f64, y as f64)) else {
+                        return (f32::NAN, 0, Vector3::zeros());
+                    };
+                    let r = r.normalize();
+                    let hit =
+                        scene.cast(&origin, &(scene_from_left.rotation * r), 0.0, f64::INFINITY);
+                    let z = if hit.is_sky() {
+                        f32::NAN
+                    } else {
+                        (hit.toi * r.z) as f32
+                    };
+                    (z, hit.instance_id, r)
+                })
+                .collect()
+        })
+        .collect();
+    let flat: Vec<_> = rows.into_iter().flatten().collect();
+    let (w32, h32) = (w as u32, h as u32);
+    let depth = flat.iter().map(|p| p.0).collect();
+    let inst = flat.iter().map(|p| p.1).collect();
+    let sky = flat
+        .iter()
+        .map(|p| {
+            let is_sky = scene
+                .objects
+                .get(usize::from(p.1).wrapping_sub(1))
+                .is_none_or(|o| o.class == ObjectClass::Sky);
+            if is_sky { 255 } else { 0 }
+        })
+        .collect();
+    LeftTruth {
+        depth_m: ImageBuf::from_vec(w32, h32, depth)
+            .unwrap_or_else(|| ImageBuf::filled(w32, h32, f32::NAN)),
+        instance: ImageBuf::from_vec(w32, h32, inst)
+            .unwrap_or_else(|| ImageBuf::filled(w32, h32, 0)),
+        sky_mask: ImageBuf::from_vec(w32, h32, sky)
+            .unwrap_or_else(|| ImageBuf::filled(w32, h32, 255)),
+        rays_cam: flat.into_iter().map(|p| p.2).collect(),
+    }
+}
+
+/// Disparity truth in the rectified left frame.
+#[derive(Clone, Debug)]
+pub struct DisparityTruth {
+    /// `fx·B/z` (px) of the first surface along each rectified left pixel's ray; NaN for sky.
+    pub disparity_px: ImageBuf<f32>,
+    /// The same where the surface is also visible from the right camera and lands inside the
+    /// rectified right image; NaN elsewhere.
+    pub disparity_noc_px: ImageBuf<f32>,
+}
+
+/// Casts the rectified left camera's rays: pixel `(u, v)` → `R1ᵀ·((u − cx)/fx, (v − cy)/fy, 1)`
+/// in the left frame, so the ray parameter of the hit is `z` in the rectified left frame and
+/// `d = fx·B/z` with `fx`, `B` of the rectification. `left_from_right_origin` is the right
+/// camera's centre in the left frame.
+#[must_use]
+pub fn render_disparity(
+    scene: &Scene,
+    rect: &Rectification,
+    scene_from_left: &IsometryMatrix3<f64>,
+    right_centre_left: &Point3<f64>,
+) -> DisparityTruth {
+    let (w, h) = (rect.width as usize, rect.height as usize);
+    let (fx, fy) = (rect.p1[(0, 0)], rect.p1[(1, 1)]);
+    let (cx, cy) = (rect.p1[(0, 2)], rect.p1[(1, 2)]);
+    let fb = fx * rect.baseline_m();
+    let r1t = rect.r1.transpose();
+    let origin: Point3<f64> = scene_from_left.translation.vector.into();
+    let right_centre = scene_from_left * right_centre_left;
+    let rows: Vec<Vec<(f32, f32)>> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            (0..w)
+                .map(|x| {
+                    let ray_rect = Vector3::new((x as f64 - cx) / fx, (y as f64 - cy) / fy, 1.0);
+                    let dir = scene_from_left.rotation * (r1t * ray_rect);
+                    let hit = scene.cast(&origin, &dir, 0.0, f64::INFINITY);
+                    if hit.is_sky() || hit.toi <= 0.0 {
+                        return (f32::NAN, f32::NAN);
+                    }
+                    let d = fb / hit.toi;
+                    let p = origin + dir * hit.toi;
+                    let in_right = x as f64 - d >= -0.5;
+                    let visible =
+                        in_right && !scene.occluded(&right_centre, &p, OCCLUSION_MARGIN_M);
+                    (d as f32, if visible { d as f32 } else { f32::NAN })
+                })
+                .collect()
+        })
+        .collect();
+    let flat: Vec<_> = rows.into_iter().flatten().collect();
+    let (w32, h32) = (w as u32, h as u32);
+    let mk = |v: Vec<f32>| {
+        ImageBuf::from_vec(w32, h32, v).unwrap_or_else(|| ImageBuf::filled(w32, h32, f32::NAN))
+    };
+    DisparityTruth {
+        disparity_px: mk(flat.iter().map(|p| p.0).collect()),
+        disparity_noc_px: mk(flat.iter().map(|p| p.1).collect()),
+    }
+}

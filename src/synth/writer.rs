@@ -1,0 +1,254 @@
+//! Writes captures in the fixed layout of issue 3:
+//!
+//! ```text
+//! DIR/rig.json                                   the true rig (with its rectification block)
+//! DIR/captures/NNNNNN/left.png right.png cloud.pcd meta.json
+//! DIR/truth/NNNNNN/depth.pfm disparity.pfm disparity_noc.pfm labels.txt fruit.csv sky_mask.png
+//! DIR/truth/NNNNNN/instances.png objects.csv     instance ids (16-bit) and per-object visibility
+//! DIR/truth/NNNNNN/corners_left.csv corners_right.csv board_pose.json      (synth calib only)
+//! ```
+//!
+//! `objects.csv` (`instance_id,class,label_line,visible_fraction,visible_px,silhouette_px,u_px,v_px`)
+//! lists every fruit and calyx whose point projects into the image; `label_line` is its 0-based
+//! line in `labels.txt` (−1: not labelled, less than [`MIN_VISIBLE_FRACTION`] visible). Labels
+//! keep YOLO's five columns because trainers refuse more. Every file is written atomically.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use nalgebra::IsometryMatrix3;
+use serde::Serialize;
+
+use super::SynthError;
+use super::field::{FieldCapture, FieldOptions};
+use super::labels::ObjectLabel;
+use crate::camera::Rig;
+use crate::image::{AnyImage, ImageBuf};
+use crate::io::rig_file::TransformFile;
+use crate::io::{self, CloudWriteOptions, FruitRow, Provenance, YoloLabel};
+
+/// A fruit or calyx is labelled when at least this fraction of its silhouette is visible.
+pub const MIN_VISIBLE_FRACTION: f64 = 0.1;
+
+/// Schema id of `meta.json`.
+pub const CAPTURE_SCHEMA: &str = "lidarstereo/synth-capture/v1";
+
+/// `captures/NNNNNN/meta.json` of a synthetic capture.
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
+pub struct CaptureMeta {
+    /// Always `lidarstereo/synth-capture/v1`.
+    pub schema: String,
+    /// Where it came from.
+    pub provenance: Provenance,
+    /// `field` or `calib`.
+    pub kind: String,
+    /// Capture number.
+    pub capture: u32,
+    /// Time of the camera exposure on the LiDAR's clock, seconds (the truth is at this time).
+    pub camera_time_s: f64,
+    /// The LiDAR window `[start, end]`, seconds (the cloud's `time` field).
+    pub lidar_window_s: [f64; 2],
+    /// Pose of the left camera in the scene frame (z up, ground at z = 0).
+    pub scene_from_left: TransformFile,
+    /// Left/right image size `[width, height]`, pixels.
+    pub image_size_px: [u32; 2],
+    /// Points in the cloud, and how many are no-returns (0, 0, 0).
+    pub cloud_points: [usize; 2],
+    /// The options of the run (field captures).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub field: Option<FieldOptions>,
+    /// The options of the run (calibration captures).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calib: Option<super::calib_scene::CalibOptions>,
+}
+
+/// The file form of a pose.
+#[must_use]
+pub fn transform_file(iso: &IsometryMatrix3<f64>) -> TransformFile {
+    let m = iso.rotation.matrix();
+    TransformFile {
+        rotation: std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)])),
+        translation_m: iso.translation.vector.into(),
+    }
+}
+
+/// Checks that `out` is absent or empty (or `force`), and creates it.
+///
+/// # Errors
+/// [`SynthError::OutNotEmpty`]; [`SynthError::Io`] when it cannot be read or created.
+pub fn prepare_out_dir(out: &Path, force: bool) -> Result<(), SynthError> {
+    if out.exists() {
+        let mut entries =
+            std::fs::read_dir(out).map_err(|e| io::IoError::os("read directory", out, e))?;
+        if entries.next().is_some() && !force {
+            return Err(SynthError::OutNotEmpty { path: out.into() });
+        }
+    }
+    std::fs::create_dir_all(out).map_err(|e| io::IoError::os("create directory", out, e))?;
+    Ok(())
+}
+
+/// `DIR/captures/NNNNNN` and `DIR/truth/NNNNNN`, created.
+///
+/// # Errors
+/// [`SynthError::Io`] when they cannot be created.
+pub fn capture_dirs(out: &Path, k: u32) -> Result<(PathBuf, PathBuf), SynthError> {
+    let cap = out.join("captures").join(format!("{k:06}"));
+    let truth = out.join("truth").join(format!("{k:06}"));
+    for d in [&cap, &truth] {
+        std::fs::create_dir_all(d).map_err(|e| io::IoError::os("create directory", d, e))?;
+    }
+    Ok((cap, truth))
+}
+
+/// Writes `DIR/rig.json`.
+///
+/// # Errors
+/// [`SynthError::Io`].
+pub fn write_rig_file(out: &Path, rig: &Rig, provenance: &Provenance) -> Result<(), SynthError> {
+    io::write_rig(&out.join("rig.json"), rig, Some(provenance.clone()))?;
+    Ok(())
+}
+
+/// Writes pretty JSON atomically.
+///
+/// # Errors
+/// [`SynthError::Io`].
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), SynthError> {
+    let mut text = serde_json::to_string_pretty(value).map_err(|e| SynthError::BadConfig {
+        reason: format!("cannot serialise {}: {e}", path.display()),
+    })?;
+    text.push('\n');
+    io::write_atomic(path, text.as_bytes())?;
+    Ok(())
+}
+
+/// Writes a stereo pair and the cloud into `captures/NNNNNN`.
+///
+/// # Errors
+/// [`SynthError::Io`].
+pub fn write_sensor_files(
+    cap_dir: &Path,
+    left: &ImageBuf<[u8; 3]>,
+    right: &ImageBuf<[u8; 3]>,
+    cloud: &crate::cloud::PointCloud,
+) -> Result<(), SynthError> {
+    io::write_image(&cap_dir.join("left.png"), &AnyImage::Rgb8(left.clone()))?;
+    io::write_image(&cap_dir.join("right.png"), &AnyImage::Rgb8(right.clone()))?;
+    io::write_cloud(
+        &cap_dir.join("cloud.pcd"),
+        cloud,
+        &CloudWriteOptions::default(),
+    )?;
+    Ok(())
+}
+
+/// Writes one field capture and its truth.
+///
+/// # Errors
+/// [`SynthError::Io`].
+pub fn write_field_capture(
+    out: &Path,
+    rig: &Rig,
+    cap: &FieldCapture,
+    opts: &FieldOptions,
+    provenance: &Provenance,
+) -> Result<(), SynthError> {
+    let (cap_dir, truth_dir) = capture_dirs(out, cap.index)?;
+    write_sensor_files(&cap_dir, &cap.left, &cap.right, &cap.cloud)?;
+    let no_return = cap.cloud.xyz_m().iter().filter(|p| **p == [0.0; 3]).count();
+    let meta = CaptureMeta {
+        schema: CAPTURE_SCHEMA.into(),
+        provenance: provenance.clone(),
+        kind: "field".into(),
+        capture: cap.index,
+        camera_time_s: 0.0,
+        lidar_window_s: [0.0, opts.lidar.window_s],
+        scene_from_left: transform_file(&cap.scene_from_left),
+        image_size_px: [rig.left.width, rig.left.height],
+        cloud_points: [cap.cloud.len(), no_return],
+        field: Some(opts.clone()),
+        calib: None,
+    };
+    write_json(&cap_dir.join("meta.json"), &meta)?;
+
+    io::write_pfm_disparity(&truth_dir.join("depth.pfm"), &cap.left_truth.depth_m)?;
+    io::write_pfm_disparity(
+        &truth_dir.join("disparity.pfm"),
+        &cap.disparity.disparity_px,
+    )?;
+    io::write_pfm_disparity(
+        &truth_dir.join("disparity_noc.pfm"),
+        &cap.disparity.disparity_noc_px,
+    )?;
+    io::write_image(
+        &truth_dir.join("sky_mask.png"),
+        &AnyImage::Gray8(cap.left_truth.sky_mask.clone()),
+    )?;
+    io::write_image(
+        &truth_dir.join("instances.png"),
+        &AnyImage::Gray16(cap.left_truth.instance.clone()),
+    )?;
+    write_labels(
+        &truth_dir,
+        &cap.labels,
+        cap.index,
+        rig.left.width,
+        rig.left.height,
+    )?;
+    Ok(())
+}
+
+/// Writes `labels.txt`, `fruit.csv` and `objects.csv` for a capture's labels.
+///
+/// # Errors
+/// [`SynthError::Io`].
+pub fn write_labels(
+    truth_dir: &Path,
+    labels: &[ObjectLabel],
+    frame: u32,
+    width: u32,
+    height: u32,
+) -> Result<(), SynthError> {
+    let mut yolo = Vec::new();
+    let mut fruit = Vec::new();
+    let mut objects = String::from(
+        "instance_id,class,label_line,visible_fraction,visible_px,silhouette_px,u_px,v_px\n",
+    );
+    for l in labels {
+        let labelled = l.visible_fraction() >= MIN_VISIBLE_FRACTION;
+        let line = if labelled { yolo.len() as i64 } else { -1 };
+        if labelled {
+            let b = l.box_px;
+            yolo.push(YoloLabel::from_xywh_px(
+                l.class.yolo_class(),
+                [b[0], b[1], b[2] - b[0], b[3] - b[1]],
+                width,
+                height,
+            ));
+            fruit.push(FruitRow {
+                id: u64::from(l.instance_id),
+                frame: u64::from(frame),
+                class: l.class.name().into(),
+                u_px: l.uv_px.x,
+                v_px: l.uv_px.y,
+                xyz_m: l.point_left_m.coords.into(),
+            });
+        }
+        let _ = writeln!(
+            objects,
+            "{},{},{line},{:.6},{},{},{:.4},{:.4}",
+            l.instance_id,
+            l.class.name(),
+            l.visible_fraction(),
+            l.visible_px,
+            l.silhouette_px,
+            l.uv_px.x,
+            l.uv_px.y
+        );
+    }
+    io::write_yolo_labels(&truth_dir.join("labels.txt"), &yolo)?;
+    io::write_fruit_csv(&truth_dir.join("fruit.csv"), &fruit)?;
+    io::write_atomic(&truth_dir.join("objects.csv"), objects.as_bytes())?;
+    Ok(())
+}
