@@ -8,6 +8,7 @@ mod calib_convert;
 mod inspect;
 mod output;
 pub mod schemas;
+mod synth;
 
 use std::process::ExitCode;
 
@@ -33,6 +34,9 @@ pub enum Command {
     /// Calibration files and calibration.
     #[command(subcommand)]
     Calib(CalibCommand),
+    /// Synthetic captures with exact truth: orchard field captures and calibration views.
+    #[command(subcommand)]
+    Synth(synth::SynthCommand),
 }
 
 /// `lidarstereo calib …`
@@ -54,6 +58,7 @@ pub fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Inspect(args) => inspect::run(args),
         Command::Calib(CalibCommand::Convert(args)) => calib_convert::run(args),
+        Command::Synth(cmd) => synth::run(cmd),
     };
     match result {
         Ok(code) => code,

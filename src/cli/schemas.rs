@@ -7,6 +7,8 @@ use schemars::{JsonSchema, Schema, SchemaGenerator};
 use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
 use crate::calib::BoardSpec;
 use crate::io::rig_file::RigFile;
+use crate::synth::calib_scene::BoardPoseFile;
+use crate::synth::writer::CaptureMeta;
 
 fn schema_of<T: JsonSchema>(id: &str) -> Schema {
     let mut s = SchemaGenerator::default().into_root_schema_for::<T>();
@@ -38,6 +40,14 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "inspect-disparity.v1.json",
             schema_of::<InspectDisparity>("lidarstereo/inspect-disparity/v1"),
+        ),
+        (
+            "synth-capture.v1.json",
+            schema_of::<CaptureMeta>("lidarstereo/synth-capture/v1"),
+        ),
+        (
+            "board-pose.v1.json",
+            schema_of::<BoardPoseFile>("lidarstereo/board-pose/v1"),
         ),
     ]
 }

@@ -1,0 +1,170 @@
+//! `lidarstereo synth field|calib`: synthetic captures with exact truth (layout in
+//! [`crate::synth::writer`]).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::{Args, Subcommand};
+
+use super::output;
+use crate::io::{self, Provenance};
+use crate::synth::calib_scene::{CalibOptions, write_calib_view};
+use crate::synth::rig_size::rig_for_render;
+use crate::synth::writer::{prepare_out_dir, write_field_capture, write_rig_file};
+use crate::synth::{Effects, FieldOptions, build_orchard, render_field_capture};
+
+/// `lidarstereo synth …`
+#[derive(Debug, Subcommand)]
+pub enum SynthCommand {
+    /// Field captures: a pergola kiwifruit canopy seen from below, stereo pair + LiDAR scan +
+    /// truth (depth, disparity, labels, fruit positions, sky mask) per capture.
+    ///
+    /// Example: lidarstereo synth field --out data-samples/orchard --captures 3 --seed 1
+    Field(FieldArgs),
+    /// Calibration captures: a checkerboard at random poses, with exact corners and poses.
+    ///
+    /// Example: lidarstereo synth calib --out data-samples/calib --views 12
+    Calib(CalibArgs),
+}
+
+/// Flags shared by both verbs.
+#[derive(Debug, Args)]
+pub struct CommonArgs {
+    /// Output directory (must be empty or absent unless --force).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Seed: the same seed gives byte-identical files.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The rig to render with (the true rig, written to OUT/rig.json).
+    #[arg(long, default_value = "calib/zed2i-mid70.json")]
+    pub rig: PathBuf,
+    /// Image width; the rig's intrinsics are scaled (with --height-px).
+    #[arg(long, requires = "height_px")]
+    pub width_px: Option<u32>,
+    /// Image height.
+    #[arg(long, requires = "width_px")]
+    pub height_px: Option<u32>,
+    /// No camera sensor noise and no LiDAR range noise.
+    #[arg(long)]
+    pub no_noise: bool,
+    /// No LiDAR mixed-pixel tailing at depth edges.
+    #[arg(long)]
+    pub no_tailing: bool,
+    /// No wind (leaves and fruit stay still during the LiDAR window).
+    #[arg(long)]
+    pub no_wind: bool,
+    /// LiDAR integration window, seconds.
+    #[arg(long, default_value_t = 3.0)]
+    pub window_s: f64,
+    /// Write into a non-empty --out (files of the same names are replaced).
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl CommonArgs {
+    fn effects(&self) -> Effects {
+        Effects {
+            noise: !self.no_noise,
+            tailing: !self.no_tailing,
+            wind: !self.no_wind,
+        }
+    }
+}
+
+/// Arguments of `synth field`.
+#[derive(Debug, Args)]
+pub struct FieldArgs {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// Number of captures (along the row, 0.5 m apart).
+    #[arg(long, default_value_t = 3)]
+    pub captures: u32,
+}
+
+/// Arguments of `synth calib`.
+#[derive(Debug, Args)]
+pub struct CalibArgs {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// Number of board poses.
+    #[arg(long, default_value_t = 12)]
+    pub views: u32,
+    /// The board.
+    #[arg(long, default_value = "calib/boards/checker-8x5-80mm.json")]
+    pub board: PathBuf,
+}
+
+/// Runs `synth field` or `synth calib`.
+pub fn run(cmd: &SynthCommand) -> anyhow::Result<ExitCode> {
+    match cmd {
+        SynthCommand::Field(a) => run_field(a),
+        SynthCommand::Calib(a) => run_calib(a),
+    }
+}
+
+fn size(c: &CommonArgs) -> Option<(u32, u32)> {
+    c.width_px.zip(c.height_px)
+}
+
+fn run_field(a: &FieldArgs) -> anyhow::Result<ExitCode> {
+    let c = &a.common;
+    let start = Instant::now();
+    let rig = io::read_rig(&c.rig)?;
+    let rig = rig_for_render(&rig, size(c)).context("preparing the rig")?;
+    let mut opts = FieldOptions {
+        seed: c.seed,
+        effects: c.effects(),
+        ..FieldOptions::default()
+    };
+    opts.lidar.window_s = c.window_s;
+    prepare_out_dir(&c.out, c.force)?;
+    let provenance = Provenance::for_run(std::env::args().collect(), &[c.rig.as_path()])?;
+    write_rig_file(&c.out, &rig, &provenance)?;
+    let orchard = build_orchard(&opts.scene, opts.seed, a.captures, opts.effects.wind)?;
+    for k in 0..a.captures {
+        let cap = render_field_capture(&orchard, &rig, &opts, k)?;
+        write_field_capture(&c.out, &rig, &cap, &opts, &provenance)?;
+    }
+    output::line(&format!(
+        "wrote {} field captures ({}x{}) to {} in {:.2} s",
+        a.captures,
+        rig.left.width,
+        rig.left.height,
+        c.out.display(),
+        start.elapsed().as_secs_f64()
+    ));
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_calib(a: &CalibArgs) -> anyhow::Result<ExitCode> {
+    let c = &a.common;
+    let start = Instant::now();
+    let rig = io::read_rig(&c.rig)?;
+    let rig = rig_for_render(&rig, size(c)).context("preparing the rig")?;
+    let board = io::read_board(&a.board)?;
+    let mut opts = CalibOptions {
+        seed: c.seed,
+        effects: c.effects(),
+        ..CalibOptions::default()
+    };
+    opts.lidar.window_s = c.window_s;
+    prepare_out_dir(&c.out, c.force)?;
+    let provenance = Provenance::for_run(
+        std::env::args().collect(),
+        &[c.rig.as_path(), a.board.as_path()],
+    )?;
+    write_rig_file(&c.out, &rig, &provenance)?;
+    for k in 0..a.views {
+        write_calib_view(&c.out, &rig, &board, &opts, &provenance, k)?;
+    }
+    output::line(&format!(
+        "wrote {} calibration views to {} in {:.2} s",
+        a.views,
+        c.out.display(),
+        start.elapsed().as_secs_f64()
+    ));
+    Ok(ExitCode::SUCCESS)
+}
