@@ -9,6 +9,7 @@ mod inspect;
 mod inspect_recording;
 mod output;
 pub mod schemas;
+mod synth;
 
 use std::process::ExitCode;
 
@@ -34,6 +35,9 @@ pub enum Command {
     /// Calibration files and calibration.
     #[command(subcommand)]
     Calib(CalibCommand),
+    /// Synthetic captures with exact truth: orchard field captures and calibration views.
+    #[command(subcommand)]
+    Synth(synth::SynthCommand),
 }
 
 /// `lidarstereo calib …`
@@ -55,6 +59,7 @@ pub fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Inspect(args) => inspect::run(args),
         Command::Calib(CalibCommand::Convert(args)) => calib_convert::run(args),
+        Command::Synth(cmd) => synth::run(cmd),
     };
     match result {
         Ok(code) => code,
