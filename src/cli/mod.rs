@@ -5,8 +5,14 @@
 
 mod args;
 mod calib_convert;
+mod eval_detect;
+mod eval_detect_load;
+mod eval_inputs;
+mod eval_locate;
+mod eval_stereo;
 mod inspect;
 mod output;
+mod pr_curve_svg;
 pub mod schemas;
 
 use std::process::ExitCode;
@@ -33,6 +39,26 @@ pub enum Command {
     /// Calibration files and calibration.
     #[command(subcommand)]
     Calib(CalibCommand),
+    /// Score stereo disparity, detections and 3D fruit positions against ground truth.
+    #[command(subcommand)]
+    Eval(EvalCommand),
+}
+
+/// `lidarstereo eval …`
+#[derive(Debug, Subcommand)]
+pub enum EvalCommand {
+    /// EPE, bad-0.5/1/2/3/4, D1 and density of disparity maps (KITTI devkit rules).
+    ///
+    /// Example: lidarstereo eval stereo --pred results/ --gt training/disp_occ_0 --json
+    Stereo(eval_stereo::EvalStereoArgs),
+    /// mAP50-95, mAP50, mAP75 of boxes as pycocotools (or Ultralytics, VOC) computes them.
+    ///
+    /// Example: lidarstereo eval detect --pred runs/labels --gt labels/val --names kiwi,calyx
+    Detect(eval_detect::EvalDetectArgs),
+    /// MAE, RMSE and median error per axis (mm) of fruit positions, matched per frame.
+    ///
+    /// Example: lidarstereo eval locate --pred fruit.csv --gt truth.csv --max-match-mm 30
+    Locate(eval_locate::EvalLocateArgs),
 }
 
 /// `lidarstereo calib …`
@@ -54,6 +80,9 @@ pub fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Inspect(args) => inspect::run(args),
         Command::Calib(CalibCommand::Convert(args)) => calib_convert::run(args),
+        Command::Eval(EvalCommand::Stereo(args)) => eval_stereo::run(args),
+        Command::Eval(EvalCommand::Detect(args)) => eval_detect::run(args),
+        Command::Eval(EvalCommand::Locate(args)) => eval_locate::run(args),
     };
     match result {
         Ok(code) => code,

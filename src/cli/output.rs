@@ -23,3 +23,9 @@ pub fn error(err: &anyhow::Error) {
     let mut e = std::io::stderr().lock();
     let _ = writeln!(e, "lidarstereo: error: {err:#}");
 }
+
+/// Prints a warning line to stderr.
+pub fn warn(text: &str) {
+    let mut e = std::io::stderr().lock();
+    let _ = writeln!(e, "lidarstereo: warning: {text}");
+}

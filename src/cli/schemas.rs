@@ -4,6 +4,9 @@
 
 use schemars::{JsonSchema, Schema, SchemaGenerator};
 
+use super::eval_detect::EvalDetectReport;
+use super::eval_locate::EvalLocateReport;
+use super::eval_stereo::EvalStereoReport;
 use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
 use crate::calib::BoardSpec;
 use crate::io::rig_file::RigFile;
@@ -38,6 +41,18 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "inspect-disparity.v1.json",
             schema_of::<InspectDisparity>("lidarstereo/inspect-disparity/v1"),
+        ),
+        (
+            "eval-stereo.v1.json",
+            schema_of::<EvalStereoReport>("lidarstereo/eval-stereo/v1"),
+        ),
+        (
+            "eval-detect.v1.json",
+            schema_of::<EvalDetectReport>("lidarstereo/eval-detect/v1"),
+        ),
+        (
+            "eval-locate.v1.json",
+            schema_of::<EvalLocateReport>("lidarstereo/eval-locate/v1"),
         ),
     ]
 }

@@ -18,10 +18,12 @@ pub mod boxes;
 pub mod detection_coco;
 pub mod detection_ultralytics;
 pub mod detection_voc;
+pub mod error_map;
 mod hungarian;
 mod kitti_fill;
 pub mod locate;
 pub mod middlebury;
+pub mod pairing;
 pub mod stereo;
 mod stereo_kernel;
 
@@ -29,9 +31,11 @@ pub use boxes::{BoxXywh, DetBox, DetectionSet, GtBox};
 pub use detection_coco::{CocoClassAp, CocoResult, evaluate_coco};
 pub use detection_ultralytics::{UltralyticsResult, evaluate_ultralytics};
 pub use detection_voc::{VocMetric, VocResult, evaluate_voc};
+pub use error_map::stereo_error_map;
 pub use kitti_fill::kitti_interpolate_background;
 pub use locate::{LocMatch, LocPoint, LocateConfig, LocateResult, evaluate_locate};
 pub use middlebury::{MiddleburyConfig, MiddleburyCounts, middlebury_evaldisp};
+pub use pairing::{Pairing, file_stem, pair_by_stem};
 pub use stereo::{
     Aggregation, StereoEvalConfig, StereoFrame, StereoFrameCounts, StereoSummary,
     evaluate_stereo_frame, evaluate_stereo_frames, summarize_stereo,

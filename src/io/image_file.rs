@@ -49,6 +49,32 @@ pub fn read_image(path: &Path) -> Result<AnyImage, IoError> {
     Ok(decode_image(&bytes, path)?.image)
 }
 
+/// An image file's `(width, height)` in pixels from its header alone (PNG, JPEG): nothing is
+/// decoded, so sizing a folder of images costs a few kB of reading per file.
+///
+/// # Errors
+/// [`IoError::Os`] when the file cannot be opened, [`IoError::UnknownFormat`] when it is neither
+/// PNG nor JPEG, [`IoError::Format`] when the header is bad.
+pub fn read_image_size(path: &Path) -> Result<(u32, u32), IoError> {
+    let reader = ImageReader::open(path)
+        .map_err(|e| IoError::os("open", path, e))?
+        .with_guessed_format()
+        .map_err(|e| IoError::os("read", path, e))?;
+    let format = match reader.format() {
+        Some(ImageFormat::Png) => "PNG",
+        Some(ImageFormat::Jpeg) => "JPEG",
+        other => {
+            return Err(IoError::UnknownFormat {
+                reason: format!("content is neither PNG nor JPEG (looks like {other:?})"),
+                path: path.into(),
+            });
+        }
+    };
+    reader
+        .into_dimensions()
+        .map_err(|e| image_error(format, path, e))
+}
+
 /// Decodes PNG or JPEG bytes; `path` is only used in error messages.
 pub(crate) fn decode_image(bytes: &[u8], path: &Path) -> Result<Decoded, IoError> {
     let reader = ImageReader::new(Cursor::new(bytes))
@@ -289,6 +315,26 @@ mod tests {
         let p = dir.path().join(name);
         write_image(&p, img).unwrap();
         read_image(&p).unwrap()
+    }
+
+    #[test]
+    fn size_from_the_header_only() {
+        let dir = tempfile::tempdir().unwrap();
+        let noise = ImageBuf::from_fn(300, 200, |x, y| {
+            (x.wrapping_mul(2654435761) ^ y.wrapping_mul(40503)) as u8
+        });
+        for name in ["s.png", "s.jpg"] {
+            let p = dir.path().join(name);
+            write_image(&p, &AnyImage::Gray8(noise.clone())).unwrap();
+            assert_eq!(read_image_size(&p).unwrap(), (300, 200));
+            // Cut to half: the header is all there, most pixels are not.
+            let bytes = std::fs::read(&p).unwrap();
+            let cut = dir.path().join(format!("cut-{name}"));
+            std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+            assert_eq!(read_image_size(&cut).unwrap(), (300, 200), "{name}");
+            assert!(read_image(&cut).is_err());
+        }
+        assert!(read_image_size(&dir.path().join("none.png")).is_err());
     }
 
     fn gray8() -> ImageBuf<u8> {

@@ -127,6 +127,32 @@ pub fn read_yolo_labels(path: &Path) -> Result<Vec<YoloLabel>, IoError> {
     parse_yolo_labels(&text, path)
 }
 
+/// Reads a class-name list, one name per line (LabelImg's `classes.txt`, the order of
+/// Ultralytics' `names`); blank lines are skipped, names are trimmed.
+///
+/// # Errors
+/// [`IoError::Os`] when unreadable, [`IoError::Format`] when a name appears twice.
+pub fn read_class_names(path: &Path) -> Result<Vec<String>, IoError> {
+    let text = std::fs::read_to_string(path).map_err(|e| IoError::os("read", path, e))?;
+    let mut names: Vec<String> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let name = line.trim();
+        if name.is_empty() {
+            continue;
+        }
+        if names.iter().any(|n| n == name) {
+            return Err(IoError::format(
+                "class names",
+                path,
+                Some(format!("line {}", i + 1)),
+                format!("class `{name}` appears twice"),
+            ));
+        }
+        names.push(name.to_owned());
+    }
+    Ok(names)
+}
+
 /// The text of a YOLO label file, LabelImg's `%d %.6f %.6f %.6f %.6f` (plus ` %.6f` confidence).
 #[must_use]
 pub fn yolo_labels_text(labels: &[YoloLabel]) -> String {

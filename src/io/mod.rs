@@ -12,6 +12,7 @@ pub mod calib_file;
 mod calib_formats_tests;
 mod cloud_fields;
 mod cloud_file;
+mod dir_listing;
 mod disparity_file;
 mod disparity_kitti;
 mod error;
@@ -21,6 +22,8 @@ mod kitti_bin;
 mod kitti_calib;
 mod kitti_calib_object;
 mod kitti_calib_raw;
+mod labels_coco;
+mod labels_voc;
 mod labels_yolo;
 mod lzf;
 mod opencv_rig;
@@ -45,6 +48,7 @@ pub use calib_file::{CalibFormat, read_calibration, write_calibration};
 pub use cloud_file::{
     CloudFileInfo, CloudFormat, CloudWriteOptions, PcdViewpoint, read_cloud, write_cloud,
 };
+pub use dir_listing::list_files;
 pub use disparity_file::{DisparityFormat, read_disparity, write_disparity};
 pub use disparity_kitti::{
     KittiOverflow, KittiOverflowError, disparity_from_kitti_values, kitti_values_from_disparity,
@@ -54,6 +58,7 @@ pub use error::IoError;
 pub use fruit_csv::{
     FRUIT_CSV_HEADER, FruitRow, fruit_csv_text, parse_fruit_csv, read_fruit_csv, write_fruit_csv,
 };
+pub use image_file::read_image_size;
 pub use image_file::{JPEG_QUALITY, MAX_DECODED_BYTES, MAX_IMAGE_SIDE_PX, read_image, write_image};
 pub use kitti_bin::{decode_kitti_bin, encode_kitti_bin, read_kitti_bin, write_kitti_bin};
 pub use kitti_calib_object::{
@@ -61,6 +66,14 @@ pub use kitti_calib_object::{
     parse_kitti_object_calib, read_kitti_object_calib, write_kitti_object_calib,
 };
 pub use kitti_calib_raw::{parse_kitti_raw_calib, read_kitti_raw_calib};
+pub use labels_coco::{
+    CocoAnnotation, CocoCategory, CocoDetection, CocoGt, CocoImage, check_coco_results,
+    parse_coco_gt, parse_coco_results, read_coco_gt, read_coco_results,
+};
+pub use labels_voc::{
+    VocAnnotation, VocObject, parse_voc_xml, read_voc_xml, voc_xml_text, write_voc_xml,
+};
+pub use labels_yolo::read_class_names;
 pub use labels_yolo::{
     YoloLabel, parse_yolo_labels, read_yolo_labels, write_yolo_labels, yolo_labels_text,
 };
