@@ -239,6 +239,59 @@ fn stereo_table_masks_and_error_maps() {
         ]
     );
 
+    // Region labels: A's first row as a YOLO box; B's pixel (1, 0) as a VOC box (inclusive
+    // corners 1..=1, 0..=0), where the error is 1.
+    let regions = dir.path().join("regions");
+    std::fs::create_dir_all(&regions).unwrap();
+    std::fs::write(
+        regions.join("000000_10.txt"),
+        "0 0.5 0.1666666666666667 1 0.3333333333333333\n",
+    )
+    .unwrap();
+    let voc = VocAnnotation {
+        filename: String::new(),
+        size: None,
+        objects: vec![VocObject {
+            name: "kiwi".into(),
+            bndbox: [1, 0, 1, 0],
+            difficult: false,
+            truncated: false,
+            score: None,
+        }],
+    };
+    io::write_voc_xml(&regions.join("000001_10.xml"), &voc).unwrap();
+    let r = stereo_json(&[
+        "eval",
+        "stereo",
+        "--pred",
+        s(&pred),
+        "--gt",
+        s(&gt),
+        "--regions",
+        s(&regions),
+        "--json",
+    ]);
+    assert_eq!(r.per_frame[0].fig.valid_px, 3);
+    close(r.per_frame[0].fig.epe_px, 8.5 / 3.0, "region epe A");
+    assert_eq!(r.per_frame[1].fig.valid_px, 1);
+    close(r.per_frame[1].fig.epe_px, 1.0, "region epe B");
+    std::fs::remove_file(regions.join("000001_10.xml")).unwrap();
+    let (code, _, err) = run(&[
+        "eval",
+        "stereo",
+        "--pred",
+        s(&pred),
+        "--gt",
+        s(&gt),
+        "--regions",
+        s(&regions),
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("frame without region labels") && err.contains("000001_10"),
+        "{err}"
+    );
+
     let (code, out, err) = run(&["eval", "stereo", "--pred", s(&pred), "--gt", s(&gt)]);
     assert_eq!(code, 0, "{err}");
     assert!(
@@ -577,14 +630,7 @@ fn detect_methods_curves_and_bad_input() {
     write_voc(&d.join("gt"), n, &gt, 640, 480);
     write_voc(&d.join("pred"), n, &dets, 640, 480);
     let (gt_dir, pred_dir) = (d.join("gt"), d.join("pred"));
-    let base = [
-        "eval",
-        "detect",
-        "--gt",
-        s(&gt_dir),
-        "--pred",
-        s(&pred_dir),
-    ];
+    let base = ["eval", "detect", "--gt", s(&gt_dir), "--pred", s(&pred_dir)];
     // The VOC and Ultralytics definitions differ from COCO's and from each other, and give no
     // AP50-95 (VOC).
     let mut voc = base.to_vec();

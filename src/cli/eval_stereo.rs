@@ -16,8 +16,9 @@ use serde::Serialize;
 use super::eval_inputs::{Problems, disparity_files, file_name};
 use super::output;
 use crate::eval::{
-    Aggregation, StereoEvalConfig, StereoFrame, StereoFrameCounts, StereoSummary,
-    evaluate_stereo_frame, kitti_interpolate_background, pair_by_stem, stereo_error_map,
+    Aggregation, BoxXywh, StereoEvalConfig, StereoFrame, StereoFrameCounts, StereoSummary,
+    box_region_mask, evaluate_stereo_frame, kitti_interpolate_background, pair_by_stem,
+    stereo_error_map,
 };
 use crate::image::{AnyImage, ImageBuf};
 use crate::io;
@@ -36,6 +37,10 @@ pub struct EvalStereoArgs {
     /// Middlebury's `mask0nocc.png` marks non-occluded pixels.
     #[arg(long, value_name = "DIR|FILE")]
     pub mask: Option<PathBuf>,
+    /// Region labels (YOLO .txt or VOC .xml, paired by stem): only pixels inside a box (fruit,
+    /// calyx, …) are scored; combines with --mask.
+    #[arg(long, value_name = "DIR")]
+    pub regions: Option<PathBuf>,
     /// GT at or above this disparity is left out, as the trainers do (`gt < maxdisp`).
     #[arg(long, value_name = "PX", default_value_t = 192.0)]
     pub max_disp_px: f64,
@@ -125,6 +130,7 @@ struct FrameFiles {
     pred: Option<PathBuf>,
     gt: PathBuf,
     mask: Option<PathBuf>,
+    regions: Option<PathBuf>,
 }
 
 /// A mask image: white pixels (the type's largest value) are scored.
@@ -137,6 +143,33 @@ fn read_mask(path: &Path) -> anyhow::Result<ImageBuf<bool>> {
             path.display()
         ),
     })
+}
+
+/// The region mask of a label file, at the GT's size.
+fn read_regions(path: &Path, width: u32, height: u32) -> anyhow::Result<ImageBuf<bool>> {
+    let is_xml = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("xml"));
+    let boxes: Vec<BoxXywh> = if is_xml {
+        io::read_voc_xml(path)?
+            .objects
+            .iter()
+            .map(|o| {
+                let [x0, y0, x1, y1] = o.bndbox.map(|v| v as f64);
+                // Inclusive integer corners → pixel edges.
+                BoxXywh::new(x0, y0, x1 - x0 + 1.0, y1 - y0 + 1.0)
+            })
+            .collect()
+    } else {
+        io::read_yolo_labels(path)?
+            .iter()
+            .map(|l| {
+                let [x, y, w, h] = l.to_xywh_px(width, height);
+                BoxXywh::new(x, y, w, h)
+            })
+            .collect()
+    };
+    Ok(box_region_mask(width, height, &boxes))
 }
 
 /// What happened to one frame.
@@ -156,7 +189,7 @@ fn score_frame(
         Some(p) => io::read_disparity(p)?,
         None => ImageBuf::filled(gt.width(), gt.height(), f32::NAN),
     };
-    let mask = f.mask.as_deref().map(read_mask).transpose()?;
+    let mut mask = f.mask.as_deref().map(read_mask).transpose()?;
     let size = |w: u32, h: u32| format!("{w}x{h}");
     let gt_size = size(gt.width(), gt.height());
     if (pred.width(), pred.height()) != (gt.width(), gt.height()) {
@@ -174,6 +207,15 @@ fn score_frame(
             f.name,
             size(m.width(), m.height())
         )));
+    }
+    if let Some(r) = &f.regions {
+        let region = read_regions(r, gt.width(), gt.height())?;
+        mask = Some(match mask {
+            Some(m) => ImageBuf::from_fn(gt.width(), gt.height(), |x, y| {
+                m.get(x, y).unwrap_or(false) && region.get(x, y).unwrap_or(false)
+            }),
+            None => region,
+        });
     }
     let counts = evaluate_stereo_frame(
         StereoFrame {
@@ -275,6 +317,7 @@ fn frame_files(args: &EvalStereoArgs, problems: &mut Problems) -> anyhow::Result
             pred: pred.first().cloned(),
             gt: args.gt.clone(),
             mask: None,
+            regions: None,
         });
     } else {
         let pairing = pair_by_stem(&pred_names, &gt_names);
@@ -308,29 +351,20 @@ fn frame_files(args: &EvalStereoArgs, problems: &mut Problems) -> anyhow::Result
                 pred: p.and_then(|p| pred.get(p).cloned()),
                 gt: gt_path.clone(),
                 mask: None,
+                regions: None,
             });
         }
     }
     if let Some(mask) = &args.mask {
-        if mask.is_file() {
-            for f in &mut frames {
-                f.mask = Some(mask.clone());
-            }
-        } else {
-            let masks = io::list_files(mask, &["png"])?;
-            let mask_names = names(&masks);
-            let frame_names: Vec<&str> = frames.iter().map(|f| f.name.as_str()).collect();
-            let pairing = pair_by_stem(&mask_names, &frame_names);
-            problems.extend("frame without mask", &pairing.only_second);
-            problems.extend("stem used by several masks", &pairing.ambiguous);
-            for (m, f) in pairing.pairs {
-                if let (Some(frame), Some(path)) = (frames.get_mut(f), masks.get(m)) {
-                    frame.mask = Some(path.clone());
-                }
-            }
-            // A frame without its mask would be scored over all pixels: leave it out.
-            let without: Vec<String> = pairing.only_second.clone();
-            frames.retain(|f| !without.contains(&f.name));
+        let found = side_files(mask, &["png"], "mask", &mut frames, problems)?;
+        for (f, m) in frames.iter_mut().zip(found) {
+            f.mask = m;
+        }
+    }
+    if let Some(dir) = &args.regions {
+        let found = side_files(dir, &["txt", "xml"], "region labels", &mut frames, problems)?;
+        for (f, r) in frames.iter_mut().zip(found) {
+            f.regions = r;
         }
     }
     if frames.is_empty() && problems.is_empty() {
@@ -341,6 +375,53 @@ fn frame_files(args: &EvalStereoArgs, problems: &mut Problems) -> anyhow::Result
         );
     }
     Ok(frames)
+}
+
+/// The file of each frame in `path` (one file for all, or a folder paired by stem). Frames
+/// without one are listed in `problems` and removed: scoring them over all pixels would be
+/// wrong. Returns one path per remaining frame, in order.
+fn side_files(
+    path: &Path,
+    exts: &[&str],
+    what: &'static str,
+    frames: &mut Vec<FrameFiles>,
+    problems: &mut Problems,
+) -> anyhow::Result<Vec<Option<PathBuf>>> {
+    if path.is_file() {
+        return Ok(vec![Some(path.to_owned()); frames.len()]);
+    }
+    let files: Vec<PathBuf> = io::list_files(path, exts)?
+        .into_iter()
+        .filter(|p| file_name(p) != "classes.txt")
+        .collect();
+    let names: Vec<String> = files.iter().map(|p| file_name(p)).collect();
+    let frame_names: Vec<&str> = frames.iter().map(|f| f.name.as_str()).collect();
+    let pairing = pair_by_stem(&names, &frame_names);
+    let (missing_kind, ambiguous_kind) = match what {
+        "mask" => ("frame without mask", "stem used by several masks"),
+        _ => (
+            "frame without region labels",
+            "stem used by several region files",
+        ),
+    };
+    problems.extend(missing_kind, &pairing.only_second);
+    problems.extend(ambiguous_kind, &pairing.ambiguous);
+    let mut found = vec![None; frames.len()];
+    for (file, frame) in pairing.pairs {
+        if let (Some(slot), Some(p)) = (found.get_mut(frame), files.get(file)) {
+            *slot = Some(p.clone());
+        }
+    }
+    let mut kept = Vec::new();
+    let mut keep = Vec::new();
+    for (f, p) in frames.drain(..).zip(found) {
+        if p.is_some() {
+            kept.push(f);
+            keep.push(p);
+        }
+    }
+    *frames = kept;
+    Ok(keep)
 }
 
 fn pct(v: Option<f64>) -> String {

@@ -24,6 +24,7 @@ mod kitti_fill;
 pub mod locate;
 pub mod middlebury;
 pub mod pairing;
+pub mod region_mask;
 pub mod stereo;
 mod stereo_kernel;
 
@@ -36,6 +37,7 @@ pub use kitti_fill::kitti_interpolate_background;
 pub use locate::{LocMatch, LocPoint, LocateConfig, LocateResult, evaluate_locate};
 pub use middlebury::{MiddleburyConfig, MiddleburyCounts, middlebury_evaldisp};
 pub use pairing::{Pairing, file_stem, pair_by_stem};
+pub use region_mask::box_region_mask;
 pub use stereo::{
     Aggregation, StereoEvalConfig, StereoFrame, StereoFrameCounts, StereoSummary,
     evaluate_stereo_frame, evaluate_stereo_frames, summarize_stereo,
