@@ -260,7 +260,7 @@ fn stereo_table_masks_and_error_maps() {
         }],
     };
     io::write_voc_xml(&regions.join("000001_10.xml"), &voc).unwrap();
-    let r = stereo_json(&[
+    let with_regions = [
         "eval",
         "stereo",
         "--pred",
@@ -269,23 +269,14 @@ fn stereo_table_masks_and_error_maps() {
         s(&gt),
         "--regions",
         s(&regions),
-        "--json",
-    ]);
+    ];
+    let r = stereo_json(&[&with_regions[..], &["--json"]].concat());
     assert_eq!(r.per_frame[0].fig.valid_px, 3);
     close(r.per_frame[0].fig.epe_px, 8.5 / 3.0, "region epe A");
     assert_eq!(r.per_frame[1].fig.valid_px, 1);
     close(r.per_frame[1].fig.epe_px, 1.0, "region epe B");
     std::fs::remove_file(regions.join("000001_10.xml")).unwrap();
-    let (code, _, err) = run(&[
-        "eval",
-        "stereo",
-        "--pred",
-        s(&pred),
-        "--gt",
-        s(&gt),
-        "--regions",
-        s(&regions),
-    ]);
+    let (code, _, err) = run(&with_regions);
     assert_eq!(code, 2);
     assert!(
         err.contains("frame without region labels") && err.contains("000001_10"),

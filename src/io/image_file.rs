@@ -49,6 +49,18 @@ pub fn read_image(path: &Path) -> Result<AnyImage, IoError> {
     Ok(decode_image(&bytes, path)?.image)
 }
 
+/// `PNG` or `JPEG` for a guessed format; anything else is [`IoError::UnknownFormat`].
+fn png_or_jpeg(format: Option<ImageFormat>, path: &Path) -> Result<&'static str, IoError> {
+    match format {
+        Some(ImageFormat::Png) => Ok("PNG"),
+        Some(ImageFormat::Jpeg) => Ok("JPEG"),
+        other => Err(IoError::UnknownFormat {
+            reason: format!("content is neither PNG nor JPEG (looks like {other:?})"),
+            path: path.into(),
+        }),
+    }
+}
+
 /// An image file's `(width, height)` in pixels from its header alone (PNG, JPEG): nothing is
 /// decoded, so sizing a folder of images costs a few kB of reading per file.
 ///
@@ -60,16 +72,7 @@ pub fn read_image_size(path: &Path) -> Result<(u32, u32), IoError> {
         .map_err(|e| IoError::os("open", path, e))?
         .with_guessed_format()
         .map_err(|e| IoError::os("read", path, e))?;
-    let format = match reader.format() {
-        Some(ImageFormat::Png) => "PNG",
-        Some(ImageFormat::Jpeg) => "JPEG",
-        other => {
-            return Err(IoError::UnknownFormat {
-                reason: format!("content is neither PNG nor JPEG (looks like {other:?})"),
-                path: path.into(),
-            });
-        }
-    };
+    let format = png_or_jpeg(reader.format(), path)?;
     reader
         .into_dimensions()
         .map_err(|e| image_error(format, path, e))
@@ -80,16 +83,7 @@ pub(crate) fn decode_image(bytes: &[u8], path: &Path) -> Result<Decoded, IoError
     let reader = ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| IoError::os("read", path, e))?;
-    let format = match reader.format() {
-        Some(ImageFormat::Png) => "PNG",
-        Some(ImageFormat::Jpeg) => "JPEG",
-        other => {
-            return Err(IoError::UnknownFormat {
-                reason: format!("content is neither PNG nor JPEG (looks like {other:?})"),
-                path: path.into(),
-            });
-        }
-    };
+    let format = png_or_jpeg(reader.format(), path)?;
     if format == "JPEG" && !jpeg_is_complete(bytes) {
         // zune-jpeg fills a cut-off scan with made-up pixels instead of failing.
         return Err(IoError::format(
