@@ -155,6 +155,19 @@ fn stereo_png_gt_and_pfm_pred_give_the_hand_worked_figures() {
     assert_eq!(t.valid_px, 14);
     close(t.density, 11.0 / 14.0, "density");
 
+    // Byte-identical output at any thread count.
+    let at = |threads: &str| {
+        let out = lidarstereo()
+            .env("RAYON_NUM_THREADS", threads)
+            .args(base)
+            .arg("--kitti-fill")
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        out.stdout
+    };
+    assert_eq!(at("1"), at("4"));
+
     // GwcNet: mean of the frames' figures.
     let mut per = base.to_vec();
     per.push("--per-image");

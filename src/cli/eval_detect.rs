@@ -247,17 +247,20 @@ pub fn run(args: &EvalDetectArgs) -> anyhow::Result<ExitCode> {
         None
     };
     let rep = report(&loaded, args.method, coco.as_ref())?;
-    if let (Some(dir), Some(r)) = (&args.pr_curves, &coco) {
-        let n = write_curves(dir, &loaded, r)?;
-        output::warn(&format!(
-            "wrote {n} precision–recall SVG(s) to {}",
-            dir.display()
-        ));
-    }
+    let curves = match (&args.pr_curves, &coco) {
+        (Some(dir), Some(r)) => Some((write_curves(dir, &loaded, r)?, dir)),
+        _ => None,
+    };
     if args.json {
         output::json(&rep)?;
     } else {
         print_table(&rep, &loaded);
+        if let Some((n, dir)) = curves {
+            output::line(&format!(
+                "precision–recall curves: {n} SVG file(s) in {}",
+                dir.display()
+            ));
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -265,8 +268,10 @@ pub fn run(args: &EvalDetectArgs) -> anyhow::Result<ExitCode> {
 fn print_table(r: &EvalDetectReport, l: &Loaded) {
     let f = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |v| format!("{v:.4}"));
     output::line(&format!(
-        "method {:?}: {} images, {} GT boxes, {} detections",
-        r.method,
+        "method {}: {} images, {} GT boxes, {} detections",
+        r.method
+            .to_possible_value()
+            .map_or_else(String::new, |v| v.get_name().to_owned()),
         l.set.num_images,
         l.set.gt.len(),
         l.set.dets.len()
