@@ -4,6 +4,9 @@
 
 use schemars::{JsonSchema, Schema, SchemaGenerator};
 
+use super::eval_detect::EvalDetectReport;
+use super::eval_locate::EvalLocateReport;
+use super::eval_stereo::EvalStereoReport;
 use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
 use super::inspect_recording::InspectRecording;
 use crate::calib::BoardSpec;
@@ -53,6 +56,18 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "board-pose.v1.json",
             schema_of::<BoardPoseFile>("lidarstereo/board-pose/v1"),
+        ),
+        (
+            "eval-stereo.v1.json",
+            schema_of::<EvalStereoReport>("lidarstereo/eval-stereo/v1"),
+        ),
+        (
+            "eval-detect.v1.json",
+            schema_of::<EvalDetectReport>("lidarstereo/eval-detect/v1"),
+        ),
+        (
+            "eval-locate.v1.json",
+            schema_of::<EvalLocateReport>("lidarstereo/eval-locate/v1"),
         ),
     ]
 }
