@@ -1,7 +1,13 @@
 //! Image buffers and image algorithms.
 
 mod buffer;
+mod gray;
+mod otsu_local;
 mod remap;
+mod sky_mask;
 
 pub use buffer::{AnyImage, ImageBuf};
+pub use gray::{LumaWeights, gray8};
+pub use otsu_local::local_otsu;
 pub use remap::{MapSizeMismatch, RemapPixel, remap_bilinear};
+pub use sky_mask::{SkyMask, SkyMaskParams, sky_mask};

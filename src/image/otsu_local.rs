@@ -1,0 +1,203 @@
+//! Local Otsu thresholds over a disk, equal pixel for pixel to scikit-image's
+//! `skimage.filters.rank.otsu(image, disk(r))` on 8-bit images.
+//!
+//! The window of pixel `(x, y)` is the disk `dx² + dy² ≤ r²` (skimage's `disk(r)`), and only
+//! pixels inside the image enter it (no padding: the population shrinks at the borders). The
+//! threshold is [`crate::stats::otsu_bin`] of the window's histogram (first maximum, 0 for a
+//! uniform window). The histogram slides along each row: moving right removes the disk's left
+//! column ends and adds its right ones, `2·(2r + 1)` updates, so the cost per pixel grows with
+//! the disk's perimeter and not with its area; the Otsu scan visits only occupied bins, found
+//! through a 256-bit occupancy mask. Rows are independent and run in parallel; the output does
+//! not depend on the thread count.
+
+use rayon::prelude::*;
+
+use super::ImageBuf;
+use crate::stats::OtsuScan;
+
+/// The half-widths of `disk(r)`'s rows: for `dy = −r..=r`, the largest `w` with
+/// `w² + dy² ≤ r²`.
+fn disk_half_widths(radius: u32) -> Vec<i64> {
+    let r = i64::from(radius);
+    (-r..=r)
+        .map(|dy| {
+            let rem = r * r - dy * dy;
+            let mut w = rem.isqrt();
+            while w * w > rem {
+                w -= 1;
+            }
+            w
+        })
+        .collect()
+}
+
+/// A 256-bin histogram with an occupancy mask, the count and the sum of its values.
+struct SlidingHistogram {
+    counts: [u32; 256],
+    occupied: [u64; 4],
+    pop: u64,
+    sum: u64,
+}
+
+impl SlidingHistogram {
+    fn new() -> Self {
+        Self {
+            counts: [0; 256],
+            occupied: [0; 4],
+            pop: 0,
+            sum: 0,
+        }
+    }
+
+    #[inline]
+    fn add(&mut self, v: u8) {
+        let c = &mut self.counts[usize::from(v)];
+        if *c == 0 {
+            self.occupied[usize::from(v >> 6)] |= 1 << (v & 63);
+        }
+        *c += 1;
+        self.pop += 1;
+        self.sum += u64::from(v);
+    }
+
+    #[inline]
+    fn remove(&mut self, v: u8) {
+        let c = &mut self.counts[usize::from(v)];
+        *c = c.saturating_sub(1);
+        if *c == 0 {
+            self.occupied[usize::from(v >> 6)] &= !(1 << (v & 63));
+        }
+        self.pop = self.pop.saturating_sub(1);
+        self.sum = self.sum.saturating_sub(u64::from(v));
+    }
+
+    /// skimage's `_kernel_otsu` over the occupied bins.
+    #[inline]
+    fn otsu(&self) -> u8 {
+        if self.pop == 0 {
+            return 0;
+        }
+        let mut scan = OtsuScan::new(self.pop, self.sum, u64::from(self.counts[0]));
+        for (w, &word) in self.occupied.iter().enumerate() {
+            let mut bits = if w == 0 { word & !1 } else { word };
+            while bits != 0 {
+                let i = w * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if !scan.add(i, u64::from(self.counts[i])) {
+                    return u8::try_from(scan.max_i).unwrap_or(u8::MAX);
+                }
+            }
+        }
+        u8::try_from(scan.max_i).unwrap_or(u8::MAX)
+    }
+}
+
+/// Per-pixel local Otsu thresholds over `disk(radius_px)`, as scikit-image's
+/// `filters.rank.otsu(gray, disk(radius_px))`.
+#[must_use]
+pub fn local_otsu(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<u8> {
+    let (w, h) = (gray.width() as usize, gray.height() as usize);
+    let half = disk_half_widths(radius_px);
+    let r = i64::from(radius_px);
+    let src = gray.as_slice();
+    let mut out = vec![0u8; w * h];
+    if w == 0 {
+        return ImageBuf::filled(0, gray.height(), 0);
+    }
+    out.par_chunks_mut(w).enumerate().for_each(|(y, row_out)| {
+        // The disk's rows that fall inside the image: (source row, half-width).
+        #[allow(clippy::cast_possible_wrap)]
+        let y = y as i64;
+        let rows: Vec<(&[u8], i64)> = half
+            .iter()
+            .zip(-r..=r)
+            .filter_map(|(&hw, dy)| {
+                let yy = usize::try_from(y + dy).ok()?;
+                let row = src.get(yy * w..(yy + 1) * w)?;
+                Some((row, hw))
+            })
+            .collect();
+        let mut hist = SlidingHistogram::new();
+        for &(row, hw) in &rows {
+            for v in row.iter().take(usize::try_from(hw + 1).unwrap_or(0)) {
+                hist.add(*v);
+            }
+        }
+        for (x, o) in row_out.iter_mut().enumerate() {
+            #[allow(clippy::cast_possible_wrap)]
+            let x = x as i64;
+            if x > 0 {
+                for &(row, hw) in &rows {
+                    if let Some(&v) = usize::try_from(x - 1 - hw).ok().and_then(|i| row.get(i)) {
+                        hist.remove(v);
+                    }
+                    if let Some(&v) = usize::try_from(x + hw).ok().and_then(|i| row.get(i)) {
+                        hist.add(v);
+                    }
+                }
+            }
+            *o = hist.otsu();
+        }
+    });
+    ImageBuf::from_vec(gray.width(), gray.height(), out)
+        .unwrap_or_else(|| ImageBuf::filled(gray.width(), gray.height(), 0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Brute force: the window's histogram built from scratch at every pixel.
+    fn brute(gray: &ImageBuf<u8>, r: u32) -> ImageBuf<u8> {
+        let ri = i64::from(r);
+        ImageBuf::from_fn(gray.width(), gray.height(), |x, y| {
+            let mut hist = vec![0u64; 256];
+            for dy in -ri..=ri {
+                for dx in -ri..=ri {
+                    if dx * dx + dy * dy > ri * ri {
+                        continue;
+                    }
+                    let (xx, yy) = (i64::from(x) + dx, i64::from(y) + dy);
+                    if let (Ok(xx), Ok(yy)) = (u32::try_from(xx), u32::try_from(yy))
+                        && let Some(v) = gray.get(xx, yy)
+                    {
+                        hist[usize::from(v)] += 1;
+                    }
+                }
+            }
+            u8::try_from(crate::stats::otsu_bin(&hist)).unwrap()
+        })
+    }
+
+    #[test]
+    fn disk_matches_skimage_disk() {
+        // skimage disk(3) rows: [0 0 0 1 0 0 0], [0 1 1 1 1 1 0], [0 1 1 1 1 1 0], [1 1 1 1 1 1 1], …
+        assert_eq!(disk_half_widths(3), vec![0, 2, 2, 3, 2, 2, 0]);
+        assert_eq!(disk_half_widths(0), vec![0]);
+        assert_eq!(disk_half_widths(5)[0], 0);
+        assert_eq!(disk_half_widths(5)[1], 3);
+    }
+
+    #[test]
+    fn sliding_equals_brute_force_and_any_thread_count() {
+        let mut s = 12345u32;
+        let img = ImageBuf::from_fn(37, 23, |x, y| {
+            s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
+            let noise = (s >> 16) % 40;
+            u8::try_from((x * 5 + y * 3 + noise) % 256).unwrap()
+        });
+        for r in [0, 1, 3, 7, 30] {
+            let fast = local_otsu(&img, r);
+            assert_eq!(fast, brute(&img, r), "radius {r}");
+            let one = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .unwrap()
+                .install(|| local_otsu(&img, r));
+            assert_eq!(fast, one);
+        }
+        let flat = ImageBuf::filled(9, 4, 77u8);
+        assert!(local_otsu(&flat, 2).as_slice().iter().all(|&t| t == 0));
+        assert_eq!(local_otsu(&ImageBuf::filled(0, 3, 0u8), 2).height(), 3);
+    }
+}

@@ -1,0 +1,122 @@
+//! Otsu's threshold of a histogram, with scikit-image's exact rules
+//! (`skimage/filters/rank/generic_cy.pyx::_kernel_otsu`, v0.26).
+
+/// The Otsu threshold bin of a histogram: the `i` maximising the between-class variance of
+/// the classes `[0, i]` and `(i, n)`, computed as scikit-image computes it:
+///
+/// - integer class counts and sums, with `t = (pop − q1)·mu1 − mu2·q1` and
+///   `σ_b = t² / (q1·(pop − q1))` in `f64`;
+/// - empty bins are skipped, and the loop stops when the lower class holds every pixel, so a
+///   histogram with a single occupied bin (a uniform window) gives 0;
+/// - ties take the first maximum (`σ_b > max` strictly).
+///
+/// An empty histogram gives 0.
+#[must_use]
+pub fn otsu_bin(hist: &[u64]) -> usize {
+    let pop: u64 = hist.iter().sum();
+    let mu: u64 = hist.iter().enumerate().map(|(i, &h)| i as u64 * h).sum();
+    let Some((&h0, rest)) = hist.split_first() else {
+        return 0;
+    };
+    let mut state = OtsuScan::new(pop, mu, h0);
+    for (i, &p) in rest.iter().enumerate() {
+        if p > 0 && !state.add(i + 1, p) {
+            break;
+        }
+    }
+    state.max_i
+}
+
+/// The running state of the Otsu scan over bins in increasing order (shared with the sliding
+/// local Otsu, which visits only the occupied bins).
+#[derive(Clone, Copy, Debug)]
+pub struct OtsuScan {
+    pop: u64,
+    pop_f: f64,
+    mu: i64,
+    q1: u64,
+    mu1: i64,
+    max_sigma: f64,
+    /// The best bin so far.
+    pub max_i: usize,
+}
+
+impl OtsuScan {
+    /// A scan over a histogram of `pop` values summing to `mu`, whose bin 0 holds `h0`.
+    #[must_use]
+    pub fn new(pop: u64, mu: u64, h0: u64) -> Self {
+        #[allow(clippy::cast_precision_loss, clippy::cast_possible_wrap)]
+        Self {
+            pop,
+            pop_f: pop as f64,
+            mu: mu as i64,
+            q1: h0,
+            mu1: 0,
+            max_sigma: 0.0,
+            max_i: 0,
+        }
+    }
+
+    /// Adds the occupied bin `i` (> 0, increasing) holding `p > 0` values; `false` when the
+    /// scan is over (the lower class holds everything).
+    #[inline]
+    pub fn add(&mut self, i: usize, p: u64) -> bool {
+        self.q1 += p;
+        if self.q1 == self.pop {
+            return false;
+        }
+        #[allow(clippy::cast_possible_wrap)]
+        {
+            self.mu1 += i as i64 * p as i64;
+        }
+        let mu2 = self.mu - self.mu1;
+        #[allow(clippy::cast_precision_loss, clippy::cast_possible_wrap)]
+        let (q1_f, mu1_f, mu2q1) = (
+            self.q1 as f64,
+            self.mu1 as f64,
+            (mu2 * self.q1 as i64) as f64,
+        );
+        let t = (self.pop_f - q1_f) * mu1_f - mu2q1;
+        let sigma = (t * t) / (q1_f * (self.pop_f - q1_f));
+        if sigma > self.max_sigma {
+            self.max_sigma = sigma;
+            self.max_i = i;
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_levels_split_between_them_and_uniform_gives_zero() {
+        let mut h = vec![0u64; 256];
+        h[40] = 10;
+        h[200] = 30;
+        assert_eq!(otsu_bin(&h), 40);
+        let mut u = vec![0u64; 256];
+        u[77] = 5;
+        assert_eq!(otsu_bin(&u), 0);
+        assert_eq!(otsu_bin(&[]), 0);
+        assert_eq!(otsu_bin(&[0; 4]), 0);
+        // Values {0, 9}: the loop stops at 9 (q1 == pop) before scoring, so 0.
+        let mut z = vec![0u64; 16];
+        z[0] = 3;
+        z[9] = 3;
+        assert_eq!(otsu_bin(&z), 0);
+    }
+
+    #[test]
+    fn ties_take_the_first_maximum() {
+        // Symmetric histogram 1,0,0,1,1,0,0,1 over bins 0..8: thresholds 0 and 4 score alike?
+        // Here: bins 2 and 5 with equal counts, and 8: split after 2 or after 5.
+        let mut h = vec![0u64; 10];
+        h[1] = 2;
+        h[5] = 2;
+        h[9] = 2;
+        // σ_b(1) = σ_b(5) by symmetry; the first (1) wins.
+        assert_eq!(otsu_bin(&h), 1);
+    }
+}
