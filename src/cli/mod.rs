@@ -5,7 +5,9 @@
 
 mod args;
 mod calib_convert;
+mod cloud_filter;
 mod inspect;
+mod mask_sky;
 mod output;
 pub mod schemas;
 
@@ -33,6 +35,30 @@ pub enum Command {
     /// Calibration files and calibration.
     #[command(subcommand)]
     Calib(CalibCommand),
+    /// Point cloud filters.
+    #[command(subcommand)]
+    Cloud(CloudCommand),
+    /// Image masks.
+    #[command(subcommand)]
+    Mask(MaskCommand),
+}
+
+/// `lidarstereo cloud …`
+#[derive(Debug, Subcommand)]
+pub enum CloudCommand {
+    /// Statistical Outlier Removal (PCL or Open3D rules) or TSPFA stage 1 (SOR per density part).
+    ///
+    /// Example: lidarstereo cloud filter --in scan.pcd --out clean.pcd --method sor --k 50 --std-mul 0.5
+    Filter(cloud_filter::FilterArgs),
+}
+
+/// `lidarstereo mask …`
+#[derive(Debug, Subcommand)]
+pub enum MaskCommand {
+    /// Sky mask by local Otsu (scikit-image's rank.otsu) and morphological clean-up.
+    ///
+    /// Example: lidarstereo mask sky --image left.png --out sky.png --thresholds-out t.png
+    Sky(mask_sky::SkyArgs),
 }
 
 /// `lidarstereo calib …`
@@ -54,6 +80,8 @@ pub fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Inspect(args) => inspect::run(args),
         Command::Calib(CalibCommand::Convert(args)) => calib_convert::run(args),
+        Command::Cloud(CloudCommand::Filter(args)) => cloud_filter::run(args),
+        Command::Mask(MaskCommand::Sky(args)) => mask_sky::run(args),
     };
     match result {
         Ok(code) => code,

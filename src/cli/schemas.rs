@@ -4,7 +4,9 @@
 
 use schemars::{JsonSchema, Schema, SchemaGenerator};
 
+use super::cloud_filter::CloudFilterReport;
 use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
+use super::mask_sky::MaskSkyReport;
 use crate::calib::BoardSpec;
 use crate::io::rig_file::RigFile;
 
@@ -38,6 +40,14 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "inspect-disparity.v1.json",
             schema_of::<InspectDisparity>("lidarstereo/inspect-disparity/v1"),
+        ),
+        (
+            "cloud-filter.v1.json",
+            schema_of::<CloudFilterReport>("lidarstereo/cloud-filter/v1"),
+        ),
+        (
+            "mask-sky.v1.json",
+            schema_of::<MaskSkyReport>("lidarstereo/mask-sky/v1"),
         ),
     ]
 }

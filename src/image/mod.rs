@@ -8,6 +8,6 @@ mod sky_mask;
 
 pub use buffer::{AnyImage, ImageBuf};
 pub use gray::{LumaWeights, gray8};
-pub use otsu_local::local_otsu;
+pub use otsu_local::{local_otsu, local_otsu_with_gap};
 pub use remap::{MapSizeMismatch, RemapPixel, remap_bilinear};
 pub use sky_mask::{SkyMask, SkyMaskParams, sky_mask};

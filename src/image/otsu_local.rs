@@ -71,11 +71,12 @@ impl SlidingHistogram {
         self.sum = self.sum.saturating_sub(u64::from(v));
     }
 
-    /// skimage's `_kernel_otsu` over the occupied bins.
+    /// skimage's `_kernel_otsu` over the occupied bins, and the gap between the two class
+    /// means (gray levels, rounded down).
     #[inline]
-    fn otsu(&self) -> u8 {
+    fn otsu(&self) -> (u8, u8) {
         if self.pop == 0 {
-            return 0;
+            return (0, 0);
         }
         let mut scan = OtsuScan::new(self.pop, self.sum, u64::from(self.counts[0]));
         for (w, &word) in self.occupied.iter().enumerate() {
@@ -84,25 +85,39 @@ impl SlidingHistogram {
                 let i = w * 64 + bits.trailing_zeros() as usize;
                 bits &= bits - 1;
                 if !scan.add(i, u64::from(self.counts[i])) {
-                    return u8::try_from(scan.max_i).unwrap_or(u8::MAX);
+                    return finish(&scan);
                 }
             }
         }
-        u8::try_from(scan.max_i).unwrap_or(u8::MAX)
+        finish(&scan)
     }
+}
+
+fn finish(scan: &OtsuScan) -> (u8, u8) {
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let gap = scan.class_gap().clamp(0.0, 255.0) as u8;
+    (u8::try_from(scan.max_i).unwrap_or(u8::MAX), gap)
 }
 
 /// Per-pixel local Otsu thresholds over `disk(radius_px)`, as scikit-image's
 /// `filters.rank.otsu(gray, disk(radius_px))`.
 #[must_use]
 pub fn local_otsu(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<u8> {
+    local_otsu_with_gap(gray, radius_px).map(|(t, _)| t)
+}
+
+/// [`local_otsu`]'s thresholds, each with the gap between its window's two class means (gray
+/// levels, rounded down; 0 for a uniform window): a small gap means a unimodal window, which
+/// Otsu splits through its noise.
+#[must_use]
+pub fn local_otsu_with_gap(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<(u8, u8)> {
     let (w, h) = (gray.width() as usize, gray.height() as usize);
     let half = disk_half_widths(radius_px);
     let r = i64::from(radius_px);
     let src = gray.as_slice();
-    let mut out = vec![0u8; w * h];
+    let mut out = vec![(0u8, 0u8); w * h];
     if w == 0 {
-        return ImageBuf::filled(0, gray.height(), 0);
+        return ImageBuf::filled(0, gray.height(), (0, 0));
     }
     out.par_chunks_mut(w).enumerate().for_each(|(y, row_out)| {
         // The disk's rows that fall inside the image: (source row, half-width).
@@ -140,7 +155,7 @@ pub fn local_otsu(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<u8> {
         }
     });
     ImageBuf::from_vec(gray.width(), gray.height(), out)
-        .unwrap_or_else(|| ImageBuf::filled(gray.width(), gray.height(), 0))
+        .unwrap_or_else(|| ImageBuf::filled(gray.width(), gray.height(), (0, 0)))
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@ use imageproc::distance_transform::Norm;
 use imageproc::region_labelling::{Connectivity, connected_components};
 
 use super::ImageBuf;
-use super::otsu_local::local_otsu;
+use super::otsu_local::local_otsu_with_gap;
 
 /// Sky mask settings.
 #[derive(
@@ -17,6 +17,12 @@ pub struct SkyMaskParams {
     /// 1280×720 from a camera looking up at a canopy 1–2 m away, enough to hold both sky and
     /// canopy wherever a boundary is near (001 does not give its window).
     pub radius_px: u32,
+    /// Windows whose two Otsu classes have means closer than this (gray levels) are unimodal:
+    /// Otsu would split them through their noise (a clear sky, a shaded canopy), so their
+    /// pixels are classified by the whole image's Otsu threshold instead. Default 32 (1/8 of
+    /// the range; sky against canopy differs by far more, while splitting Gaussian noise of
+    /// σ gives a gap near 1.6σ). 0 turns it off: pure `rank.otsu` classification.
+    pub min_class_gap: u8,
     /// Opening of the sky (erosion then dilation) with a disk of this radius, pixels. Default 1:
     /// removes bright specks under 3 px wide inside the canopy (sensor noise, glints), below
     /// what the LiDAR and the calibration resolve. 0 turns it off.
@@ -36,6 +42,7 @@ impl Default for SkyMaskParams {
     fn default() -> Self {
         Self {
             radius_px: 15,
+            min_class_gap: 32,
             open_radius_px: 1,
             close_radius_px: 0,
             min_sky_component_px: 64,
@@ -102,17 +109,32 @@ fn count(mask: &ImageBuf<bool>) -> u64 {
 }
 
 /// The sky mask of an 8-bit gray image: sky where `gray ≥ local_otsu(gray, disk(radius))`
-/// (scikit-image's documented use of `rank.otsu`; note that a uniform window has threshold 0
-/// and so counts as sky), then opening, closing, and removal of small sky and canopy
+/// (scikit-image's documented use of `rank.otsu`), except in unimodal windows (class gap
+/// below `min_class_gap`, uniform windows included, whose threshold is 0), where sky is
+/// `gray >` the global Otsu threshold (skimage's `threshold_otsu` convention); then opening, closing, and removal of small sky and canopy
 /// components, in that order.
 #[must_use]
 pub fn sky_mask(gray: &ImageBuf<u8>, params: &SkyMaskParams) -> SkyMask {
-    let thresholds = local_otsu(gray, params.radius_px);
+    let split = local_otsu_with_gap(gray, params.radius_px);
+    let thresholds = split.map(|(t, _)| t);
+    let mut hist = vec![0u64; 256];
+    for &g in gray.as_slice() {
+        if let Some(h) = hist.get_mut(usize::from(g)) {
+            *h += 1;
+        }
+    }
+    let global = crate::stats::otsu_bin(&hist);
     let data = gray
         .as_slice()
         .iter()
-        .zip(thresholds.as_slice())
-        .map(|(&g, &t)| g >= t)
+        .zip(split.as_slice())
+        .map(|(&g, &(t, gap))| {
+            if gap < params.min_class_gap {
+                usize::from(g) > global
+            } else {
+                g >= t
+            }
+        })
         .collect();
     let raw = ImageBuf::from_vec(gray.width(), gray.height(), data)
         .unwrap_or_else(|| ImageBuf::filled(gray.width(), gray.height(), false));

@@ -37,6 +37,8 @@ pub struct OtsuScan {
     q1: u64,
     mu1: i64,
     max_sigma: f64,
+    best_q1: u64,
+    best_mu1: i64,
     /// The best bin so far.
     pub max_i: usize,
 }
@@ -53,6 +55,8 @@ impl OtsuScan {
             q1: h0,
             mu1: 0,
             max_sigma: 0.0,
+            best_q1: 0,
+            best_mu1: 0,
             max_i: 0,
         }
     }
@@ -81,8 +85,26 @@ impl OtsuScan {
         if sigma > self.max_sigma {
             self.max_sigma = sigma;
             self.max_i = i;
+            self.best_q1 = self.q1;
+            self.best_mu1 = self.mu1;
         }
         true
+    }
+
+    /// The difference of the two classes' means at the best split, in bins (0 when no split
+    /// was scored: a uniform histogram).
+    #[must_use]
+    pub fn class_gap(&self) -> f64 {
+        let upper = self.pop.saturating_sub(self.best_q1);
+        if self.best_q1 == 0 || upper == 0 {
+            return 0.0;
+        }
+        #[allow(clippy::cast_precision_loss)]
+        let (m1, m2) = (
+            self.best_mu1 as f64 / self.best_q1 as f64,
+            (self.mu - self.best_mu1) as f64 / upper as f64,
+        );
+        m2 - m1
     }
 }
 
@@ -96,6 +118,10 @@ mod tests {
         h[40] = 10;
         h[200] = 30;
         assert_eq!(otsu_bin(&h), 40);
+        let mut scan = OtsuScan::new(40, 10 * 40 + 30 * 200, 0);
+        scan.add(40, 10);
+        scan.add(200, 30);
+        assert!((scan.class_gap() - 160.0).abs() < 1e-12);
         let mut u = vec![0u64; 256];
         u[77] = 5;
         assert_eq!(otsu_bin(&u), 0);

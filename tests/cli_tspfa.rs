@@ -1,0 +1,184 @@
+//! `cloud filter` and `mask sky` end to end, including the contracts: Open3D's kept
+//! points in input order with unchanged coordinates, and scikit-image's thresholds.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use lidarstereo::image::AnyImage;
+
+fn repo(p: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+}
+
+fn lidarstereo() -> Command {
+    Command::cargo_bin("lidarstereo").unwrap()
+}
+
+fn gray(path: &Path) -> Vec<u8> {
+    match lidarstereo::io::read_image(path).unwrap() {
+        AnyImage::Gray8(g) => g.into_vec(),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn sor_open3d_contract_keeps_open3ds_points_in_order() {
+    let input = repo("tests/data/tspfa/random_outliers.pcd");
+    let doc: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo("tests/data/tspfa/sor_reference.json")).unwrap(),
+    )
+    .unwrap();
+    let case = doc["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| {
+            c["cloud"] == "tests/data/tspfa/random_outliers.pcd"
+                && c["semantics"] == "open3d"
+                && c["k"] == 20
+        })
+        .unwrap();
+    let removed: Vec<u64> = case["removed"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("kept.pcd");
+    let run = lidarstereo()
+        .args([
+            "cloud",
+            "filter",
+            "--method",
+            "sor",
+            "--k",
+            "20",
+            "--std-mul",
+            "1",
+            "--passes",
+            "1",
+        ])
+        .args(["--semantics", "open3d", "--json", "--in"])
+        .arg(&input)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(report["schema"], "lidarstereo/cloud-filter/v1");
+    assert_eq!(report["sor"]["dropped_no_return"], 2);
+    assert_eq!(report["sor"]["dropped_non_finite"], 2);
+    let (all, _) = lidarstereo::io::read_cloud(&input).unwrap();
+    let expect: Vec<[f32; 3]> = all
+        .xyz_m()
+        .iter()
+        .enumerate()
+        .filter(|(i, p)| {
+            p.iter().all(|c| c.is_finite())
+                && !p.iter().all(|&c| c == 0.0)
+                && !removed.contains(&(*i as u64))
+        })
+        .map(|(_, p)| *p)
+        .collect();
+    let (kept, _) = lidarstereo::io::read_cloud(&out).unwrap();
+    assert_eq!(kept.len(), expect.len());
+    assert!(
+        kept.xyz_m()
+            .iter()
+            .zip(&expect)
+            .all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits))
+    );
+    // The output exists now: refused without --force.
+    let again = lidarstereo()
+        .args(["cloud", "filter", "--method", "sor", "--in"])
+        .arg(&input)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+}
+
+#[test]
+fn tspfa_config_file_and_flags_win() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("tspfa.toml");
+    std::fs::write(&cfg, "# TSPFA on the density split\nmethod = \"tspfa\"\npartition = \"range\"\nsplit-m = 4.2\ncentre-k = 30\nedge-passes = 1\n").unwrap();
+    let run = lidarstereo()
+        .args(["cloud", "filter", "--json", "--centre-k", "12", "--in"])
+        .arg(repo("tests/data/tspfa/random_outliers.pcd"))
+        .arg("--out")
+        .arg(dir.path().join("o.ply"))
+        .arg("--config")
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let s = &r["tspfa_settings"];
+    assert_eq!(s["partition"], "range");
+    assert_eq!(s["split_m"], 4.2);
+    assert_eq!(s["centre"]["k"], 12, "the flag wins over the file");
+    assert_eq!(s["edge"]["passes"], 1);
+    assert_eq!(s["edge"]["k"], 6, "default");
+    assert_eq!(r["tspfa"]["edge"]["passes"].as_array().unwrap().len(), 1);
+    // Unknown keys and sor-only flags with tspfa are errors.
+    std::fs::write(&cfg, "centre_k = 3\n").unwrap();
+    let bad = lidarstereo()
+        .args(["cloud", "filter", "--in"])
+        .arg(repo("tests/data/tspfa/random_outliers.pcd"))
+        .arg("--out")
+        .arg(dir.path().join("p.ply"))
+        .arg("--config")
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    let bad = lidarstereo()
+        .args(["cloud", "filter", "--k", "5", "--in"])
+        .arg(repo("tests/data/tspfa/random_outliers.pcd"))
+        .arg("--out")
+        .arg(dir.path().join("q.ply"))
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+#[test]
+fn mask_sky_contract_writes_skimages_thresholds() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mask, t) = (dir.path().join("m.png"), dir.path().join("t.png"));
+    let run = lidarstereo()
+        .args(["mask", "sky", "--radius-px", "15", "--image"])
+        .arg(repo("tests/data/tspfa/otsu_sky.png"))
+        .arg("--out")
+        .arg(&mask)
+        .arg("--thresholds-out")
+        .arg(&t)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert_eq!(gray(&t), gray(&repo("tests/data/tspfa/otsu_sky_r15.png")));
+    let m = gray(&mask);
+    assert!(m.iter().all(|&v| v == 0 || v == 255));
+    // Top rows of the sample are sky (200 ± 12), bottom rows canopy (60 ± 12).
+    assert!(m[..64 * 8].iter().filter(|&&v| v == 255).count() > 64 * 7);
+    assert!(m[64 * 40..].iter().filter(|&&v| v == 255).count() < 64);
+}
