@@ -15,6 +15,9 @@ use rayon::prelude::*;
 use super::ImageBuf;
 use crate::stats::OtsuScan;
 
+/// Chunks of 16 bins, the unit of the pruned Otsu scan.
+const CHUNKS: usize = 16;
+
 /// The half-widths of `disk(r)`'s rows: for `dy = −r..=r`, the largest `w` with
 /// `w² + dy² ≤ r²`.
 fn disk_half_widths(radius: u32) -> Vec<i64> {
@@ -35,6 +38,8 @@ fn disk_half_widths(radius: u32) -> Vec<i64> {
 struct SlidingHistogram {
     counts: [u32; 256],
     occupied: [u64; 4],
+    chunk_count: [u32; CHUNKS],
+    chunk_sum: [u32; CHUNKS],
     pop: u64,
     sum: u64,
 }
@@ -44,6 +49,8 @@ impl SlidingHistogram {
         Self {
             counts: [0; 256],
             occupied: [0; 4],
+            chunk_count: [0; CHUNKS],
+            chunk_sum: [0; CHUNKS],
             pop: 0,
             sum: 0,
         }
@@ -56,6 +63,9 @@ impl SlidingHistogram {
             self.occupied[usize::from(v >> 6)] |= 1 << (v & 63);
         }
         *c += 1;
+        let k = usize::from(v >> 4);
+        self.chunk_count[k] += 1;
+        self.chunk_sum[k] += u32::from(v);
         self.pop += 1;
         self.sum += u64::from(v);
     }
@@ -67,6 +77,9 @@ impl SlidingHistogram {
         if *c == 0 {
             self.occupied[usize::from(v >> 6)] &= !(1 << (v & 63));
         }
+        let k = usize::from(v >> 4);
+        self.chunk_count[k] = self.chunk_count[k].saturating_sub(1);
+        self.chunk_sum[k] = self.chunk_sum[k].saturating_sub(u32::from(v));
         self.pop = self.pop.saturating_sub(1);
         self.sum = self.sum.saturating_sub(u64::from(v));
     }
@@ -79,17 +92,70 @@ impl SlidingHistogram {
             return (0, 0);
         }
         let mut scan = OtsuScan::new(self.pop, self.sum, u64::from(self.counts[0]));
-        for (w, &word) in self.occupied.iter().enumerate() {
-            let mut bits = if w == 0 { word & !1 } else { word };
-            while bits != 0 {
-                let i = w * 64 + bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                if !scan.add(i, u64::from(self.counts[i])) {
-                    return finish(&scan);
-                }
+        // Cumulative counts and sums before each chunk of 16 bins.
+        let (mut cq, mut cs) = ([0u64; CHUNKS + 1], [0u64; CHUNKS + 1]);
+        for c in 0..CHUNKS {
+            cq[c + 1] = cq[c] + u64::from(self.chunk_count[c]);
+            cs[c + 1] = cs[c] + u64::from(self.chunk_sum[c]);
+        }
+        // The chunk holding the mean first: the maximum is usually there or next to it, and
+        // with it most other chunks are pruned by their bound.
+        let mean_chunk = usize::try_from(self.sum / self.pop / 16)
+            .unwrap_or(0)
+            .min(CHUNKS - 1);
+        // (Its `false` – the last occupied bin – says nothing about the chunks below.)
+        let _ = self.scan_chunk(&mut scan, mean_chunk, cq[mean_chunk], cs[mean_chunk]);
+        #[allow(clippy::cast_precision_loss)]
+        let (pop, mu) = (self.pop as f64, self.sum as f64);
+        for c in (0..CHUNKS).filter(|&c| c != mean_chunk) {
+            if cq[c + 1] == cq[c] {
+                continue;
+            }
+            // Scored thresholds in the chunk have q1 in [q_lo, q_hi]; q1·(pop − q1) is concave,
+            // so its least value is at an end. f = pop·mu1 − mu·q1 (= skimage's t) is ≤ 0 and
+            // |f| grows through bins below the mean and shrinks through bins above it, so below
+            // the mean |f| ≤ |f| at the chunk's end, above it ≤ |f| at its start.
+            let q_lo = cq[c] + 1;
+            let q_hi = cq[c + 1].min(self.pop - 1);
+            if q_lo > q_hi {
+                continue;
+            }
+            #[allow(clippy::cast_precision_loss)]
+            let d = |q: u64| q as f64 * (pop - q as f64);
+            let d_min = d(q_lo).min(d(q_hi));
+            let e = if c < mean_chunk { c + 1 } else { c };
+            #[allow(clippy::cast_precision_loss)]
+            let f = pop * cs[e] as f64 - mu * cq[e] as f64;
+            if f * f < scan.max_sigma() * d_min * (1.0 - 1e-9) {
+                continue;
+            }
+            if !self.scan_chunk(&mut scan, c, cq[c], cs[c]) {
+                break;
             }
         }
         finish(&scan)
+    }
+
+    /// Scores the occupied bins of chunk `c` exactly as skimage does, starting from `q1`
+    /// values summing to `mu1` below the chunk; `false` once the lower class holds everything.
+    #[inline]
+    fn scan_chunk(&self, scan: &mut OtsuScan, c: usize, q1: u64, mu1: u64) -> bool {
+        scan.resume(q1, mu1);
+        let word = self.occupied[c / 4] >> ((c % 4) * 16);
+        let mut bits = word & 0xffff;
+        if c == 0 {
+            // Bin 0 starts the lower class and is never scored (skimage's loop starts at 1).
+            scan.resume(u64::from(self.counts[0]), 0);
+            bits &= !1;
+        }
+        while bits != 0 {
+            let i = c * 16 + bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            if !scan.add(i, u64::from(self.counts[i])) {
+                return false;
+            }
+        }
+        true
     }
 }
 
@@ -210,6 +276,22 @@ mod tests {
                 .unwrap()
                 .install(|| local_otsu(&img, r));
             assert_eq!(fast, one);
+        }
+        // Pruned scan vs the sequential kernel on images built for ties and sparse histograms.
+        for (seed, levels) in [(1u32, 2u32), (2, 3), (3, 5), (4, 256), (5, 17), (6, 64)] {
+            let mut s = seed;
+            let img = ImageBuf::from_fn(41, 29, |x, _| {
+                s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
+                let v = ((s >> 16) % levels) * (255 / (levels - 1).max(1));
+                u8::try_from((v + x % 3).min(255)).unwrap()
+            });
+            for r in [2, 5, 11] {
+                assert_eq!(
+                    local_otsu(&img, r),
+                    brute(&img, r),
+                    "levels {levels} radius {r}"
+                );
+            }
         }
         let flat = ImageBuf::filled(9, 4, 77u8);
         assert!(local_otsu(&flat, 2).as_slice().iter().all(|&t| t == 0));

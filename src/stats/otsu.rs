@@ -82,13 +82,31 @@ impl OtsuScan {
         );
         let t = (self.pop_f - q1_f) * mu1_f - mu2q1;
         let sigma = (t * t) / (q1_f * (self.pop_f - q1_f));
-        if sigma > self.max_sigma {
+        // `i < max_i` only matters when bins are visited out of order (pruned local Otsu):
+        // the smallest index among equal maxima is skimage's first maximum.
+        if sigma > self.max_sigma || (sigma == self.max_sigma && i < self.max_i && sigma > 0.0) {
             self.max_sigma = sigma;
             self.max_i = i;
             self.best_q1 = self.q1;
             self.best_mu1 = self.mu1;
         }
         true
+    }
+
+    /// Moves the scan to the state after all bins below some bin: `q1` values summing to
+    /// `mu1` (to visit a later run of bins out of order).
+    pub fn resume(&mut self, q1: u64, mu1: u64) {
+        self.q1 = q1;
+        #[allow(clippy::cast_possible_wrap)]
+        {
+            self.mu1 = mu1 as i64;
+        }
+    }
+
+    /// The best between-class variance so far (skimage's `max_sigma_b`).
+    #[must_use]
+    pub fn max_sigma(&self) -> f64 {
+        self.max_sigma
     }
 
     /// The difference of the two classes' means at the best split, in bins (0 when no split
