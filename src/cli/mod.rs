@@ -5,6 +5,7 @@
 
 mod args;
 mod calib_convert;
+mod cloud_filter;
 mod eval_detect;
 mod eval_detect_load;
 mod eval_inputs;
@@ -12,6 +13,7 @@ mod eval_locate;
 mod eval_stereo;
 mod inspect;
 mod inspect_recording;
+mod mask_sky;
 mod output;
 mod pr_curve_svg;
 pub mod schemas;
@@ -47,6 +49,30 @@ pub enum Command {
     /// Score stereo disparity, detections and 3D fruit positions against ground truth.
     #[command(subcommand)]
     Eval(EvalCommand),
+    /// Point cloud filters.
+    #[command(subcommand)]
+    Cloud(CloudCommand),
+    /// Image masks.
+    #[command(subcommand)]
+    Mask(MaskCommand),
+}
+
+/// `lidarstereo cloud …`
+#[derive(Debug, Subcommand)]
+pub enum CloudCommand {
+    /// Statistical Outlier Removal (PCL or Open3D rules) or TSPFA stage 1 (SOR per density part).
+    ///
+    /// Example: lidarstereo cloud filter --in scan.pcd --out clean.pcd --method sor --k 50 --std-mul 0.5
+    Filter(cloud_filter::FilterArgs),
+}
+
+/// `lidarstereo mask …`
+#[derive(Debug, Subcommand)]
+pub enum MaskCommand {
+    /// Sky mask by local Otsu (scikit-image's rank.otsu) and morphological clean-up.
+    ///
+    /// Example: lidarstereo mask sky --image left.png --out sky.png --thresholds-out t.png
+    Sky(mask_sky::SkyArgs),
 }
 
 /// `lidarstereo eval …`
@@ -89,6 +115,8 @@ pub fn main() -> ExitCode {
         Command::Eval(EvalCommand::Stereo(args)) => eval_stereo::run(args),
         Command::Eval(EvalCommand::Detect(args)) => eval_detect::run(args),
         Command::Eval(EvalCommand::Locate(args)) => eval_locate::run(args),
+        Command::Cloud(CloudCommand::Filter(args)) => cloud_filter::run(args),
+        Command::Mask(MaskCommand::Sky(args)) => mask_sky::run(args),
     };
     match result {
         Ok(code) => code,

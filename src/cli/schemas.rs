@@ -4,11 +4,13 @@
 
 use schemars::{JsonSchema, Schema, SchemaGenerator};
 
+use super::cloud_filter::CloudFilterReport;
 use super::eval_detect::EvalDetectReport;
 use super::eval_locate::EvalLocateReport;
 use super::eval_stereo::EvalStereoReport;
 use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
 use super::inspect_recording::InspectRecording;
+use super::mask_sky::MaskSkyReport;
 use crate::calib::BoardSpec;
 use crate::io::rig_file::RigFile;
 use crate::synth::calib_scene::BoardPoseFile;
@@ -68,6 +70,14 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "eval-locate.v1.json",
             schema_of::<EvalLocateReport>("lidarstereo/eval-locate/v1"),
+        ),
+        (
+            "cloud-filter.v1.json",
+            schema_of::<CloudFilterReport>("lidarstereo/cloud-filter/v1"),
+        ),
+        (
+            "mask-sky.v1.json",
+            schema_of::<MaskSkyReport>("lidarstereo/mask-sky/v1"),
         ),
     ]
 }
