@@ -2,5 +2,19 @@
 //! LiDAR–camera extrinsics.
 
 mod board;
+mod corner_refine;
+mod corner_response;
+mod corner_ring;
+mod detect;
+mod detect_config;
+mod detect_error;
+mod gray_image;
+mod grid_check;
+mod grid_grow;
+mod grid_order;
 
 pub use board::{BOARD_SCHEMA, BoardError, BoardKind, BoardSpec};
+pub use detect::{BoardDetection, CornerQuality, detect_checkerboard, detect_checkerboard_f32};
+pub use detect_config::DetectConfig;
+pub use detect_error::DetectError;
+pub use gray_image::GrayF32;

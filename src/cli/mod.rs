@@ -5,6 +5,7 @@
 
 mod args;
 mod calib_convert;
+mod calib_detect;
 mod inspect;
 mod output;
 pub mod schemas;
@@ -45,6 +46,11 @@ pub enum CalibCommand {
     ///
     /// Example: lidarstereo calib convert calib/zed2i-mid70.json --out zed.yaml
     Convert(calib_convert::ConvertArgs),
+    /// Find a checkerboard's inner corners in images: per image found or not (with the
+    /// reason), corner count and refinement residual. Exit 2 when no image had the board.
+    ///
+    /// Example: lidarstereo calib detect --board calib/boards/checker-9x6-25mm.json left*.png --json
+    Detect(calib_detect::DetectArgs),
 }
 
 /// Runs the command line and returns the process exit code (0 ok, 1 quality gate, 2 error).
@@ -54,6 +60,7 @@ pub fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Inspect(args) => inspect::run(args),
         Command::Calib(CalibCommand::Convert(args)) => calib_convert::run(args),
+        Command::Calib(CalibCommand::Detect(args)) => calib_detect::run(args),
     };
     match result {
         Ok(code) => code,

@@ -4,6 +4,7 @@
 
 use schemars::{JsonSchema, Schema, SchemaGenerator};
 
+use super::calib_detect::DetectReport;
 use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
 use crate::calib::BoardSpec;
 use crate::io::rig_file::RigFile;
@@ -34,6 +35,10 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "inspect-image.v1.json",
             schema_of::<InspectImage>("lidarstereo/inspect-image/v1"),
+        ),
+        (
+            "calib-detect.v1.json",
+            schema_of::<DetectReport>("lidarstereo/calib-detect/v1"),
         ),
         (
             "inspect-disparity.v1.json",
