@@ -565,7 +565,7 @@ fn opencv_samples_match_opencv_corners() {
         let rms = (agreed.iter().map(|&k| e[k] * e[k]).sum::<f64>() / agreed.len() as f64).sqrt();
         let worst_ours_vs_sb = ours.iter().map(sb_near).fold(0.0, f64::max);
         assert!(
-            rms < 0.2,
+            rms < 0.15,
             "{name}: rms {rms} px from cornerSubPix where OpenCV agrees with itself"
         );
         if !sb.is_empty() {
