@@ -5,6 +5,7 @@
 
 mod args;
 mod calib_convert;
+mod calib_detect;
 mod cloud_filter;
 mod eval_detect;
 mod eval_detect_load;
@@ -102,6 +103,11 @@ pub enum CalibCommand {
     ///
     /// Example: lidarstereo calib convert calib/zed2i-mid70.json --out zed.yaml
     Convert(calib_convert::ConvertArgs),
+    /// Find a checkerboard's inner corners in images: per image found or not (with the
+    /// reason), corner count and refinement residual. Exit 2 when no image had the board.
+    ///
+    /// Example: lidarstereo calib detect --board calib/boards/checker-9x6-25mm.json left*.png --json
+    Detect(calib_detect::DetectArgs),
 }
 
 /// Runs the command line and returns the process exit code (0 ok, 1 quality gate, 2 error).
@@ -117,6 +123,7 @@ pub fn main() -> ExitCode {
         Command::Eval(EvalCommand::Locate(args)) => eval_locate::run(args),
         Command::Cloud(CloudCommand::Filter(args)) => cloud_filter::run(args),
         Command::Mask(MaskCommand::Sky(args)) => mask_sky::run(args),
+        Command::Calib(CalibCommand::Detect(args)) => calib_detect::run(args),
     };
     match result {
         Ok(code) => code,
