@@ -117,6 +117,36 @@ fn detect_one(path: &Path, board: &crate::calib::BoardSpec) -> anyhow::Result<Im
 
 /// Runs `calib detect`; exit 2 when no image had the board.
 ///
+/// Output names for `--out-dir`: the file stem, or `<parent>-<stem>` when stems repeat
+/// (`captures/000000/left.png`, `captures/000001/left.png`).
+fn output_names(paths: &[PathBuf]) -> anyhow::Result<Vec<String>> {
+    let stem = |p: &PathBuf| {
+        p.file_stem()
+            .map_or_else(|| "image".into(), |s| s.to_string_lossy().into_owned())
+    };
+    let mut names: Vec<String> = paths.iter().map(stem).collect();
+    let unique =
+        |n: &[String]| n.iter().collect::<std::collections::BTreeSet<_>>().len() == n.len();
+    if !unique(&names) {
+        names = paths
+            .iter()
+            .map(|p| {
+                let parent = p
+                    .parent()
+                    .and_then(|d| d.file_name())
+                    .map(|d| d.to_string_lossy().into_owned());
+                parent.map_or_else(|| stem(p), |d| format!("{d}-{}", stem(p)))
+            })
+            .collect();
+    }
+    if !unique(&names) {
+        anyhow::bail!(
+            "--out-dir: the images' names repeat even with their folder names; give images with distinct names"
+        );
+    }
+    Ok(names)
+}
+
 /// # Errors
 /// Unreadable board or image files.
 pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
@@ -127,10 +157,8 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(dir) = &args.out_dir {
         std::fs::create_dir_all(dir).map_err(|e| io::IoError::os("create directory", dir, e))?;
-        for (entry, path) in images.iter().zip(&args.images) {
-            let stem = path
-                .file_stem()
-                .map_or_else(|| "image".into(), |s| s.to_string_lossy().into_owned());
+        let names = output_names(&args.images)?;
+        for ((entry, _path), stem) in images.iter().zip(&args.images).zip(&names) {
             let out = dir.join(format!("{stem}.corners.json"));
             let mut text = serde_json::to_string_pretty(entry)?;
             text.push('\n');
