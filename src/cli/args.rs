@@ -1,6 +1,12 @@
 //! Flag value types shared by several subcommands.
 
+use std::path::PathBuf;
 use std::str::FromStr;
+
+use clap::{Args, ValueEnum};
+
+use crate::io::LengthUnit;
+use crate::io::calib_file::CalibReadOptions;
 
 /// An image size given as `WIDTHxHEIGHT` in pixels (`1242x375`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,6 +34,55 @@ impl FromStr for ImageSize {
             _ => Err(format!(
                 "expected WIDTHxHEIGHT with sides in 1..=65536, got \"{s}\""
             )),
+        }
+    }
+}
+
+/// Units of OpenCV translations.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum LengthUnitArg {
+    /// Metres.
+    #[default]
+    M,
+    /// Millimetres.
+    Mm,
+}
+
+/// What reading a calibration file may need beyond the file (shared by `inspect` and
+/// `calib convert`).
+#[derive(Clone, Debug, Default, Args)]
+pub struct CalibInputArgs {
+    /// Image size for calibrations that carry none (KITTI object calib, default 1242x375;
+    /// OpenCV's stereo_calib files).
+    #[arg(long, value_name = "WxH")]
+    pub image_size: Option<ImageSize>,
+    /// KITTI raw: the LiDAR extrinsics file (default: calib_velo_to_cam.txt beside the input).
+    #[arg(long, value_name = "FILE")]
+    pub lidar: Option<PathBuf>,
+    /// ROS input: the right camera's camera_info (the positional input is the left one).
+    #[arg(long, value_name = "FILE", conflicts_with = "extrinsics")]
+    pub right: Option<PathBuf>,
+    /// OpenCV input: the extrinsics.yml of OpenCV's stereo_calib sample (the positional input is
+    /// its intrinsics.yml).
+    #[arg(long, value_name = "FILE")]
+    pub extrinsics: Option<PathBuf>,
+    /// OpenCV input: the unit of T, P1/P2 and Q (that of the square size used in calibration).
+    #[arg(long, value_enum, default_value = "m")]
+    pub length_unit: LengthUnitArg,
+}
+
+impl CalibInputArgs {
+    /// The reader options these flags ask for.
+    #[must_use]
+    pub fn read_options(&self) -> CalibReadOptions {
+        CalibReadOptions {
+            image_size_px: self.image_size.map(|s| (s.width, s.height)),
+            lidar_file: self.lidar.clone(),
+            second_file: self.right.clone().or_else(|| self.extrinsics.clone()),
+            opencv_length_unit: match self.length_unit {
+                LengthUnitArg::M => LengthUnit::Metres,
+                LengthUnitArg::Mm => LengthUnit::Millimetres,
+            },
         }
     }
 }

@@ -6,10 +6,8 @@ use std::process::ExitCode;
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
 
-use super::args::ImageSize;
+use super::args::CalibInputArgs;
 use super::output;
-use crate::io::LengthUnit;
-use crate::io::calib_file::CalibReadOptions;
 use crate::io::{self, CalibFormat, Provenance};
 
 /// Output formats of `calib convert`.
@@ -37,15 +35,6 @@ impl From<ToFormat> for CalibFormat {
     }
 }
 
-/// Units of OpenCV translations.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum LengthUnitArg {
-    /// Metres.
-    M,
-    /// Millimetres.
-    Mm,
-}
-
 /// Arguments of `calib convert`.
 #[derive(Debug, Args)]
 pub struct ConvertArgs {
@@ -58,22 +47,9 @@ pub struct ConvertArgs {
     /// .txt KITTI).
     #[arg(long, value_enum)]
     pub to: Option<ToFormat>,
-    /// Image size for inputs that carry none (KITTI object calib; default 1242x375).
-    #[arg(long, value_name = "WxH")]
-    pub image_size: Option<ImageSize>,
-    /// KITTI raw: the LiDAR extrinsics file (default: calib_velo_to_cam.txt beside the input).
-    #[arg(long, value_name = "FILE")]
-    pub lidar: Option<PathBuf>,
-    /// ROS input: the right camera's camera_info (the positional input is the left one).
-    #[arg(long, value_name = "FILE", conflicts_with = "extrinsics")]
-    pub right: Option<PathBuf>,
-    /// OpenCV input: the extrinsics.yml of OpenCV's stereo_calib sample (the positional input is
-    /// its intrinsics.yml).
-    #[arg(long, value_name = "FILE")]
-    pub extrinsics: Option<PathBuf>,
-    /// OpenCV input: the unit of T, P1/P2 and Q (that of the square size used in calibration).
-    #[arg(long, value_enum, default_value = "m")]
-    pub length_unit: LengthUnitArg,
+    /// How to read the input.
+    #[command(flatten)]
+    pub input_options: CalibInputArgs,
     /// Recompute the stereo rectification with this alpha (0: only valid pixels, 1: all source
     /// pixels; fisheye: balance). Without it a missing rectification is computed with alpha 0.
     #[arg(long)]
@@ -104,23 +80,10 @@ fn output_format(to: Option<ToFormat>, out: &Path) -> anyhow::Result<CalibFormat
     }
 }
 
-/// The reader options from the flags.
-fn read_options(args: &ConvertArgs) -> CalibReadOptions {
-    CalibReadOptions {
-        image_size_px: args.image_size.map(|s| (s.width, s.height)),
-        lidar_file: args.lidar.clone(),
-        second_file: args.right.clone().or_else(|| args.extrinsics.clone()),
-        opencv_length_unit: match args.length_unit {
-            LengthUnitArg::M => LengthUnit::Metres,
-            LengthUnitArg::Mm => LengthUnit::Millimetres,
-        },
-    }
-}
-
 /// Runs `calib convert`.
 pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
     let format = output_format(args.to, &args.out)?;
-    let options = read_options(args);
+    let options = args.input_options.read_options();
     let (mut rig, from) = io::read_calibration(&args.input, &options).context("calib convert")?;
     if !rig.images_rectified && (args.alpha.is_some() || rig.rectification.is_none()) {
         let alpha = args.alpha.unwrap_or(0.0);

@@ -7,12 +7,12 @@ use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 
+use super::args::CalibInputArgs;
 use super::output;
 use crate::camera::Rig;
 use crate::geom::Frame;
 use crate::geom::rotation::rodrigues_from_rotation;
 use crate::image::AnyImage;
-use crate::io::calib_file::CalibReadOptions;
 use crate::io::rig_file::{CameraFile, RectificationFile, RigFile, TransformFile};
 use crate::io::{self, IoError};
 
@@ -25,6 +25,9 @@ pub struct InspectArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// How to read a calibration file.
+    #[command(flatten)]
+    pub calib: CalibInputArgs,
 }
 
 /// `inspect` output for a calibration file (schema `lidarstereo/inspect-rig/v1`).
@@ -459,7 +462,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
             }
         }
         _ => {
-            let (rig, format) = io::read_calibration(path, &CalibReadOptions::default())
+            let (rig, format) = io::read_calibration(path, &args.calib.read_options())
                 .map_err(|e| match e {
                     IoError::UnknownFormat { path, .. } => IoError::UnknownFormat {
                         reason: "not a point cloud, image, disparity map or calibration file"

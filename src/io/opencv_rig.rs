@@ -285,7 +285,7 @@ fn image_size(keys: &Keys<'_>, options: &OpenCvReadOptions) -> Result<(u32, u32)
     options.image_size_px.ok_or_else(|| {
         keys.missing(
             "image_width",
-            "no image size in the file (image_width/image_height or imageSize); give it with the image-size option",
+            "no image size in the file (image_width/image_height or imageSize); give it (command line: --image-size WxH)",
         )
     })
 }
@@ -425,7 +425,7 @@ fn extrinsics(
         return Err(keys.bad(
             "T",
             format!(
-                "|T| = {:.4} read as metres is longer than {MAX_BASELINE_M} m; the file is probably in millimetres (read it with millimetres)",
+                "|T| = {:.4} read as metres is longer than {MAX_BASELINE_M} m; the file is probably in millimetres (command line: --length-unit mm)",
                 t_m.norm()
             ),
         ));
