@@ -5,18 +5,22 @@ use std::path::{Path, PathBuf};
 
 use super::IoError;
 use super::kitti_calib_object::{
-    KITTI_OBJECT_HEIGHT_PX, KITTI_OBJECT_WIDTH_PX, read_kitti_object_calib,
+    KITTI_OBJECT_HEIGHT_PX, KITTI_OBJECT_WIDTH_PX, parse_kitti_object_calib,
     write_kitti_object_calib,
 };
-use super::kitti_calib_raw::read_kitti_raw_calib;
+use super::kitti_calib_raw::parse_kitti_raw_calib;
 use super::opencv_rig::{
-    LengthUnit, OpenCvReadOptions, read_opencv_rig, read_opencv_rig_split, write_opencv_rig,
+    LengthUnit, OpenCvReadOptions, read_opencv_rig_split, rig_from_opencv_storage, write_opencv_rig,
 };
-use super::opencv_storage::looks_like_opencv_storage;
+use super::opencv_storage::{
+    looks_like_opencv_storage, parse_opencv_storage, read_calibration_text,
+};
 use super::provenance::Provenance;
 use super::rig_file::{self, RIG_SCHEMA};
-use super::ros_camera_info::{looks_like_ros_camera_info, read_ros_camera_info};
-use super::ros_rig::{Side, read_ros_rig_pair, rig_from_ros_single, write_ros_camera_info};
+use super::ros_camera_info::{
+    looks_like_ros_camera_info, parse_ros_camera_info, read_ros_camera_info,
+};
+use super::ros_rig::{Side, rig_from_ros_pair, rig_from_ros_single, write_ros_camera_info};
 use crate::camera::Rig;
 
 /// A calibration file format.
@@ -105,20 +109,21 @@ pub fn read_calibration(
     path: &Path,
     options: &CalibReadOptions,
 ) -> Result<(Rig, CalibFormat), IoError> {
-    let bytes = std::fs::read(path).map_err(|e| IoError::os("read", path, e))?;
-    let format = sniff_calib_format(&bytes).ok_or_else(|| IoError::UnknownFormat {
+    // One read, size-capped: the sniffer and the parsers share the text.
+    let text = read_calibration_text(path, "calibration")?;
+    let format = sniff_calib_format(text.as_bytes()).ok_or_else(|| IoError::UnknownFormat {
         reason: format!(
             "not a calibration file this tool reads ({RIG_SCHEMA}, OpenCV FileStorage, ROS camera_info, KITTI calib)"
         ),
         path: path.to_path_buf(),
     })?;
     let rig = match format {
-        CalibFormat::Rig => rig_file::rig_from_json(&bytes, path)?.0,
+        CalibFormat::Rig => rig_file::rig_from_json(text.as_bytes(), path)?.0,
         CalibFormat::KittiObject => {
             let (w, h) = options
                 .image_size_px
                 .unwrap_or((KITTI_OBJECT_WIDTH_PX, KITTI_OBJECT_HEIGHT_PX));
-            read_kitti_object_calib(path, w, h)?
+            parse_kitti_object_calib(&text, path, w, h)?
         }
         CalibFormat::KittiRaw => {
             let sibling = path.with_file_name("calib_velo_to_cam.txt");
@@ -126,7 +131,11 @@ pub fn read_calibration(
                 .lidar_file
                 .clone()
                 .or_else(|| sibling.is_file().then_some(sibling));
-            read_kitti_raw_calib(path, lidar.as_deref())?
+            let lidar_text = lidar
+                .as_deref()
+                .map(|p| read_calibration_text(p, "KITTI velo_to_cam"))
+                .transpose()?;
+            parse_kitti_raw_calib(&text, path, lidar_text.as_deref().zip(lidar.as_deref()))?
         }
         CalibFormat::Opencv => {
             let opts = OpenCvReadOptions {
@@ -134,14 +143,20 @@ pub fn read_calibration(
                 image_size_px: options.image_size_px,
             };
             match &options.second_file {
+                // The split reader also checks that no key is in both files.
                 Some(extrinsics) => read_opencv_rig_split(path, extrinsics, &opts)?,
-                None => read_opencv_rig(path, &opts)?,
+                None => {
+                    rig_from_opencv_storage(&[(&parse_opencv_storage(&text, path)?, path)], &opts)?
+                }
             }
         }
-        CalibFormat::Ros => match &options.second_file {
-            Some(right) => read_ros_rig_pair(path, right)?,
-            None => rig_from_ros_single(&read_ros_camera_info(path)?)?,
-        },
+        CalibFormat::Ros => {
+            let left = parse_ros_camera_info(&text, path)?;
+            match &options.second_file {
+                Some(right) => rig_from_ros_pair(&left, &read_ros_camera_info(right)?)?,
+                None => rig_from_ros_single(&left)?,
+            }
+        }
     };
     Ok((rig, format))
 }

@@ -6,7 +6,7 @@
 //! Messages come in file order, which is log-time order in files written as messages arrive
 //! (rosbag2, the `mcap` writer); consumers that pair messages work from stamps anyway.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 use std::fs::File;
 use std::io::{BufReader, Read, Seek};
 use std::path::{Path, PathBuf};
@@ -19,7 +19,7 @@ use mcap::sans_io::{
 };
 
 use super::IoError;
-use super::recording::{RawMessage, ReadOptions, SkipReport, TopicInfo, TopicMeta};
+use super::recording::{RawMessage, ReadOptions, SkipReport, TopicInfo, TopicMeta, TopicSelection};
 
 /// The format name in errors.
 pub const FORMAT: &str = "MCAP";
@@ -226,8 +226,7 @@ pub fn read_mcap(
             path: path.to_path_buf(),
             schemas: HashMap::new(),
             channels: HashMap::new(),
-            counts: HashMap::new(),
-            wanted: topics.map(|t| t.iter().cloned().collect()),
+            topics: TopicSelection::new(topics),
             copy_data: true,
         },
         options,
@@ -256,8 +255,7 @@ struct State {
     path: PathBuf,
     schemas: HashMap<u16, SchemaRec>,
     channels: HashMap<u16, Arc<TopicMeta>>,
-    counts: HashMap<u16, u64>,
-    wanted: Option<BTreeSet<String>>,
+    topics: TopicSelection,
     copy_data: bool,
 }
 
@@ -336,16 +334,9 @@ impl State {
                         "message references channel {channel}, which is not defined"
                     )));
                 };
-                if self
-                    .wanted
-                    .as_ref()
-                    .is_some_and(|w| !w.contains(&topic.name))
-                {
+                let Some(index) = self.topics.admit(u32::from(channel), &topic.name) else {
                     return Ok(None);
-                }
-                let count = self.counts.entry(channel).or_insert(0);
-                let index = *count;
-                *count += 1;
+                };
                 return Ok(Some(RawMessage {
                     topic: Arc::clone(topic),
                     log_time_ns,

@@ -363,6 +363,14 @@ pub fn read_opencv_storage(path: &Path) -> Result<FsMap, IoError> {
     parse_opencv_storage(&text, path)
 }
 
+/// The 1-based line of byte offset `at` in `bytes` (for parser error locations).
+pub(super) fn line_at(bytes: &[u8], at: usize) -> usize {
+    bytes
+        .get(..at.min(bytes.len()))
+        .map_or(0, |s| s.iter().filter(|&&c| c == b'\n').count())
+        + 1
+}
+
 /// Whether `bytes` look like an OpenCV FileStorage file: a `%YAML:1.0` (or `%YAML 1.0`) first
 /// line, an `<opencv_storage>` XML root, or an `!!opencv-matrix` node near the start. Cheap: looks
 /// at the first 4 kB only.

@@ -10,7 +10,7 @@ use std::collections::HashSet;
 use std::path::Path;
 
 use super::IoError;
-use super::opencv_storage::{FsMap, FsMatrix, FsNode, FsScalar, MAX_NESTING, OPENCV_XML};
+use super::opencv_storage::{FsMap, FsMatrix, FsNode, FsScalar, MAX_NESTING, OPENCV_XML, line_at};
 
 /// Parses FileStorage XML into its top-level map.
 ///
@@ -42,11 +42,7 @@ enum Item {
 
 impl Xml<'_> {
     fn err(&self, at: usize, reason: impl Into<String>) -> IoError {
-        let line = self
-            .b
-            .get(..at.min(self.b.len()))
-            .map_or(0, |s| s.iter().filter(|&&c| c == b'\n').count())
-            + 1;
+        let line = line_at(self.b, at);
         IoError::format(OPENCV_XML, self.path, Some(format!("line {line}")), reason)
     }
 

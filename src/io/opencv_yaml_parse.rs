@@ -12,7 +12,7 @@ use std::collections::HashSet;
 use std::path::Path;
 
 use super::IoError;
-use super::opencv_storage::{FsMap, FsMatrix, FsNode, FsScalar, MAX_NESTING, OPENCV_YAML};
+use super::opencv_storage::{FsMap, FsMatrix, FsNode, FsScalar, MAX_NESTING, OPENCV_YAML, line_at};
 
 /// Parses FileStorage YAML into its top-level map.
 ///
@@ -43,11 +43,7 @@ fn is_blank_or_end(c: Option<u8>) -> bool {
 
 impl Parser<'_> {
     fn err(&self, at: usize, reason: impl Into<String>) -> IoError {
-        let line = self
-            .b
-            .get(..at.min(self.b.len()))
-            .map_or(0, |s| s.iter().filter(|&&c| c == b'\n').count())
-            + 1;
+        let line = line_at(self.b, at);
         IoError::format(OPENCV_YAML, self.path, Some(format!("line {line}")), reason)
     }
 

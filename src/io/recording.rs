@@ -1,6 +1,7 @@
 //! What MCAP files and ROS 1 bags share: their topics, the raw messages they yield, and how a
 //! reader treats bad data.
 
+use std::collections::{BTreeSet, HashMap};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -113,4 +114,34 @@ pub fn message_error(format: &'static str, path: &Path, msg: &RawMessage, e: &Ms
         )),
         e.to_string(),
     )
+}
+
+/// Which topics a reader yields, and the per-connection message counter that gives each yielded
+/// message its index (shared by the MCAP and bag readers).
+#[derive(Debug, Default)]
+pub(crate) struct TopicSelection {
+    wanted: Option<BTreeSet<String>>,
+    counts: HashMap<u32, u64>,
+}
+
+impl TopicSelection {
+    /// All topics (`None`) or only these.
+    pub(crate) fn new(topics: Option<&[String]>) -> Self {
+        Self {
+            wanted: topics.map(|t| t.iter().cloned().collect()),
+            counts: HashMap::new(),
+        }
+    }
+
+    /// The index of the next message on connection `conn` of `topic`, or `None` when the topic
+    /// is not wanted (and then nothing is counted).
+    pub(crate) fn admit(&mut self, conn: u32, topic: &str) -> Option<u64> {
+        if self.wanted.as_ref().is_some_and(|w| !w.contains(topic)) {
+            return None;
+        }
+        let count = self.counts.entry(conn).or_insert(0);
+        let index = *count;
+        *count += 1;
+        Some(index)
+    }
 }

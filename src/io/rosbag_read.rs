@@ -6,14 +6,14 @@
 //! `u32 len, name=value` fields, `op` naming the record: 0x02 message data, 0x03 bag header,
 //! 0x04 index data, 0x05 chunk, 0x06 chunk info, 0x07 connection.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::IoError;
-use super::recording::{RawMessage, ReadOptions, SkipReport, TopicInfo, TopicMeta};
+use super::recording::{RawMessage, ReadOptions, SkipReport, TopicInfo, TopicMeta, TopicSelection};
 
 /// The format name in errors.
 pub const FORMAT: &str = "ROS bag";
@@ -222,8 +222,7 @@ pub fn read_rosbag(
         file_len,
         offset: BAG_MAGIC.len() as u64,
         conns: HashMap::new(),
-        counts: HashMap::new(),
-        wanted: topics.map(|t| t.iter().cloned().collect()),
+        topics: TopicSelection::new(topics),
         options,
         skip_chunks: false,
         index_times: HashMap::new(),
@@ -240,8 +239,7 @@ pub struct BagMessages {
     file_len: u64,
     offset: u64,
     conns: HashMap<u32, Arc<TopicMeta>>,
-    counts: HashMap<u32, u64>,
-    wanted: Option<BTreeSet<String>>,
+    topics: TopicSelection,
     options: ReadOptions,
     /// Topic listing: read index records instead of decompressing chunks.
     skip_chunks: bool,
@@ -313,16 +311,9 @@ impl BagMessages {
                     .conns
                     .get(&conn)
                     .ok_or_else(|| format!("message of connection {conn}, which is not defined"))?;
-                if self
-                    .wanted
-                    .as_ref()
-                    .is_some_and(|w| !w.contains(&topic.name))
-                {
+                let Some(index) = self.topics.admit(conn, &topic.name) else {
                     return Ok(None);
-                }
-                let count = self.counts.entry(conn).or_insert(0);
-                let index = *count;
-                *count += 1;
+                };
                 return Ok(Some(RawMessage {
                     topic: Arc::clone(topic),
                     log_time_ns: time,
