@@ -47,6 +47,7 @@ pub mod eval;
 pub mod geom;
 pub mod image;
 pub mod io;
+pub mod project;
 pub mod solve;
 pub mod stats;
 pub mod synth;

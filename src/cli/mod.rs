@@ -17,6 +17,7 @@ mod inspect_recording;
 mod mask_sky;
 mod output;
 mod pr_curve_svg;
+mod project_disparity;
 pub mod schemas;
 mod synth;
 
@@ -56,6 +57,19 @@ pub enum Command {
     /// Image masks.
     #[command(subcommand)]
     Mask(MaskCommand),
+    /// LiDAR projection into the rectified left camera.
+    #[command(subcommand)]
+    Project(ProjectCommand),
+}
+
+/// `lidarstereo project …`
+#[derive(Debug, Subcommand)]
+pub enum ProjectCommand {
+    /// A cloud as disparity in the rectified left frame (z-buffer, occlusion test, right-view
+    /// visibility; with --image the sky mask of TSPFA stage 2).
+    ///
+    /// Example: lidarstereo project disparity --rig rig.json --cloud cloud.pcd --out disp.png --image left.png
+    Disparity(project_disparity::ProjectArgs),
 }
 
 /// `lidarstereo cloud …`
@@ -123,6 +137,7 @@ pub fn main() -> ExitCode {
         Command::Eval(EvalCommand::Locate(args)) => eval_locate::run(args),
         Command::Cloud(CloudCommand::Filter(args)) => cloud_filter::run(args),
         Command::Mask(MaskCommand::Sky(args)) => mask_sky::run(args),
+        Command::Project(ProjectCommand::Disparity(args)) => project_disparity::run(args),
         Command::Calib(CalibCommand::Detect(args)) => calib_detect::run(args),
     };
     match result {

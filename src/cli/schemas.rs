@@ -12,6 +12,7 @@ use super::eval_stereo::EvalStereoReport;
 use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
 use super::inspect_recording::InspectRecording;
 use super::mask_sky::MaskSkyReport;
+use super::project_disparity::ProjectDisparityReport;
 use crate::calib::BoardSpec;
 use crate::io::rig_file::RigFile;
 use crate::synth::calib_scene::BoardPoseFile;
@@ -83,6 +84,10 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "mask-sky.v1.json",
             schema_of::<MaskSkyReport>("lidarstereo/mask-sky/v1"),
+        ),
+        (
+            "project-disparity.v1.json",
+            schema_of::<ProjectDisparityReport>("lidarstereo/project-disparity/v1"),
         ),
     ]
 }

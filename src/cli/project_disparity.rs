@@ -1,0 +1,142 @@
+//! `lidarstereo project disparity --rig RIG --cloud CLOUD --out DISP [--image LEFT]`: a LiDAR
+//! cloud as disparity in the rig's rectified left frame (`.png` KITTI 16-bit or `.pfm`), with
+//! TSPFA stage 2 (the sky mask of the left image) when `--image` is given.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, bail};
+use clap::Args;
+use serde::Serialize;
+
+use super::output;
+use crate::image::{LumaWeights, SkyMaskParams, gray8, sky_mask};
+use crate::io::{self, KittiOverflow};
+use crate::project::{
+    PairRectifier, ProjectionConfig, ProjectionReport, RectifiedGeometry, Side, apply_sky_mask,
+    project_disparity,
+};
+
+/// Arguments of `project disparity`.
+#[derive(Debug, Args)]
+pub struct ProjectArgs {
+    /// The rig (rig.json) with `left_from_lidar` and a right camera or rectification block.
+    #[arg(long, value_name = "RIG")]
+    pub rig: PathBuf,
+    /// The cloud in the LiDAR frame (.pcd .ply .bin).
+    #[arg(long, value_name = "CLOUD")]
+    pub cloud: PathBuf,
+    /// The disparity to write: `.png` (KITTI 16-bit) or `.pfm` (+inf invalid).
+    #[arg(long, value_name = "DISP")]
+    pub out: PathBuf,
+    /// Also write the non-occluded disparity (visible in the right image) here.
+    #[arg(long, value_name = "DISP")]
+    pub out_noc: Option<PathBuf>,
+    /// The left image (raw unless the rig says its images are rectified): disparity on its
+    /// sky mask is deleted (TSPFA stage 2).
+    #[arg(long, value_name = "LEFT")]
+    pub image: Option<PathBuf>,
+    /// Occlusion test margin, a fraction of the depth.
+    #[arg(long, default_value_t = ProjectionConfig::default().occlusion_margin)]
+    pub occlusion_margin: f64,
+    /// Surface averaging half-size, pixels (0: each pixel's own points only).
+    #[arg(long, default_value_t = ProjectionConfig::default().smooth_radius_px)]
+    pub smooth_radius_px: u32,
+    /// Print the report as JSON (schema lidarstereo/project-disparity/v1).
+    #[arg(long)]
+    pub json: bool,
+    /// Overwrite the outputs if they exist.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// The report of `project disparity --json` (schema `lidarstereo/project-disparity/v1`).
+#[derive(Debug, Serialize, schemars::JsonSchema)]
+pub struct ProjectDisparityReport {
+    /// Always `lidarstereo/project-disparity/v1`.
+    pub schema: &'static str,
+    /// The cloud.
+    pub cloud: String,
+    /// The left image, when the sky mask was applied.
+    pub image: Option<String>,
+    /// The disparity written.
+    pub out: String,
+    /// Rectified width, pixels.
+    pub width: u32,
+    /// Rectified height, pixels.
+    pub height: u32,
+    /// The settings.
+    pub config: ProjectionConfig,
+    /// The counts of every stage.
+    pub report: ProjectionReport,
+}
+
+/// Runs `project disparity`.
+pub fn run(args: &ProjectArgs) -> anyhow::Result<ExitCode> {
+    let targets = std::iter::once(&args.out).chain(args.out_noc.as_ref());
+    if let Some(existing) = targets.clone().find(|t| t.exists()).filter(|_| !args.force) {
+        bail!(
+            "{} exists; give --force to overwrite it",
+            existing.display()
+        );
+    }
+    for t in targets {
+        io::DisparityFormat::from_path(t)?;
+    }
+    let rig = io::read_rig(&args.rig)?;
+    let rect = RectifiedGeometry::rectification_of(&rig)
+        .with_context(|| args.rig.display().to_string())?;
+    let geometry =
+        RectifiedGeometry::new(&rig, &rect).with_context(|| args.rig.display().to_string())?;
+    let (cloud, _) = io::read_cloud(&args.cloud)?;
+    let config = ProjectionConfig {
+        occlusion_margin: args.occlusion_margin,
+        smooth_radius_px: args.smooth_radius_px,
+        ..ProjectionConfig::default()
+    };
+    let mut disparity = project_disparity(cloud.xyz_m(), &geometry, &config)?;
+    if let Some(path) = &args.image {
+        let image = io::read_image(path)?;
+        let rectified = PairRectifier::new(&rig, &rect)?
+            .rectify(&image, Side::Left)
+            .with_context(|| path.display().to_string())?;
+        let mask = sky_mask(
+            &gray8(&rectified, &LumaWeights::default()),
+            &SkyMaskParams::default(),
+        );
+        apply_sky_mask(&mut disparity, &mask.sky)?;
+    }
+    io::write_disparity(&args.out, &disparity.disparity_px, KittiOverflow::Refuse)?;
+    if let Some(noc) = &args.out_noc {
+        io::write_disparity(noc, &disparity.disparity_noc_px, KittiOverflow::Refuse)?;
+    }
+    let report = ProjectDisparityReport {
+        schema: "lidarstereo/project-disparity/v1",
+        cloud: args.cloud.display().to_string(),
+        image: args.image.as_ref().map(|p| p.display().to_string()),
+        out: args.out.display().to_string(),
+        width: geometry.width,
+        height: geometry.height,
+        config,
+        report: disparity.report,
+    };
+    if args.json {
+        output::json(&report)?;
+    } else {
+        let r = &report.report;
+        output::line(&format!(
+            "{} -> {}: {} points in image, {} px hit, {} occluded, {} over {} px, {} sky, {} valid ({} non-occluded)",
+            report.cloud,
+            report.out,
+            r.points_in_image,
+            r.pixels_hit,
+            r.occluded_px,
+            r.disparity_too_large_px,
+            config.max_disparity_px,
+            r.sky_px,
+            r.valid_px,
+            r.noc_px
+        ));
+    }
+    Ok(ExitCode::SUCCESS)
+}

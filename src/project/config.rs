@@ -1,0 +1,99 @@
+//! The projection's settings, with documented defaults.
+
+use serde::{Deserialize, Serialize};
+
+/// Settings of [`super::project_disparity`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct ProjectionConfig {
+    /// Points nearer than this to the rectified left camera (its z) are dropped, metres.
+    /// Default 0.05: the Mid-70's nearest return.
+    pub min_depth_m: f64,
+    /// Disparities at or above this are dropped and counted, pixels. Default 256: a KITTI
+    /// 16-bit PNG stores `d·256` and cannot hold 256 px.
+    pub max_disparity_px: f64,
+    /// A pixel is occluded when a point within its window is nearer by more than this fraction
+    /// of its depth (`z_near < z / (1 + margin)`). Default 0.05: 2.5 σ of the Mid-70's 2 cm
+    /// range noise at 1 m, well under the depth step between leaf layers.
+    pub occlusion_margin: f64,
+    /// The occlusion window's half-size is this many local point spacings (rounded up).
+    /// Default 1.5: a gap between foreground points up to three spacings wide is closed.
+    pub occlusion_window_spacings: f64,
+    /// Smallest occlusion window half-size, pixels. Default 1.
+    pub occlusion_min_radius_px: u32,
+    /// Largest occlusion window half-size, pixels. Default 6.
+    pub occlusion_max_radius_px: u32,
+    /// Half-size of the box in which the local point spacing is measured, pixels. Default 4.
+    pub spacing_radius_px: u32,
+    /// Surface averaging: a kept pixel's disparity is the mean disparity of the points within
+    /// this half-size whose depth is within `smooth_margin` of the pixel's; 0 turns it off
+    /// (the z-buffer's nearest point alone). Default 2: the Mid-70's 2 cm noise is about
+    /// 0.5 px of disparity at 1 m and 640 px width; a mean over a 5 × 5 box cuts it by 2–3×,
+    /// and a mean of disparities is exact on planes (disparity is affine on a plane).
+    pub smooth_radius_px: u32,
+    /// Relative depth band of the points that enter the mean. Default 0.05, as the occlusion
+    /// margin: points beyond it belong to another surface.
+    pub smooth_margin: f64,
+}
+
+impl Default for ProjectionConfig {
+    fn default() -> Self {
+        Self {
+            min_depth_m: 0.05,
+            max_disparity_px: 256.0,
+            occlusion_margin: 0.05,
+            occlusion_window_spacings: 1.5,
+            occlusion_min_radius_px: 1,
+            occlusion_max_radius_px: 6,
+            spacing_radius_px: 4,
+            smooth_radius_px: 2,
+            smooth_margin: 0.05,
+        }
+    }
+}
+
+impl ProjectionConfig {
+    /// Checks the settings.
+    ///
+    /// # Errors
+    /// [`super::ProjectError::BadConfig`] naming the bad value.
+    pub fn validate(&self) -> Result<(), super::ProjectError> {
+        let bad = |what: &str, v: f64| super::ProjectError::BadConfig {
+            reason: format!("{what} is {v}"),
+        };
+        if !(self.min_depth_m.is_finite() && self.min_depth_m > 0.0) {
+            return Err(bad("min_depth_m must be positive; it", self.min_depth_m));
+        }
+        if self.max_disparity_px.is_nan() || self.max_disparity_px <= 0.0 {
+            return Err(bad(
+                "max_disparity_px must be positive; it",
+                self.max_disparity_px,
+            ));
+        }
+        for (what, v) in [
+            ("occlusion_margin", self.occlusion_margin),
+            ("smooth_margin", self.smooth_margin),
+            ("occlusion_window_spacings", self.occlusion_window_spacings),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(&format!("{what} must be finite and ≥ 0; it"), v));
+            }
+        }
+        if self.occlusion_min_radius_px > self.occlusion_max_radius_px
+            || self.occlusion_max_radius_px > 64
+            || self.spacing_radius_px > 64
+            || self.smooth_radius_px > 16
+        {
+            return Err(super::ProjectError::BadConfig {
+                reason: format!(
+                    "window radii out of range: occlusion {}..={} (≤ 64), spacing {} (≤ 64), smooth {} (≤ 16) px",
+                    self.occlusion_min_radius_px,
+                    self.occlusion_max_radius_px,
+                    self.spacing_radius_px,
+                    self.smooth_radius_px
+                ),
+            });
+        }
+        Ok(())
+    }
+}

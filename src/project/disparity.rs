@@ -1,0 +1,182 @@
+//! The whole projection of one cloud: valid points → rectified left pixels → z-buffer →
+//! occlusion test → surface averaging → disparity cap → right-view visibility.
+
+use super::occlusion::occlusion_test;
+use super::smooth::averaged_disparity;
+use super::visibility::right_visible;
+use super::zbuffer::project_points;
+use super::{ProjectError, ProjectionConfig, ProjectionReport, RectifiedGeometry};
+use crate::cloud::valid_points;
+use crate::image::ImageBuf;
+
+/// Disparity maps of one cloud in the rectified left frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProjectedDisparity {
+    /// Disparity of every kept pixel, pixels (NaN: none) — KITTI's `disp_occ`.
+    pub disparity_px: ImageBuf<f32>,
+    /// The same where the pixel is visible in the right image — KITTI's `disp_noc`.
+    pub disparity_noc_px: ImageBuf<f32>,
+    /// What each stage did.
+    pub report: ProjectionReport,
+}
+
+/// Projects a LiDAR cloud (LiDAR frame, metres) into disparity maps of the rectified left
+/// camera. Deterministic whatever the thread count.
+///
+/// # Errors
+/// [`ProjectError::BadConfig`] for settings out of range.
+pub fn project_disparity(
+    xyz_m: &[[f32; 3]],
+    geometry: &RectifiedGeometry,
+    config: &ProjectionConfig,
+) -> Result<ProjectedDisparity, ProjectError> {
+    config.validate()?;
+    let valid = valid_points(xyz_m);
+    let pp = project_points(xyz_m, &valid.indices, geometry, config);
+    let occ = occlusion_test(&pp, config);
+    let mut disparity = averaged_disparity(&pp, &occ.keep, geometry.fx_b_px_m, config);
+    let mut keep = occ.keep;
+    let mut too_large = 0;
+    for (d, k) in disparity.iter_mut().zip(keep.iter_mut()) {
+        if *k && f64::from(*d) >= config.max_disparity_px {
+            too_large += 1;
+            *k = false;
+            *d = f32::NAN;
+        }
+    }
+    let visible = right_visible(
+        &pp,
+        &keep,
+        &occ.radius_px,
+        &disparity,
+        geometry.fx_b_px_m,
+        config,
+    );
+    let noc: Vec<f32> = disparity
+        .iter()
+        .zip(&visible)
+        .map(|(&d, &v)| if v { d } else { f32::NAN })
+        .collect();
+    let valid_px = keep.iter().filter(|&&k| k).count();
+    let noc_px = visible.iter().filter(|&&v| v).count();
+    let pixels_hit = pp.z_min_m.iter().filter(|z| z.is_finite()).count();
+    let report = ProjectionReport {
+        points_in: xyz_m.len(),
+        dropped_no_return: valid.no_return,
+        dropped_non_finite: valid.non_finite,
+        dropped_behind_camera: pp.behind_camera,
+        dropped_outside_image: pp.outside_image + pp.right_only.len(),
+        points_in_image: pp.z_m.len(),
+        pixels_hit,
+        occluded_px: occ.occluded_px,
+        disparity_too_large_px: too_large,
+        sky_px: 0,
+        valid_px,
+        not_visible_right_px: valid_px - noc_px,
+        noc_px,
+    };
+    let (w, h) = (geometry.width, geometry.height);
+    let image = |v: Vec<f32>| {
+        ImageBuf::from_vec(w, h, v).unwrap_or_else(|| ImageBuf::filled(w, h, f32::NAN))
+    };
+    Ok(ProjectedDisparity {
+        disparity_px: image(disparity),
+        disparity_noc_px: image(noc),
+        report,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix3, Vector3};
+
+    /// An ideal rectified camera looking along the LiDAR's z.
+    fn geometry(w: u32, h: u32) -> RectifiedGeometry {
+        RectifiedGeometry {
+            rotation: Matrix3::identity(),
+            translation_m: Vector3::zeros(),
+            fx_px: 100.0,
+            fy_px: 100.0,
+            cx_px: f64::from(w - 1) / 2.0,
+            cy_px: f64::from(h - 1) / 2.0,
+            fx_b_px_m: 100.0 * 0.1,
+            width: w,
+            height: h,
+        }
+    }
+
+    #[test]
+    fn a_plane_gives_exact_disparity_at_the_nearest_pixel() {
+        let g = geometry(40, 30);
+        // One point per pixel centre on the plane z = 2 m (d = 5 px), plus the dropped kinds.
+        let mut pts = Vec::new();
+        for y in 0..30 {
+            for x in 0..40 {
+                let (u, v) = (f64::from(x) + 0.3, f64::from(y) - 0.2);
+                let z = 2.0;
+                let p = [(u - g.cx_px) / 100.0 * z, (v - g.cy_px) / 100.0 * z, z];
+                pts.push(p.map(|c| c as f32));
+            }
+        }
+        pts.extend([
+            [0.0; 3],
+            [f32::NAN, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+            [50.0, 0.0, 1.0],
+        ]);
+        let out = project_disparity(&pts, &g, &ProjectionConfig::default()).unwrap();
+        let r = &out.report;
+        assert_eq!((r.dropped_no_return, r.dropped_non_finite), (1, 1));
+        assert_eq!((r.dropped_behind_camera, r.dropped_outside_image), (1, 1));
+        assert_eq!(
+            (r.points_in_image, r.pixels_hit, r.occluded_px),
+            (1200, 1200, 0)
+        );
+        assert_eq!(r.valid_px, 1200);
+        for (i, &d) in out.disparity_px.as_slice().iter().enumerate() {
+            assert!((d - 5.0).abs() < 1e-5, "pixel {i}: {d}");
+        }
+        // Matches at x − 5 < −0.5 fall outside the right image: columns 0..=4.
+        assert_eq!(r.noc_px, 1200 - 5 * 30);
+        assert!(out.disparity_noc_px.get(4, 10).unwrap().is_nan());
+        assert!(out.disparity_noc_px.get(5, 10).unwrap().is_finite());
+    }
+
+    #[test]
+    fn a_near_box_hides_the_far_plane_in_the_right_view() {
+        let g = geometry(60, 20);
+        let mut pts = Vec::new();
+        let at = |u: f64, v: f64, z: f64| {
+            [(u - g.cx_px) / 100.0 * z, (v - g.cy_px) / 100.0 * z, z].map(|c| c as f32)
+        };
+        for y in 0..20 {
+            for x in 0..60 {
+                let (u, v) = (f64::from(x), f64::from(y));
+                // Columns 30..40 are a near object at 0.5 m (d = 20 px); the rest a wall at
+                // 2 m (d = 5 px).
+                let z = if (30..40).contains(&x) { 0.5 } else { 2.0 };
+                pts.push(at(u, v, z));
+                // The wall behind the object, seen through nothing: must be dropped.
+                if (30..40).contains(&x) && x % 2 == 0 {
+                    pts.push(at(u, v, 2.0));
+                }
+            }
+        }
+        let out = project_disparity(&pts, &g, &ProjectionConfig::default()).unwrap();
+        assert!((out.disparity_px.get(35, 10).unwrap() - 20.0).abs() < 1e-5);
+        // Wall pixels x in 40..55 match x − 5 in 35..50 in the right image; the object covers
+        // right columns 30 − 20 .. 40 − 20 = 10..20, so wall pixels 15..25 are hidden there
+        // (and, with the window, a pixel or two around them).
+        for x in 17..23 {
+            assert!(out.disparity_noc_px.get(x, 10).unwrap().is_nan(), "x {x}");
+            assert!(out.disparity_px.get(x, 10).unwrap().is_finite(), "x {x}");
+        }
+        for x in [8, 12, 27, 45] {
+            assert!(
+                out.disparity_noc_px.get(x, 10).unwrap().is_finite(),
+                "x {x}"
+            );
+        }
+    }
+}

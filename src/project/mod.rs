@@ -1,0 +1,26 @@
+//! LiDAR → disparity in the rig's rectified left frame: projection to the nearest pixel centre,
+//! z-buffer, an occlusion test for background seen through gaps between sparse foreground
+//! points, surface averaging, `d = fx·B/z`, the right-view visibility check (`disp_noc`) and
+//! TSPFA stage 2 (disparity on the sky mask deleted).
+//!
+//! [`project_disparity`] runs the whole projection on one cloud; [`apply_sky_mask`] is stage 2.
+
+mod config;
+mod disparity;
+mod error;
+mod geometry;
+mod occlusion;
+mod rectify_images;
+mod report;
+mod sky;
+mod smooth;
+mod visibility;
+mod zbuffer;
+
+pub use config::ProjectionConfig;
+pub use disparity::{ProjectedDisparity, project_disparity};
+pub use error::ProjectError;
+pub use geometry::RectifiedGeometry;
+pub use rectify_images::{PairRectifier, Side};
+pub use report::ProjectionReport;
+pub use sky::apply_sky_mask;

@@ -1,0 +1,35 @@
+//! What each stage of the projection did, in points and pixels.
+
+use serde::{Deserialize, Serialize};
+
+/// Counts of every stage of [`super::project_disparity`] (and [`super::apply_sky_mask`]).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ProjectionReport {
+    /// Points given.
+    pub points_in: usize,
+    /// Dropped as LiDAR no-returns (0, 0, 0).
+    pub dropped_no_return: usize,
+    /// Dropped for a NaN or infinite coordinate.
+    pub dropped_non_finite: usize,
+    /// Dropped behind the rectified left camera or nearer than `min_depth_m`.
+    pub dropped_behind_camera: usize,
+    /// Dropped outside the left image.
+    pub dropped_outside_image: usize,
+    /// Points inside the left image.
+    pub points_in_image: usize,
+    /// Pixels that received at least one point.
+    pub pixels_hit: usize,
+    /// Hit pixels dropped by the occlusion test (background seen through foreground gaps).
+    pub occluded_px: usize,
+    /// Pixels dropped because their disparity was ≥ `max_disparity_px`.
+    pub disparity_too_large_px: usize,
+    /// Pixels deleted by the sky mask (stage 2; 0 without it).
+    pub sky_px: usize,
+    /// Valid pixels of `disp_occ`.
+    pub valid_px: usize,
+    /// Valid pixels dropped from `disp_noc`: occluded in the right view or matching outside it.
+    pub not_visible_right_px: usize,
+    /// Valid pixels of `disp_noc`.
+    pub noc_px: usize,
+}
