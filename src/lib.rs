@@ -43,6 +43,7 @@ pub mod calib;
 pub mod camera;
 pub mod cli;
 pub mod cloud;
+pub mod dataset;
 pub mod eval;
 pub mod geom;
 pub mod image;

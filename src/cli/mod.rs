@@ -7,6 +7,7 @@ mod args;
 mod calib_convert;
 mod calib_detect;
 mod cloud_filter;
+mod dataset;
 mod eval_detect;
 mod eval_detect_load;
 mod eval_inputs;
@@ -60,6 +61,9 @@ pub enum Command {
     /// LiDAR projection into the rectified left camera.
     #[command(subcommand)]
     Project(ProjectCommand),
+    /// Stereo training sets from field captures.
+    #[command(subcommand)]
+    Dataset(dataset::DatasetCommand),
 }
 
 /// `lidarstereo project …`
@@ -138,6 +142,7 @@ pub fn main() -> ExitCode {
         Command::Cloud(CloudCommand::Filter(args)) => cloud_filter::run(args),
         Command::Mask(MaskCommand::Sky(args)) => mask_sky::run(args),
         Command::Project(ProjectCommand::Disparity(args)) => project_disparity::run(args),
+        Command::Dataset(cmd) => dataset::run(cmd),
         Command::Calib(CalibCommand::Detect(args)) => calib_detect::run(args),
     };
     match result {

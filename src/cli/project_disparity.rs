@@ -42,6 +42,9 @@ pub struct ProjectArgs {
     /// Surface averaging half-size, pixels (0: each pixel's own points only).
     #[arg(long, default_value_t = ProjectionConfig::default().smooth_radius_px)]
     pub smooth_radius_px: u32,
+    /// Points a kept pixel needs in its averaging window (1: no such check).
+    #[arg(long, default_value_t = ProjectionConfig::default().min_support_points)]
+    pub min_support_points: u32,
     /// Print the report as JSON (schema lidarstereo/project-disparity/v1).
     #[arg(long)]
     pub json: bool,
@@ -92,6 +95,7 @@ pub fn run(args: &ProjectArgs) -> anyhow::Result<ExitCode> {
     let config = ProjectionConfig {
         occlusion_margin: args.occlusion_margin,
         smooth_radius_px: args.smooth_radius_px,
+        min_support_points: args.min_support_points,
         ..ProjectionConfig::default()
     };
     let mut disparity = project_disparity(cloud.xyz_m(), &geometry, &config)?;

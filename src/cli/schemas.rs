@@ -14,6 +14,7 @@ use super::inspect_recording::InspectRecording;
 use super::mask_sky::MaskSkyReport;
 use super::project_disparity::ProjectDisparityReport;
 use crate::calib::BoardSpec;
+use crate::dataset::Manifest;
 use crate::io::rig_file::RigFile;
 use crate::synth::calib_scene::BoardPoseFile;
 use crate::synth::writer::CaptureMeta;
@@ -88,6 +89,10 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "project-disparity.v1.json",
             schema_of::<ProjectDisparityReport>("lidarstereo/project-disparity/v1"),
+        ),
+        (
+            "dataset.v1.json",
+            schema_of::<Manifest>("lidarstereo/dataset/v1"),
         ),
     ]
 }

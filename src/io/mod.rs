@@ -62,6 +62,7 @@ pub use error::IoError;
 pub use fruit_csv::{
     FRUIT_CSV_HEADER, FruitRow, fruit_csv_text, parse_fruit_csv, read_fruit_csv, write_fruit_csv,
 };
+pub(crate) use image_file::encode_image;
 pub use image_file::read_image_size;
 pub use image_file::{JPEG_QUALITY, MAX_DECODED_BYTES, MAX_IMAGE_SIDE_PX, read_image, write_image};
 pub use kitti_bin::{decode_kitti_bin, encode_kitti_bin, read_kitti_bin, write_kitti_bin};

@@ -34,6 +34,10 @@ pub struct ProjectionConfig {
     /// Relative depth band of the points that enter the mean. Default 0.05, as the occlusion
     /// margin: points beyond it belong to another surface.
     pub smooth_margin: f64,
+    /// A kept pixel needs at least this many points in its averaging window and depth band,
+    /// else it is dropped as an uncorroborated return (a range spike, a tail point, a leaf
+    /// that moved). Default 2; 1 turns it off.
+    pub min_support_points: u32,
 }
 
 impl Default for ProjectionConfig {
@@ -48,6 +52,7 @@ impl Default for ProjectionConfig {
             spacing_radius_px: 4,
             smooth_radius_px: 2,
             smooth_margin: 0.05,
+            min_support_points: 2,
         }
     }
 }

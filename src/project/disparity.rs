@@ -36,9 +36,12 @@ pub fn project_disparity(
     let occ = occlusion_test(&pp, config);
     let mut disparity = averaged_disparity(&pp, &occ.keep, geometry.fx_b_px_m, config);
     let mut keep = occ.keep;
-    let mut too_large = 0;
+    let (mut too_large, mut unsupported) = (0, 0);
     for (d, k) in disparity.iter_mut().zip(keep.iter_mut()) {
-        if *k && f64::from(*d) >= config.max_disparity_px {
+        if *k && d.is_nan() {
+            unsupported += 1;
+            *k = false;
+        } else if *k && f64::from(*d) >= config.max_disparity_px {
             too_large += 1;
             *k = false;
             *d = f32::NAN;
@@ -69,6 +72,7 @@ pub fn project_disparity(
         points_in_image: pp.z_m.len(),
         pixels_hit,
         occluded_px: occ.occluded_px,
+        unsupported_px: unsupported,
         disparity_too_large_px: too_large,
         sky_px: 0,
         valid_px,

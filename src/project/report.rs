@@ -22,6 +22,8 @@ pub struct ProjectionReport {
     pub pixels_hit: usize,
     /// Hit pixels dropped by the occlusion test (background seen through foreground gaps).
     pub occluded_px: usize,
+    /// Kept pixels dropped for too few supporting points (`min_support_points`).
+    pub unsupported_px: usize,
     /// Pixels dropped because their disparity was ≥ `max_disparity_px`.
     pub disparity_too_large_px: usize,
     /// Pixels deleted by the sky mask (stage 2; 0 without it).

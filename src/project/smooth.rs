@@ -9,7 +9,7 @@ use super::ProjectionConfig;
 use super::occlusion::clip_box;
 use super::zbuffer::PixelPoints;
 
-/// Disparity per pixel (NaN where not kept).
+/// Disparity per pixel (NaN where not kept or not supported by enough points).
 pub(crate) fn averaged_disparity(
     pp: &PixelPoints,
     keep: &[bool],
@@ -46,9 +46,11 @@ pub(crate) fn averaged_disparity(
                             }
                         }
                     }
-                    // n ≥ 1: the pixel's own nearest point is in its band.
+                    if n < cfg.min_support_points.max(1) {
+                        return f32::NAN;
+                    }
                     #[allow(clippy::cast_possible_truncation)]
-                    let d = (sum / f64::from(n.max(1))) as f32;
+                    let d = (sum / f64::from(n)) as f32;
                     d
                 })
                 .collect()

@@ -1,0 +1,243 @@
+//! One frame: read and check a capture, rectify its pair, run the stages of each variant,
+//! encode, and write the files (only once everything of the frame has succeeded).
+
+use std::path::Path;
+
+use sha2::{Digest, Sha256};
+
+use super::layout::{frame_files, tree_root, under};
+use super::{
+    BuildConfig, Capture, DatasetError, FileHash, FrameRecord, Layout, Stage1Counts, VariantRecord,
+};
+use crate::cloud::tspfa_filter;
+use crate::image::{AnyImage, ImageBuf, LumaWeights, gray8, sky_mask};
+use crate::io::{self, KittiOverflow};
+use crate::project::{
+    PairRectifier, ProjectedDisparity, RectifiedGeometry, Side, apply_sky_mask, project_disparity,
+};
+
+/// What the frames share.
+pub(crate) struct FrameContext<'a> {
+    /// The rectified left camera.
+    pub geometry: RectifiedGeometry,
+    /// The pair's rectification maps.
+    pub rectifier: PairRectifier,
+    /// The settings.
+    pub config: &'a BuildConfig,
+    /// The output folder.
+    pub out: &'a Path,
+}
+
+/// Why a frame was not built.
+pub(crate) enum FrameFailure {
+    /// The capture is bad (reported and skipped, or fatal with `--strict`).
+    Bad(String),
+    /// Something else (a write failed): always fatal.
+    Fatal(DatasetError),
+}
+
+/// Lower-case hex SHA-256 of bytes.
+pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The capture's input files with their hashes (paths `<capture>/<file>`).
+pub(crate) fn input_hashes(cap: &Capture) -> Result<Vec<FileHash>, String> {
+    let files = [
+        ("left image", &cap.left),
+        ("right image", &cap.right),
+        ("cloud", &cap.cloud),
+    ];
+    files
+        .iter()
+        .map(|(what, p)| {
+            let p = p.as_ref().ok_or_else(|| format!("no {what} file"))?;
+            let name = p
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let sha256 = io::provenance::sha256_file(p).map_err(|e| e.to_string())?;
+            Ok(FileHash {
+                path: format!("{}/{name}", cap.name),
+                sha256,
+            })
+        })
+        .collect()
+}
+
+fn finite_range(d: &ImageBuf<f32>) -> Option<[f32; 2]> {
+    let mut it = d.as_slice().iter().copied().filter(|v| v.is_finite());
+    let first = it.next()?;
+    Some(it.fold([first, first], |[lo, hi], v| [lo.min(v), hi.max(v)]))
+}
+
+#[allow(clippy::cast_precision_loss)]
+fn density(px: usize, w: u32, h: u32) -> f64 {
+    px as f64 / (f64::from(w) * f64::from(h)).max(1.0)
+}
+
+fn encode_disparity(layout: Layout, rel: &str, d: &ImageBuf<f32>) -> Result<Vec<u8>, DatasetError> {
+    match layout {
+        Layout::Sceneflow => Ok(io::encode_pfm_disparity(d)),
+        Layout::Kitti => {
+            // Pixels ≥ 256 px were already dropped (and counted) by the projection.
+            let (values, _) = io::kitti_values_from_disparity(d, KittiOverflow::Drop)
+                .map_err(|e| DatasetError::Config(e.to_string()))?;
+            Ok(io::encode_image(Path::new(rel), &AnyImage::Gray16(values))?)
+        }
+    }
+}
+
+/// The variant's disparity of one frame.
+fn variant_disparity(
+    ctx: &FrameContext<'_>,
+    xyz_m: &[[f32; 3]],
+    sky: Option<&ImageBuf<bool>>,
+) -> Result<ProjectedDisparity, FrameFailure> {
+    let mut d = project_disparity(xyz_m, &ctx.geometry, &ctx.config.projection)
+        .map_err(|e| FrameFailure::Fatal(DatasetError::Config(e.to_string())))?;
+    if let Some(s) = sky {
+        apply_sky_mask(&mut d, s).map_err(|e| FrameFailure::Bad(e.to_string()))?;
+    }
+    Ok(d)
+}
+
+/// Builds frame `frame` from `cap` and writes its files.
+pub(crate) fn build_frame(
+    ctx: &FrameContext<'_>,
+    cap: &Capture,
+    frame: u32,
+    inputs: Vec<FileHash>,
+) -> Result<FrameRecord, FrameFailure> {
+    let bad = |e: &dyn std::fmt::Display| FrameFailure::Bad(e.to_string());
+    let (Some(left_path), Some(right_path), Some(cloud_path)) = (&cap.left, &cap.right, &cap.cloud)
+    else {
+        return Err(FrameFailure::Bad("a file is missing".into()));
+    };
+    let left = io::read_image(left_path).map_err(|e| bad(&e))?;
+    let right = io::read_image(right_path).map_err(|e| bad(&e))?;
+    let left = ctx
+        .rectifier
+        .rectify(&left, Side::Left)
+        .map_err(|e| bad(&e))?;
+    let right = ctx
+        .rectifier
+        .rectify(&right, Side::Right)
+        .map_err(|e| bad(&e))?;
+    let (cloud, _) = io::read_cloud(cloud_path).map_err(|e| bad(&e))?;
+    let xyz = cloud.xyz_m();
+    let valid = crate::cloud::valid_points(xyz);
+    if valid.indices.is_empty() {
+        return Err(FrameFailure::Bad(format!(
+            "the cloud has no valid points ({} points, {} no-returns, {} non-finite): {}",
+            xyz.len(),
+            valid.no_return,
+            valid.non_finite,
+            cloud_path.display()
+        )));
+    }
+    let cfg = ctx.config;
+    let sky = if cfg.variants.iter().any(|v| v.stage2()) {
+        Some(sky_mask(&gray8(&left, &LumaWeights::default()), &cfg.sky))
+    } else {
+        None
+    };
+    let stage1 = if cfg.variants.iter().any(|v| v.stage1()) {
+        let outcome = tspfa_filter(xyz, &cfg.tspfa).map_err(|e| bad(&e))?;
+        let kept: Vec<[f32; 3]> = xyz
+            .iter()
+            .zip(&outcome.keep)
+            .filter(|&(_, &k)| k)
+            .map(|(p, _)| *p)
+            .collect();
+        let r = &outcome.report;
+        Some((
+            kept,
+            Stage1Counts {
+                points_in: r.points_in - r.dropped_no_return - r.dropped_non_finite,
+                centre_points: r.centre.points,
+                centre_kept: r.centre.kept,
+                edge_points: r.edge.points,
+                edge_kept: r.edge.kept,
+                kept: r.kept,
+            },
+        ))
+    } else {
+        None
+    };
+    let (w, h) = (ctx.geometry.width, ctx.geometry.height);
+    let n_variants = cfg.variants.len();
+    let image_names = frame_files(cfg.layout, frame);
+    let left_png = io::encode_image(Path::new(&image_names[0]), &left).map_err(|e| bad(&e))?;
+    let right_png = io::encode_image(Path::new(&image_names[1]), &right).map_err(|e| bad(&e))?;
+    let mut writes: Vec<(String, Vec<u8>)> = Vec::new();
+    let mut variants = Vec::with_capacity(n_variants);
+    for &v in &cfg.variants {
+        let pts: &[[f32; 3]] = match (&stage1, v.stage1()) {
+            (Some((kept, _)), true) => kept,
+            _ => xyz,
+        };
+        let d = variant_disparity(
+            ctx,
+            pts,
+            sky.as_ref().filter(|_| v.stage2()).map(|s| &s.sky),
+        )?;
+        let root = tree_root(Path::new(""), v, n_variants);
+        let prefix = root.to_string_lossy().into_owned();
+        let rel = |f: &str| {
+            if prefix.is_empty() {
+                f.to_owned()
+            } else {
+                format!("{prefix}/{f}")
+            }
+        };
+        let files = frame_files(cfg.layout, frame);
+        let occ = encode_disparity(cfg.layout, &files[2], &d.disparity_px)
+            .map_err(FrameFailure::Fatal)?;
+        let noc = encode_disparity(cfg.layout, &files[3], &d.disparity_noc_px)
+            .map_err(FrameFailure::Fatal)?;
+        let mut outputs = Vec::with_capacity(4);
+        for (f, bytes) in files
+            .iter()
+            .zip([left_png.clone(), right_png.clone(), occ, noc])
+        {
+            outputs.push(FileHash {
+                path: rel(f),
+                sha256: sha256_hex(&bytes),
+            });
+            writes.push((rel(f), bytes));
+        }
+        variants.push(VariantRecord {
+            variant: v,
+            points_projected: pts.len(),
+            gt_density: density(d.report.valid_px, w, h),
+            noc_density: density(d.report.noc_px, w, h),
+            disparity_range_px: finite_range(&d.disparity_px),
+            projection: d.report,
+            outputs,
+        });
+    }
+    for (rel, bytes) in &writes {
+        let path = under(ctx.out, rel);
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| {
+                FrameFailure::Fatal(io::IoError::os("create directory", dir, e).into())
+            })?;
+        }
+        io::write_atomic(&path, bytes).map_err(|e| FrameFailure::Fatal(e.into()))?;
+    }
+    Ok(FrameRecord {
+        frame,
+        capture: cap.name.clone(),
+        inputs,
+        cloud_points: xyz.len(),
+        no_return_points: valid.no_return,
+        non_finite_points: valid.non_finite,
+        stage1: stage1.map(|(_, c)| c),
+        sky_px: sky.map(|s| s.sky_px),
+        variants,
+    })
+}
