@@ -430,6 +430,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
                 }
             }
         }
+        "lvx" | "lvx2" => super::inspect_lvx::run_lvx(path, args.json)?,
         ext @ ("mcap" | "bag") => {
             let format = if ext == "bag" { "bag" } else { "mcap" };
             let report =

@@ -6,6 +6,7 @@
 mod args;
 mod calib_convert;
 mod calib_detect;
+mod capture_extract;
 mod cloud_filter;
 mod eval_detect;
 mod eval_detect_load;
@@ -13,6 +14,7 @@ mod eval_inputs;
 mod eval_locate;
 mod eval_stereo;
 mod inspect;
+mod inspect_lvx;
 mod inspect_recording;
 mod mask_sky;
 mod output;
@@ -56,6 +58,19 @@ pub enum Command {
     /// Image masks.
     #[command(subcommand)]
     Mask(MaskCommand),
+    /// Recordings (MCAP, ROS 1 bags, Livox LVX) turned into capture folders.
+    #[command(subcommand)]
+    Capture(CaptureCommand),
+}
+
+/// `lidarstereo capture …`
+#[derive(Debug, Subcommand)]
+pub enum CaptureCommand {
+    /// Pair left/right images by stamp, accumulate the cloud over a window around each, and
+    /// write NNNNNN/left.png right.png cloud.pcd meta.json.
+    ///
+    /// Example: lidarstereo capture extract --input run.mcap --out captures --left-topic /zed/left --right-topic /zed/right --cloud-topic /livox/lidar
+    Extract(capture_extract::ExtractArgs),
 }
 
 /// `lidarstereo cloud …`
@@ -124,6 +139,7 @@ pub fn main() -> ExitCode {
         Command::Cloud(CloudCommand::Filter(args)) => cloud_filter::run(args),
         Command::Mask(MaskCommand::Sky(args)) => mask_sky::run(args),
         Command::Calib(CalibCommand::Detect(args)) => calib_detect::run(args),
+        Command::Capture(CaptureCommand::Extract(args)) => capture_extract::run(args),
     };
     match result {
         Ok(code) => code,

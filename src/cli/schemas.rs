@@ -10,9 +10,12 @@ use super::eval_detect::EvalDetectReport;
 use super::eval_locate::EvalLocateReport;
 use super::eval_stereo::EvalStereoReport;
 use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
+use super::inspect_lvx::InspectLvx;
 use super::inspect_recording::InspectRecording;
 use super::mask_sky::MaskSkyReport;
 use crate::calib::BoardSpec;
+use crate::io::capture_extract::ExtractReport;
+use crate::io::capture_extract_cloud::CaptureMetaFile;
 use crate::io::rig_file::RigFile;
 use crate::synth::calib_scene::BoardPoseFile;
 use crate::synth::writer::CaptureMeta;
@@ -83,6 +86,18 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "mask-sky.v1.json",
             schema_of::<MaskSkyReport>("lidarstereo/mask-sky/v1"),
+        ),
+        (
+            "inspect-lvx.v1.json",
+            schema_of::<InspectLvx>("lidarstereo/inspect-lvx/v1"),
+        ),
+        (
+            "capture.v1.json",
+            schema_of::<CaptureMetaFile>("lidarstereo/capture/v1"),
+        ),
+        (
+            "capture-extract.v1.json",
+            schema_of::<ExtractReport>("lidarstereo/capture-extract/v1"),
         ),
     ]
 }

@@ -10,6 +10,8 @@ pub mod board_file;
 pub mod calib_file;
 #[cfg(test)]
 mod calib_formats_tests;
+pub mod capture_extract;
+pub mod capture_extract_cloud;
 mod cloud_fields;
 mod cloud_file;
 mod dir_listing;
@@ -25,6 +27,8 @@ mod kitti_calib_raw;
 mod labels_coco;
 mod labels_voc;
 mod labels_yolo;
+pub mod lvx;
+pub mod lvx_packets;
 mod lzf;
 pub mod mcap_read;
 mod opencv_rig;
@@ -40,6 +44,7 @@ mod ply_read;
 mod ply_write;
 pub mod provenance;
 pub mod recording;
+pub mod recording_pairing;
 pub mod rig_file;
 pub mod ros;
 mod ros_camera_info;
@@ -49,6 +54,7 @@ pub mod rosbag_read;
 pub use atomic::write_atomic;
 pub use board_file::read_board;
 pub use calib_file::{CalibFormat, read_calibration, write_calibration};
+pub use capture_extract::{ExtractOptions, ExtractReport, capture_extract};
 pub use cloud_file::{
     CloudFileInfo, CloudFormat, CloudWriteOptions, PcdViewpoint, read_cloud, write_cloud,
 };
