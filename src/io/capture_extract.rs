@@ -216,7 +216,7 @@ pub fn capture_extract_with_progress(
 ) -> Result<ExtractReport, ExtractError> {
     let pairing = pairing_options(opts)?;
     let kind = recording_kind(input)?;
-    prepare_out(out, opts.force)?;
+    check_out(out, opts.force)?;
     let provenance = Provenance::for_run(opts.command_line.clone(), &[input])?;
     let mut report = ExtractReport {
         schema: "lidarstereo/capture-extract/v1".into(),
@@ -299,7 +299,9 @@ fn recording_kind(path: &Path) -> Result<Kind, ExtractError> {
     }
 }
 
-fn prepare_out(out: &Path, force: bool) -> Result<(), ExtractError> {
+/// Refuses a non-empty `out` without `force`; the folder itself is made with the first capture,
+/// so a run that fails on its input leaves nothing behind.
+fn check_out(out: &Path, force: bool) -> Result<(), ExtractError> {
     if out.exists() {
         let mut entries =
             std::fs::read_dir(out).map_err(|e| IoError::os("read directory", out, e))?;
@@ -307,7 +309,6 @@ fn prepare_out(out: &Path, force: bool) -> Result<(), ExtractError> {
             return Err(ExtractError::OutNotEmpty { path: out.into() });
         }
     }
-    std::fs::create_dir_all(out).map_err(|e| IoError::os("create directory", out, e))?;
     Ok(())
 }
 

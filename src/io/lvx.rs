@@ -338,6 +338,15 @@ impl<R: Read> LvxReader<R> {
                 format!("frame {index} ends at byte {next}, before its own header ends"),
             ));
         };
+        if next > self.len {
+            return Err(self.bad(
+                at,
+                format!(
+                    "frame {index} ends at byte {next}, past the end of the file ({} bytes)",
+                    self.len
+                ),
+            ));
+        }
         if body_len > MAX_FRAME_BYTES {
             return Err(IoError::TooLarge {
                 format: FORMAT,

@@ -139,9 +139,10 @@ fn u8_at(b: &[u8], at: usize) -> u8 {
     b.get(at).copied().unwrap_or(0)
 }
 
-/// Millimetres to metres, through f64 so that the result is the nearest f32.
+/// Millimetres to metres, through f64 (a correctly rounded division) so that the result is the
+/// f32 nearest to the stored value.
 fn mm(v: i32) -> f32 {
-    (f64::from(v) * 1e-3) as f32
+    (f64::from(v) / 1000.0) as f32
 }
 
 fn spherical_m(depth_mm: u32, theta_centideg: u16, phi_centideg: u16) -> [f32; 3] {
@@ -235,7 +236,7 @@ pub fn decode_v2_points(
             let xyz = [mm(i32_at(r, 0)), mm(i32_at(r, 4)), mm(i32_at(r, 8))];
             out.push(xyz, u8_at(r, 12), u8_at(r, 13), t, device);
         } else {
-            let cm = |v: i16| (f64::from(v) * 1e-2) as f32;
+            let cm = |v: i16| (f64::from(v) / 100.0) as f32;
             let xyz = [cm(i16_at(r, 0)), cm(i16_at(r, 2)), cm(i16_at(r, 4))];
             out.push(xyz, u8_at(r, 6), u8_at(r, 7), t, device);
         }

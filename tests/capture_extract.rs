@@ -1,0 +1,551 @@
+//! `capture extract` end to end: MCAP files written with the `mcap` crate's writer (in order,
+//! and shuffled so that chunks overlap in time), ROS 1 bags and LVX files built byte for byte,
+//! with jittered stamps. The captures must be the expected pairs, the clouds the expected
+//! messages' floats bit for bit, the images exact; bad inputs exit 2 naming what and where.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod lvx_fixtures;
+mod recording_fixtures;
+
+use std::collections::BTreeMap;
+use std::io::Cursor;
+use std::path::Path;
+
+use assert_cmd::Command;
+use lidarstereo::image::AnyImage;
+use lidarstereo::io::capture_extract::{ExtractError, ExtractOptions, capture_extract};
+use lidarstereo::io::{read_cloud, read_image};
+use recording_fixtures as fx;
+use recording_fixtures::Ser;
+
+const MS: i64 = 1_000_000;
+const T0: i64 = 1_700_000_000 * 1_000_000_000;
+
+/// ±3 ms of fixed pseudo-random jitter.
+fn jitter(k: i64) -> i64 {
+    ((k * 7_919 + 3) % 7 - 3) * MS
+}
+
+/// One message: role, ordinal within its topic, header stamp, log time, bytes.
+#[derive(Clone)]
+struct Msg {
+    topic: usize,
+    stamp_ns: i64,
+    log_ns: u64,
+    data: Vec<u8>,
+}
+
+const TOPICS: [&str; 3] = ["/zed/left", "/zed/right", "/livox/points"];
+
+fn split(ns: i64) -> (u32, u32) {
+    ((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
+}
+
+fn pixels(k: i64, side: u8) -> Vec<u8> {
+    (0..4 * 3 * 3)
+        .map(|i| (k as u8).wrapping_mul(7) ^ side ^ (i as u8))
+        .collect()
+}
+
+/// Five points per cloud with arbitrary finite f32 bit patterns (subnormals, −0.0 included).
+fn cloud_points(k: i64) -> Vec<[f32; 4]> {
+    let mut rng = lvx_fixtures::Rng(k as u64 * 2 + 1);
+    (0..5)
+        .map(|i| {
+            let mut p = [0.0_f32; 4];
+            for c in &mut p {
+                loop {
+                    let v = f32::from_bits(rng.next() as u32);
+                    if v.is_finite() {
+                        *c = v;
+                        break;
+                    }
+                }
+            }
+            if i == 0 {
+                p[0] = -0.0;
+                p[1] = f32::from_bits(1);
+            }
+            p
+        })
+        .collect()
+}
+
+/// Cameras at 10 Hz for 6 s (right 4 ms late, right frames 3 and 17 dropped), clouds at 10 Hz
+/// offset by 50 ms. `ros1` picks the serialisation.
+fn messages(ros1: bool) -> Vec<Msg> {
+    let ser = || if ros1 { Ser::ros1() } else { Ser::cdr() };
+    let mut v = Vec::new();
+    for k in 0..60_i64 {
+        let l = T0 + k * 100 * MS + jitter(k);
+        v.push(Msg {
+            topic: 0,
+            stamp_ns: l,
+            log_ns: (l + 2 * MS) as u64,
+            data: fx::image(&mut ser(), split(l), 4, 3, "rgb8", 12, &pixels(k, 0)),
+        });
+        if k != 3 && k != 17 {
+            let r = T0 + k * 100 * MS + 4 * MS + jitter(k + 11);
+            v.push(Msg {
+                topic: 1,
+                stamp_ns: r,
+                log_ns: (r + 2 * MS) as u64,
+                data: fx::image(&mut ser(), split(r), 4, 3, "rgb8", 12, &pixels(k, 1)),
+            });
+        }
+        let c = T0 + k * 100 * MS + 50 * MS;
+        let mut bytes = Vec::new();
+        for p in cloud_points(k) {
+            for f in p {
+                bytes.extend(f.to_le_bytes());
+            }
+        }
+        let fields = [
+            ("x", 0, 7, 1),
+            ("y", 4, 7, 1),
+            ("z", 8, 7, 1),
+            ("intensity", 12, 7, 1),
+        ];
+        v.push(Msg {
+            topic: 2,
+            stamp_ns: c,
+            log_ns: (c + MS) as u64,
+            data: fx::pointcloud2(&mut ser(), split(c), 1, 5, &fields, false, 16, 80, &bytes),
+        });
+    }
+    v.sort_by_key(|m| m.log_ns);
+    v
+}
+
+fn defs(ros1: bool) -> [(&'static str, String); 3] {
+    let (img, pc) = if ros1 {
+        ("sensor_msgs/Image", "sensor_msgs/PointCloud2")
+    } else {
+        ("sensor_msgs/msg/Image", "sensor_msgs/msg/PointCloud2")
+    };
+    [
+        (img, fx::image_def(ros1)),
+        (img, fx::image_def(ros1)),
+        (pc, fx::pointcloud2_def(ros1)),
+    ]
+}
+
+/// An MCAP file of `msgs` in the order given, zstd chunks of about `chunk` bytes.
+fn write_mcap(msgs: &[Msg], chunk: u64) -> Vec<u8> {
+    let mut out = Cursor::new(Vec::new());
+    {
+        let mut w = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(chunk))
+            .profile("ros2")
+            .create(&mut out)
+            .unwrap();
+        let mut ids = Vec::new();
+        for (t, (ty, def)) in TOPICS.iter().zip(defs(false)) {
+            let s = w.add_schema(ty, "ros2msg", def.as_bytes()).unwrap();
+            ids.push(w.add_channel(s, t, "cdr", &BTreeMap::new()).unwrap());
+        }
+        for (seq, m) in msgs.iter().enumerate() {
+            let header = mcap::records::MessageHeader {
+                channel_id: ids[m.topic],
+                sequence: seq as u32,
+                log_time: m.log_ns,
+                publish_time: m.log_ns,
+            };
+            w.write_to_known_channel(&header, &m.data).unwrap();
+        }
+        w.finish().unwrap();
+    }
+    out.into_inner()
+}
+
+/// A ROS 1 bag record: header fields and data.
+fn bag_record(fields: &[(&str, &[u8])], data: &[u8]) -> Vec<u8> {
+    let mut h = Vec::new();
+    for (k, v) in fields {
+        h.extend(((k.len() + 1 + v.len()) as u32).to_le_bytes());
+        h.extend(k.as_bytes());
+        h.push(b'=');
+        h.extend(*v);
+    }
+    let mut r = (h.len() as u32).to_le_bytes().to_vec();
+    r.extend(h);
+    r.extend((data.len() as u32).to_le_bytes());
+    r.extend(data);
+    r
+}
+
+/// An unchunked, unindexed bag (as a recorder killed before closing leaves one).
+fn write_bag(msgs: &[Msg]) -> Vec<u8> {
+    let mut out = b"#ROSBAG V2.0\n".to_vec();
+    for (id, (t, (ty, def))) in TOPICS.iter().zip(defs(true)).enumerate() {
+        let mut d = Vec::new();
+        for (k, v) in [
+            ("topic", t.as_bytes()),
+            ("type", ty.as_bytes()),
+            ("message_definition", def.as_bytes()),
+        ] {
+            d.extend(((k.len() + 1 + v.len()) as u32).to_le_bytes());
+            d.extend(k.as_bytes());
+            d.push(b'=');
+            d.extend(v);
+        }
+        let conn = (id as u32).to_le_bytes();
+        out.extend(bag_record(
+            &[("op", &[7]), ("conn", &conn), ("topic", t.as_bytes())],
+            &d,
+        ));
+    }
+    for m in msgs {
+        let mut time = [0_u8; 8];
+        time[..4].copy_from_slice(&((m.log_ns / 1_000_000_000) as u32).to_le_bytes());
+        time[4..].copy_from_slice(&((m.log_ns % 1_000_000_000) as u32).to_le_bytes());
+        let conn = (m.topic as u32).to_le_bytes();
+        out.extend(bag_record(
+            &[("op", &[2]), ("conn", &conn), ("time", &time)],
+            &m.data,
+        ));
+    }
+    out
+}
+
+/// What the captures must be: (left k, right k, stamp, cloud ks) for 1 s windows, 20 ms skew,
+/// one capture per 0.5 s.
+fn expected() -> Vec<(i64, i64, Vec<i64>)> {
+    let mut keep = Vec::new();
+    let mut last: Option<i64> = None;
+    for k in (0..60).filter(|k| *k != 3 && *k != 17) {
+        let s = T0 + k * 100 * MS + jitter(k);
+        if last.is_none_or(|l| s - l >= 500 * MS) {
+            let clouds = (0..60)
+                .filter(|c| {
+                    let t = T0 + c * 100 * MS + 50 * MS;
+                    t >= s - 500 * MS && t < s + 500 * MS
+                })
+                .collect();
+            keep.push((k, s, clouds));
+            last = Some(s);
+        }
+    }
+    keep
+}
+
+fn options() -> ExtractOptions {
+    ExtractOptions {
+        left_topic: Some(TOPICS[0].into()),
+        right_topic: Some(TOPICS[1].into()),
+        cloud_topic: Some(TOPICS[2].into()),
+        window_s: 1.0,
+        max_skew_ms: 20.0,
+        every_s: Some(0.5),
+        ..ExtractOptions::default()
+    }
+}
+
+fn rgb(img: &AnyImage) -> Vec<u8> {
+    match img {
+        AnyImage::Rgb8(b) => b.as_slice().iter().flatten().copied().collect(),
+        other => panic!("not rgb8: {other:?}"),
+    }
+}
+
+/// Checks the captures folder against [`expected`].
+fn check_captures(out: &Path) {
+    let want = expected();
+    let dirs: Vec<_> = std::fs::read_dir(out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(dirs.len(), want.len());
+    for (n, (k, stamp, clouds)) in want.iter().enumerate() {
+        let dir = out.join(format!("{n:06}"));
+        let left = read_image(&dir.join("left.png")).unwrap();
+        let right = read_image(&dir.join("right.png")).unwrap();
+        assert_eq!(rgb(&left), pixels(*k, 0), "capture {n}");
+        assert_eq!(rgb(&right), pixels(*k, 1), "capture {n}");
+        let (cloud, _) = read_cloud(&dir.join("cloud.pcd")).unwrap();
+        let pts: Vec<[f32; 4]> = clouds.iter().flat_map(|c| cloud_points(*c)).collect();
+        assert_eq!(cloud.len(), pts.len(), "capture {n}");
+        for (i, p) in pts.iter().enumerate() {
+            let got = cloud.xyz_m()[i];
+            for a in 0..3 {
+                assert_eq!(got[a].to_bits(), p[a].to_bits(), "capture {n} point {i}");
+            }
+            assert_eq!(cloud.intensity().unwrap()[i].to_bits(), p[3].to_bits());
+            let c = clouds[i / 5];
+            let dt = (T0 + c * 100 * MS + 50 * MS - stamp) as f64 * 1e-9;
+            assert!((cloud.time_s().unwrap()[i] - dt).abs() < 1e-12);
+        }
+        let meta: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("meta.json")).unwrap()).unwrap();
+        assert_eq!(meta["schema"], "lidarstereo/capture/v1");
+        assert_eq!(meta["stamp_ns"], *stamp);
+        assert_eq!(meta["left"]["topic"], TOPICS[0]);
+        assert_eq!(
+            meta["right"]["stamp_ns"],
+            T0 + k * 100 * MS + 4 * MS + jitter(k + 11)
+        );
+        assert_eq!(meta["stereo_skew_ns"], 4 * MS + jitter(k + 11) - jitter(*k));
+        assert_eq!(meta["cloud"]["points"], pts.len());
+        assert_eq!(meta["cloud"]["window_ns"][0], stamp - 500 * MS);
+        assert!(
+            meta["provenance"]["inputs"][0]["sha256"]
+                .as_str()
+                .unwrap()
+                .len()
+                == 64
+        );
+    }
+}
+
+#[test]
+fn mcap_captures_are_the_expected_pairs_and_clouds() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("run.mcap");
+    std::fs::write(&input, write_mcap(&messages(false), 4096)).unwrap();
+    let out = dir.path().join("captures");
+    let report = capture_extract(&input, &out, &options()).unwrap();
+    assert_eq!(report.captures, expected().len() as u64);
+    assert_eq!(
+        (
+            report.left_messages,
+            report.right_messages,
+            report.cloud_messages
+        ),
+        (60, 58, 60)
+    );
+    assert_eq!((report.unpaired_left, report.unpaired_right), (2, 0));
+    assert_eq!(report.bad_messages, 0);
+    check_captures(&out);
+    // The left images' indices are their positions on the topic.
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("000001/meta.json")).unwrap()).unwrap();
+    assert_eq!(meta["left"]["message_index"], expected()[1].0);
+}
+
+#[test]
+fn overlapping_chunks_give_the_same_captures() {
+    // Blocks of 40 messages written in reverse order: every chunk overlaps others in time.
+    let mut msgs = messages(false);
+    let blocks: Vec<Vec<Msg>> = msgs.chunks(40).map(<[Msg]>::to_vec).collect();
+    msgs = blocks.into_iter().rev().flatten().collect();
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("shuffled.mcap");
+    std::fs::write(&input, write_mcap(&msgs, 2048)).unwrap();
+    let out = dir.path().join("captures");
+    capture_extract(&input, &out, &options()).unwrap();
+    check_captures(&out);
+}
+
+#[test]
+fn bag_captures_match_the_mcap_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("run.bag");
+    std::fs::write(&bag, write_bag(&messages(true))).unwrap();
+    let out = dir.path().join("from_bag");
+    let report = capture_extract(&bag, &out, &options()).unwrap();
+    assert_eq!(report.format, "bag");
+    check_captures(&out);
+    let mcap = dir.path().join("run.mcap");
+    std::fs::write(&mcap, write_mcap(&messages(false), 4096)).unwrap();
+    let out2 = dir.path().join("from_mcap");
+    capture_extract(&mcap, &out2, &options()).unwrap();
+    for f in ["000002/cloud.pcd", "000002/left.png", "000005/right.png"] {
+        assert_eq!(
+            std::fs::read(out.join(f)).unwrap(),
+            std::fs::read(out2.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+}
+
+#[test]
+fn left_only_and_cloud_only_plans() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("run.mcap");
+    std::fs::write(&input, write_mcap(&messages(false), 1 << 20)).unwrap();
+    let mut o = options();
+    o.right_topic = None;
+    o.every_s = None;
+    let r = capture_extract(&input, &dir.path().join("left"), &o).unwrap();
+    assert_eq!(r.captures, 60);
+    assert!(!dir.path().join("left/000000/right.png").exists());
+    o.cloud_only = true;
+    o.every_s = Some(2.0);
+    let r = capture_extract(&input, &dir.path().join("clouds"), &o).unwrap();
+    // Clouds span 5.9 s: 1 s windows every 2 s start at 0, 2, 4 s.
+    assert_eq!(r.captures, 3);
+    let (c, _) = read_cloud(&dir.path().join("clouds/000001/cloud.pcd")).unwrap();
+    assert_eq!(c.len(), 10 * 5);
+}
+
+#[test]
+fn lvx_cloud_only_accumulates_points_in_the_window() {
+    // 26 frames of 100 packages of 0.96 ms: 2.496 s of points.
+    let (bytes, truth) = lvx_fixtures::mid70(26, 100, 5_000_000_000, 9);
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("scan.lvx");
+    std::fs::write(&input, &bytes).unwrap();
+    let out = dir.path().join("captures");
+    let o = ExtractOptions {
+        cloud_only: true,
+        window_s: 1.0,
+        ..ExtractOptions::default()
+    };
+    let r = capture_extract(&input, &out, &o).unwrap();
+    assert_eq!((r.format.as_str(), r.captures), ("lvx", 2));
+    for n in 0..2_u64 {
+        let lo = 5_000_000_000 + n * 1_000_000_000;
+        let want: Vec<_> = truth
+            .iter()
+            .filter(|p| p.2 >= lo && p.2 < lo + 1_000_000_000)
+            .collect();
+        let (c, _) = read_cloud(&out.join(format!("{n:06}/cloud.pcd"))).unwrap();
+        assert_eq!(c.len(), want.len());
+        for (i, (mm, r, t)) in want.iter().enumerate() {
+            let m = |v: i32| (f64::from(v) / 1000.0) as f32;
+            assert_eq!(c.xyz_m()[i], [m(mm[0]), m(mm[1]), m(mm[2])]);
+            assert_eq!(c.intensity().unwrap()[i], f32::from(*r));
+            let dt = (*t as i64 - (lo as i64 + 500_000_000)) as f64 * 1e-9;
+            assert!((c.time_s().unwrap()[i] - dt).abs() < 1e-12);
+        }
+    }
+}
+
+fn cli(args: &[&str]) -> (i32, String, String) {
+    let out = Command::cargo_bin("lidarstereo")
+        .unwrap()
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn cli_bad_inputs_exit_2_naming_what_and_where() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("run.mcap");
+    let bytes = write_mcap(&messages(false), 4096);
+    std::fs::write(&input, &bytes).unwrap();
+    let i = input.to_str().unwrap();
+    let out = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let base = |o: &str| {
+        vec![
+            "capture".to_string(),
+            "extract".into(),
+            "--input".into(),
+            i.into(),
+            "--out".into(),
+            o.to_string(),
+            "--left-topic".into(),
+            TOPICS[0].into(),
+        ]
+    };
+    let run = |v: Vec<String>| cli(&v.iter().map(String::as_str).collect::<Vec<_>>());
+    // Missing topic.
+    let mut a = base(&out("a"));
+    a.extend([
+        "--right-topic".into(),
+        TOPICS[1].into(),
+        "--cloud-topic".into(),
+        "/nope".into(),
+    ]);
+    let (code, _, err) = run(a);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("/nope") && err.contains("run.mcap") && err.contains("/livox/points"),
+        "{err}"
+    );
+    // Wrong type.
+    let mut a = base(&out("b"));
+    a.extend(["--cloud-topic".into(), TOPICS[1].into()]);
+    let (code, _, err) = run(a);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("/zed/right") && err.contains("sensor_msgs/msg/Image"),
+        "{err}"
+    );
+    // Truncated file: the byte offset is named.
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let mut a = base(&out("c"));
+    a[3] = cut.to_str().unwrap().into();
+    a.extend([
+        "--right-topic".into(),
+        TOPICS[1].into(),
+        "--cloud-topic".into(),
+        TOPICS[2].into(),
+    ]);
+    let (code, _, err) = run(a);
+    assert_eq!(code, 2);
+    assert!(err.contains("cut.mcap") && err.contains("byte"), "{err}");
+    // Non-empty output without --force.
+    let mut a = base(&out("a"));
+    std::fs::create_dir_all(out("a")).unwrap();
+    std::fs::write(dir.path().join("a/x"), b"x").unwrap();
+    a.extend([
+        "--right-topic".into(),
+        TOPICS[1].into(),
+        "--cloud-topic".into(),
+        TOPICS[2].into(),
+    ]);
+    let (code, _, err) = run(a.clone());
+    assert_eq!(code, 2);
+    assert!(err.contains("--force"), "{err}");
+    a.extend([
+        "--force".into(),
+        "--json".into(),
+        "--every-s".into(),
+        "0.5".into(),
+        "--window-s".into(),
+        "1".into(),
+    ]);
+    let (code, stdout, err) = run(a);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["captures"], expected().len());
+}
+
+#[test]
+fn skip_bad_keeps_the_good_messages_and_counts_the_bad() {
+    let mut msgs = messages(false);
+    // Cloud message 10: row_step says more points than data holds.
+    let bad = msgs
+        .iter()
+        .position(|m| m.topic == 2 && m.stamp_ns == T0 + 1050 * MS)
+        .unwrap();
+    let mut s = Ser::cdr();
+    let fields = [("x", 0, 7, 1), ("y", 4, 7, 1), ("z", 8, 7, 1)];
+    msgs[bad].data = fx::pointcloud2(
+        &mut s,
+        split(msgs[bad].stamp_ns),
+        1,
+        50,
+        &fields,
+        false,
+        12,
+        600,
+        &[0; 24],
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("bad.mcap");
+    std::fs::write(&input, write_mcap(&msgs, 4096)).unwrap();
+    let err = capture_extract(&input, &dir.path().join("strict"), &options()).unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, ExtractError::Io(_)));
+    assert!(
+        text.contains("bad.mcap") && text.contains("/livox/points") && text.contains("message 10"),
+        "{text}"
+    );
+    let mut o = options();
+    o.skip_bad = true;
+    let r = capture_extract(&input, &dir.path().join("lenient"), &o).unwrap();
+    assert_eq!(r.bad_messages, 1);
+    assert_eq!(r.captures, expected().len() as u64);
+    assert!(r.bad_reasons[0].contains("message 10"));
+}
