@@ -133,6 +133,16 @@ fn defs(ros1: bool) -> [(&'static str, String); 3] {
 
 /// An MCAP file of `msgs` in the order given, zstd chunks of about `chunk` bytes.
 fn write_mcap(msgs: &[Msg], chunk: u64) -> Vec<u8> {
+    let topics: Vec<(&str, &str, String)> = TOPICS
+        .iter()
+        .zip(defs(false))
+        .map(|(t, (ty, def))| (*t, ty, def))
+        .collect();
+    write_mcap_topics(&topics, msgs, chunk)
+}
+
+/// An MCAP file of `topics` (name, type, definition) and `msgs` in the order given.
+fn write_mcap_topics(topics: &[(&str, &str, String)], msgs: &[Msg], chunk: u64) -> Vec<u8> {
     let mut out = Cursor::new(Vec::new());
     {
         let mut w = mcap::WriteOptions::new()
@@ -142,7 +152,7 @@ fn write_mcap(msgs: &[Msg], chunk: u64) -> Vec<u8> {
             .create(&mut out)
             .unwrap();
         let mut ids = Vec::new();
-        for (t, (ty, def)) in TOPICS.iter().zip(defs(false)) {
+        for (t, ty, def) in topics {
             let s = w.add_schema(ty, "ros2msg", def.as_bytes()).unwrap();
             ids.push(w.add_channel(s, t, "cdr", &BTreeMap::new()).unwrap());
         }
@@ -548,4 +558,168 @@ fn skip_bad_keeps_the_good_messages_and_counts_the_bad() {
     assert_eq!(r.bad_messages, 1);
     assert_eq!(r.captures, expected().len() as u64);
     assert!(r.bad_reasons[0].contains("message 10"));
+}
+
+#[test]
+fn livox_custom_clouds_keep_point_times_and_lines() {
+    // Left images at 2 Hz; CustomMsg scans at 10 Hz whose timebase is 3 ms before the stamp.
+    let mut msgs = Vec::new();
+    for k in 0..10_i64 {
+        let l = T0 + k * 500 * MS;
+        msgs.push(Msg {
+            topic: 0,
+            stamp_ns: l,
+            log_ns: l as u64,
+            data: fx::image(&mut Ser::cdr(), split(l), 4, 3, "rgb8", 12, &pixels(k, 0)),
+        });
+    }
+    let scan = |k: i64| -> Vec<(u32, f32, f32, f32, u8, u8, u8)> {
+        (0..3)
+            .map(|i| {
+                (
+                    i * 1000,
+                    k as f32,
+                    i as f32,
+                    0.5,
+                    10,
+                    0,
+                    (i + k as u32) as u8 % 6,
+                )
+            })
+            .collect()
+    };
+    for k in 0..50_i64 {
+        let c = T0 + k * 100 * MS + 20 * MS;
+        let base = (c - 3 * MS) as u64;
+        msgs.push(Msg {
+            topic: 1,
+            stamp_ns: c,
+            log_ns: c as u64,
+            data: fx::livox(&mut Ser::cdr(), split(c), base, &scan(k)),
+        });
+    }
+    msgs.sort_by_key(|m| m.log_ns);
+    let topics = [
+        ("/cam/left", "sensor_msgs/msg/Image", fx::image_def(false)),
+        (
+            "/livox/lidar",
+            "livox_ros_driver2/msg/CustomMsg",
+            fx::livox_def(false),
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("livox.mcap");
+    std::fs::write(&input, write_mcap_topics(&topics, &msgs, 4096)).unwrap();
+    let o = ExtractOptions {
+        left_topic: Some("/cam/left".into()),
+        cloud_topic: Some("/livox/lidar".into()),
+        window_s: 0.4,
+        ..ExtractOptions::default()
+    };
+    let out = dir.path().join("captures");
+    let r = capture_extract(&input, &out, &o).unwrap();
+    assert_eq!(r.captures, 10);
+    // Capture 3 (stamp 1.5 s): scans stamped in [1.3, 1.7) s are k = 13 … 16.
+    let (c, _) = read_cloud(&out.join("000003/cloud.pcd")).unwrap();
+    assert_eq!(c.len(), 4 * 3);
+    let s = T0 + 1500 * MS;
+    for (j, k) in (13..17_i64).enumerate() {
+        for i in 0..3_usize {
+            let n = 3 * j + i;
+            let p = scan(k)[i];
+            assert_eq!(c.xyz_m()[n], [p.1, p.2, p.3]);
+            assert_eq!(c.ring().unwrap()[n], u16::from(p.6));
+            let t = T0 + k * 100 * MS + 17 * MS + i64::from(p.0);
+            assert!((c.time_s().unwrap()[n] - (t - s) as f64 * 1e-9).abs() < 1e-12);
+        }
+    }
+}
+
+/// Extraction throughput on a PointCloud2 MCAP (10 Hz images, 10 Hz clouds of 100k points):
+/// `cargo test --release --test capture_extract -- --ignored --nocapture`.
+#[test]
+#[ignore = "benchmark"]
+fn extract_speed() {
+    let mut msgs = Vec::new();
+    let fields = [
+        ("x", 0, 7, 1),
+        ("y", 4, 7, 1),
+        ("z", 8, 7, 1),
+        ("intensity", 12, 7, 1),
+    ];
+    let mut rng = lvx_fixtures::Rng(5);
+    for k in 0..100_i64 {
+        let l = T0 + k * 100 * MS;
+        for side in 0..2 {
+            msgs.push(Msg {
+                topic: side,
+                stamp_ns: l,
+                log_ns: l as u64 + side as u64,
+                data: fx::image(
+                    &mut Ser::cdr(),
+                    split(l),
+                    4,
+                    3,
+                    "rgb8",
+                    12,
+                    &pixels(k, side as u8),
+                ),
+            });
+        }
+        let c = l + 50 * MS;
+        let data: Vec<u8> = (0..100_000 * 2)
+            .flat_map(|_| rng.next().to_le_bytes())
+            .collect();
+        msgs.push(Msg {
+            topic: 2,
+            stamp_ns: c,
+            log_ns: c as u64,
+            data: fx::pointcloud2(
+                &mut Ser::cdr(),
+                split(c),
+                1,
+                100_000,
+                &fields,
+                false,
+                16,
+                1_600_000,
+                &data,
+            ),
+        });
+    }
+    msgs.sort_by_key(|m| m.log_ns);
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("big.mcap");
+    let bytes = write_mcap(&msgs, 4 << 20);
+    std::fs::write(&input, &bytes).unwrap();
+    let mut o = options();
+    o.every_s = Some(2.0);
+    let t = std::time::Instant::now();
+    let r = capture_extract(&input, &dir.path().join("out"), &o).unwrap();
+    let s = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    let mut n = 0;
+    for m in lidarstereo::io::mcap_read::read_mcap(&input, None, Default::default()).unwrap() {
+        let m = m.unwrap();
+        if m.topic.name == TOPICS[2] {
+            let d = m.topic.decoder().unwrap();
+            if let lidarstereo::io::ros::SensorMsg::Cloud(_, c) =
+                d.decode_sensor(&m.data, &input, "").unwrap()
+            {
+                n += c.len();
+            }
+        }
+    }
+    let s_read = t.elapsed().as_secs_f64();
+    // Throughput in message bytes (what is decoded), whatever the chunk compression.
+    let mb = msgs.iter().map(|m| m.data.len()).sum::<usize>() as f64 / 1e6;
+    assert!(bytes.len() as f64 > 0.9 * mb * 1e6);
+    println!(
+        "extract: {mb:.0} MB, {} captures, {} points in {s:.2} s ({:.0} MB/s over both passes); \
+         read + decode every PointCloud2: {n} points in {s_read:.2} s ({:.0} MB/s)",
+        r.captures,
+        r.points,
+        mb / s,
+        mb / s_read
+    );
 }

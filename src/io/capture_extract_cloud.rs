@@ -77,9 +77,9 @@ impl CloudPiece {
 
     /// An LVX frame: intensity = reflectivity, points cut to the window by their own times.
     #[must_use]
-    pub fn from_lvx(points: &LvxPoints) -> Self {
+    pub fn from_lvx(points: LvxPoints) -> Self {
         Self {
-            xyz_m: points.xyz_m.clone(),
+            xyz_m: points.xyz_m,
             intensity: Some(points.reflectivity.iter().map(|&r| f32::from(r)).collect()),
             ring: None,
             time_ns: points

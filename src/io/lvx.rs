@@ -362,6 +362,8 @@ impl<R: Read> LvxReader<R> {
             file_offset: at,
             ..LvxFrame::default()
         };
+        // Extended Cartesian (14 bytes a point) is what Mid-70s record; a guess, not a bound.
+        frame.points.reserve(body.len() / 14);
         let body_at = at + FRAME_HEADER_BYTES;
         let result = match self.header.version {
             LvxVersion::V1 => self.v1_packages(&body, body_at, &mut frame),
@@ -383,20 +385,29 @@ impl<R: Read> LvxReader<R> {
         }
     }
 
+    /// Splits a package's `n`-byte header from the rest of the frame.
+    fn package_header<'b>(
+        &self,
+        rest: &'b [u8],
+        n: usize,
+        here: u64,
+    ) -> Result<(&'b [u8], &'b [u8]), IoError> {
+        rest.split_at_checked(n).ok_or_else(|| {
+            self.bad(
+                here,
+                format!(
+                    "package header cut short: {} bytes of {n} left in the frame",
+                    rest.len()
+                ),
+            )
+        })
+    }
+
     fn v1_packages(&self, body: &[u8], body_at: u64, frame: &mut LvxFrame) -> Result<(), IoError> {
         let mut pos = 0_usize;
         while let Some(rest) = body.get(pos..).filter(|r| !r.is_empty()) {
             let here = body_at + pos as u64;
-            let Some((h, data)) = rest.split_at_checked(V1_PACKAGE_HEADER_BYTES) else {
-                return Err(self.bad(
-                    here,
-                    format!(
-                        "package header cut short: {} bytes of {V1_PACKAGE_HEADER_BYTES} left \
-                         in the frame",
-                        rest.len()
-                    ),
-                ));
-            };
+            let (h, data) = self.package_header(rest, V1_PACKAGE_HEADER_BYTES, here)?;
             let device = u32::from(h.first().copied().unwrap_or(0));
             let timestamp_type = h.get(9).copied().unwrap_or(0);
             let data_type = h.get(10).copied().unwrap_or(0);
@@ -435,16 +446,7 @@ impl<R: Read> LvxReader<R> {
         let mut pos = 0_usize;
         while let Some(rest) = body.get(pos..).filter(|r| !r.is_empty()) {
             let here = body_at + pos as u64;
-            let Some((h, data)) = rest.split_at_checked(V2_PACKAGE_HEADER_BYTES) else {
-                return Err(self.bad(
-                    here,
-                    format!(
-                        "package header cut short: {} bytes of {V2_PACKAGE_HEADER_BYTES} left \
-                         in the frame",
-                        rest.len()
-                    ),
-                ));
-            };
+            let (h, data) = self.package_header(rest, V2_PACKAGE_HEADER_BYTES, here)?;
             let le4 = |at: usize| {
                 let mut a = [0_u8; 4];
                 a.copy_from_slice(h.get(at..at + 4).unwrap_or(&[0; 4]));

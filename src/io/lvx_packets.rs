@@ -36,6 +36,15 @@ impl LvxPoints {
         self.xyz_m.is_empty()
     }
 
+    /// Room for `n` more points.
+    pub fn reserve(&mut self, n: usize) {
+        self.xyz_m.reserve(n);
+        self.reflectivity.reserve(n);
+        self.tag.reserve(n);
+        self.time_ns.reserve(n);
+        self.device.reserve(n);
+    }
+
     fn push(&mut self, xyz_m: [f32; 3], reflectivity: u8, tag: u8, time_ns: u64, device: u32) {
         self.xyz_m.push(xyz_m);
         self.reflectivity.push(reflectivity);

@@ -11,7 +11,9 @@ pub mod calib_file;
 #[cfg(test)]
 mod calib_formats_tests;
 pub mod capture_extract;
+mod capture_extract_assembly;
 pub mod capture_extract_cloud;
+mod capture_extract_recording;
 mod cloud_fields;
 mod cloud_file;
 mod dir_listing;
