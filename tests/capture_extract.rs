@@ -403,6 +403,12 @@ fn lvx_cloud_only_accumulates_points_in_the_window() {
         window_s: 1.0,
         ..ExtractOptions::default()
     };
+    let with_images = ExtractOptions {
+        left_topic: Some("/left".into()),
+        ..o.clone()
+    };
+    let e = capture_extract(&input, &out, &with_images).unwrap_err();
+    assert!(matches!(e, ExtractError::BadOptions { .. }), "{e}");
     let r = capture_extract(&input, &out, &o).unwrap();
     assert_eq!((r.format.as_str(), r.captures), ("lvx", 2));
     for n in 0..2_u64 {

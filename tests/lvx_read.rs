@@ -374,7 +374,7 @@ fn inspect_reports_frames_devices_points_duration() {
     assert_eq!(v["start_ns"], truth[0].2);
     assert!((v["duration_s"].as_f64().unwrap() - span as f64 * 1e-9).abs() < 1e-12);
     let s = lvx_summary(&path).unwrap();
-    assert_eq!(s.packages, 12);
+    assert_eq!(s.counts.packages, 12);
     // A truncated file: exit 2 naming the file and the byte.
     std::fs::write(&path, &bytes[..bytes.len() - 7]).unwrap();
     let out = Command::cargo_bin("lidarstereo")

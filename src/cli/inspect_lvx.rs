@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use super::output;
 use crate::io::IoError;
-use crate::io::lvx::{LvxDevice, lvx_summary};
+use crate::io::lvx::{LvxCounts, LvxDevice, lvx_summary};
 
 /// `inspect` output for an LVX file (schema `lidarstereo/inspect-lvx/v1`).
 #[derive(Debug, Serialize, schemars::JsonSchema)]
@@ -22,22 +22,9 @@ pub struct InspectLvx {
     pub frame_duration_ms: u32,
     /// The devices.
     pub devices: Vec<InspectLvxDevice>,
-    /// Frames.
-    pub frames: u64,
-    /// Point packages.
-    pub packages: u64,
-    /// IMU packages (no points).
-    pub imu_packages: u64,
-    /// Packages of data types this reader does not know (skipped).
-    pub unknown_packages: u64,
-    /// Points, no-returns included.
-    pub points: u64,
-    /// No-return points (0, 0, 0).
-    pub no_return_points: u64,
-    /// Earliest point time, ns (device clock).
-    pub start_ns: Option<u64>,
-    /// Latest point time, ns.
-    pub end_ns: Option<u64>,
+    /// Frames, packages, points and their time span.
+    #[serde(flatten)]
+    pub counts: LvxCounts,
     /// `end − start`, seconds.
     pub duration_s: Option<f64>,
 }
@@ -93,17 +80,11 @@ pub fn inspect_lvx(path: &Path) -> Result<InspectLvx, IoError> {
             .iter()
             .map(InspectLvxDevice::from)
             .collect(),
-        frames: s.frames,
-        packages: s.packages,
-        imu_packages: s.imu_packages,
-        unknown_packages: s.unknown_packages,
-        points: s.points,
-        no_return_points: s.no_return_points,
-        start_ns: s.start_ns,
-        end_ns: s.end_ns,
+        counts: s.counts.clone(),
         duration_s: s
+            .counts
             .start_ns
-            .zip(s.end_ns)
+            .zip(s.counts.end_ns)
             .map(|(a, b)| b.saturating_sub(a) as f64 * 1e-9),
     })
 }
@@ -116,7 +97,7 @@ pub fn print_lvx(r: &InspectLvx, path: &Path) {
         r.format,
         r.version,
         r.devices.len(),
-        r.frames,
+        r.counts.frames,
         r.frame_duration_ms
     ));
     for d in &r.devices {
@@ -130,7 +111,7 @@ pub fn print_lvx(r: &InspectLvx, path: &Path) {
     }
     output::line(&format!(
         "  {} points ({} no-returns) in {} packages, {} IMU packages",
-        r.points, r.no_return_points, r.packages, r.imu_packages
+        r.counts.points, r.counts.no_return_points, r.counts.packages, r.counts.imu_packages
     ));
     if let Some(d) = r.duration_s {
         output::line(&format!("  duration {d:.3} s"));

@@ -438,6 +438,15 @@ pub(super) fn finish_rest(
 
 fn extract_lvx(job: &mut Job, pairing: &PairingOptions) -> Result<(), ExtractError> {
     let path = job.input;
+    if job.opts.left_topic.is_some() || job.opts.right_topic.is_some() {
+        return Err(ExtractError::BadOptions {
+            reason: format!(
+                "{} is a Livox LVX file, which holds no images: drop the image topics \
+                 (LVX input writes accumulated clouds, as --cloud-only)",
+                path.display()
+            ),
+        });
+    }
     let o = ReadOptions {
         skip_bad: job.opts.skip_bad,
     };

@@ -519,18 +519,16 @@ impl<R: Read> Iterator for LvxReader<R> {
     }
 }
 
-/// What an LVX file holds: counts and the time span of its points.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LvxSummary {
-    /// The headers and devices.
-    pub header: LvxHeader,
+/// What the frames of an LVX file hold: counts and the time span of the points.
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize, schemars::JsonSchema)]
+pub struct LvxCounts {
     /// Frames.
     pub frames: u64,
     /// Point packages.
     pub packages: u64,
-    /// IMU packages.
+    /// IMU packages (no points).
     pub imu_packages: u64,
-    /// Packages of unknown LVX2 data types.
+    /// Packages of LVX2 data types this reader does not know (skipped).
     pub unknown_packages: u64,
     /// Points, no-returns (0, 0, 0) included.
     pub points: u64,
@@ -542,23 +540,22 @@ pub struct LvxSummary {
     pub end_ns: Option<u64>,
 }
 
+/// An LVX file's headers and what its frames hold.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LvxSummary {
+    /// The headers and devices.
+    pub header: LvxHeader,
+    /// The counts.
+    pub counts: LvxCounts,
+}
+
 /// Reads an LVX file through and counts what it holds.
 ///
 /// # Errors
 /// As [`read_lvx`] and its frames.
 pub fn lvx_summary(path: &Path) -> Result<LvxSummary, IoError> {
     let mut reader = read_lvx(path, ReadOptions::default())?;
-    let mut s = LvxSummary {
-        header: reader.header().clone(),
-        frames: 0,
-        packages: 0,
-        imu_packages: 0,
-        unknown_packages: 0,
-        points: 0,
-        no_return_points: 0,
-        start_ns: None,
-        end_ns: None,
-    };
+    let mut s = LvxCounts::default();
     for frame in reader.by_ref() {
         let f = frame?;
         s.frames += 1;
@@ -573,5 +570,8 @@ pub fn lvx_summary(path: &Path) -> Result<LvxSummary, IoError> {
             s.end_ns = Some(s.end_ns.map_or(*hi, |v| v.max(*hi)));
         }
     }
-    Ok(s)
+    Ok(LvxSummary {
+        header: reader.header().clone(),
+        counts: s,
+    })
 }
