@@ -6,6 +6,7 @@
 mod args;
 mod calib_convert;
 mod calib_detect;
+mod capture_extract;
 mod cloud_filter;
 mod dataset;
 mod eval_detect;
@@ -14,6 +15,7 @@ mod eval_inputs;
 mod eval_locate;
 mod eval_stereo;
 mod inspect;
+mod inspect_lvx;
 mod inspect_recording;
 mod mask_sky;
 mod output;
@@ -64,6 +66,9 @@ pub enum Command {
     /// Stereo training sets from field captures.
     #[command(subcommand)]
     Dataset(dataset::DatasetCommand),
+    /// Recordings (MCAP, ROS 1 bags, Livox LVX) turned into capture folders.
+    #[command(subcommand)]
+    Capture(CaptureCommand),
 }
 
 /// `lidarstereo project …`
@@ -74,6 +79,16 @@ pub enum ProjectCommand {
     ///
     /// Example: lidarstereo project disparity --rig rig.json --cloud cloud.pcd --out disp.png --image left.png
     Disparity(project_disparity::ProjectArgs),
+}
+
+/// `lidarstereo capture …`
+#[derive(Debug, Subcommand)]
+pub enum CaptureCommand {
+    /// Pair left/right images by stamp, accumulate the cloud over a window around each, and
+    /// write NNNNNN/left.png right.png cloud.pcd meta.json.
+    ///
+    /// Example: lidarstereo capture extract --input run.mcap --out captures --left-topic /zed/left --right-topic /zed/right --cloud-topic /livox/lidar
+    Extract(capture_extract::ExtractArgs),
 }
 
 /// `lidarstereo cloud …`
@@ -144,6 +159,7 @@ pub fn main() -> ExitCode {
         Command::Project(ProjectCommand::Disparity(args)) => project_disparity::run(args),
         Command::Dataset(cmd) => dataset::run(cmd),
         Command::Calib(CalibCommand::Detect(args)) => calib_detect::run(args),
+        Command::Capture(CaptureCommand::Extract(args)) => capture_extract::run(args),
     };
     match result {
         Ok(code) => code,

@@ -10,11 +10,14 @@ use super::eval_detect::EvalDetectReport;
 use super::eval_locate::EvalLocateReport;
 use super::eval_stereo::EvalStereoReport;
 use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
+use super::inspect_lvx::InspectLvx;
 use super::inspect_recording::InspectRecording;
 use super::mask_sky::MaskSkyReport;
 use super::project_disparity::ProjectDisparityReport;
 use crate::calib::BoardSpec;
 use crate::dataset::Manifest;
+use crate::io::capture_extract::ExtractReport;
+use crate::io::capture_extract_cloud::CaptureMetaFile;
 use crate::io::rig_file::RigFile;
 use crate::synth::calib_scene::BoardPoseFile;
 use crate::synth::writer::CaptureMeta;
@@ -93,6 +96,18 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "dataset.v1.json",
             schema_of::<Manifest>("lidarstereo/dataset/v1"),
+        ),
+        (
+            "inspect-lvx.v1.json",
+            schema_of::<InspectLvx>("lidarstereo/inspect-lvx/v1"),
+        ),
+        (
+            "capture.v1.json",
+            schema_of::<CaptureMetaFile>("lidarstereo/capture/v1"),
+        ),
+        (
+            "capture-extract.v1.json",
+            schema_of::<ExtractReport>("lidarstereo/capture-extract/v1"),
         ),
     ]
 }
