@@ -4,8 +4,10 @@
 //! the file and what is wrong).
 
 mod args;
+mod calib_compare;
 mod calib_convert;
 mod calib_detect;
+mod calib_stereo;
 mod cloud_filter;
 mod eval_detect;
 mod eval_detect_load;
@@ -108,6 +110,17 @@ pub enum CalibCommand {
     ///
     /// Example: lidarstereo calib detect --board calib/boards/checker-9x6-25mm.json left*.png --json
     Detect(calib_detect::DetectArgs),
+    /// Stereo calibration from checkerboard image pairs (paired by sorted name): both cameras,
+    /// right_from_left, the rectification and a quality block (RMS, MATLAB mean, per-view RMS,
+    /// outliers, standard deviations, epipolar error). Exit 1 when --max-rms-px fails.
+    ///
+    /// Example: lidarstereo calib stereo --board calib/boards/checker-9x6-25mm.json --left 'cal/*/left.png' --right 'cal/*/right.png' --out rig.json
+    Stereo(calib_stereo::StereoArgs),
+    /// Projection difference of two calibrations' camera over the image, as mrcal computes it
+    /// (rotation between the models fitted near the centre): median and worst px, heat map.
+    ///
+    /// Example: lidarstereo calib compare rig.json zed.yaml --heatmap diff.png
+    Compare(calib_compare::CompareArgs),
 }
 
 /// Runs the command line and returns the process exit code (0 ok, 1 quality gate, 2 error).
@@ -124,6 +137,8 @@ pub fn main() -> ExitCode {
         Command::Cloud(CloudCommand::Filter(args)) => cloud_filter::run(args),
         Command::Mask(MaskCommand::Sky(args)) => mask_sky::run(args),
         Command::Calib(CalibCommand::Detect(args)) => calib_detect::run(args),
+        Command::Calib(CalibCommand::Stereo(args)) => calib_stereo::run(args),
+        Command::Calib(CalibCommand::Compare(args)) => calib_compare::run(args),
     };
     match result {
         Ok(code) => code,

@@ -4,7 +4,9 @@
 
 use schemars::{JsonSchema, Schema, SchemaGenerator};
 
+use super::calib_compare::CalibCompareReport;
 use super::calib_detect::DetectReport;
+use super::calib_stereo::CalibStereoReport;
 use super::cloud_filter::CloudFilterReport;
 use super::eval_detect::EvalDetectReport;
 use super::eval_locate::EvalLocateReport;
@@ -79,6 +81,14 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "cloud-filter.v1.json",
             schema_of::<CloudFilterReport>("lidarstereo/cloud-filter/v1"),
+        ),
+        (
+            "calib-stereo.v1.json",
+            schema_of::<CalibStereoReport>("lidarstereo/calib-stereo/v1"),
+        ),
+        (
+            "calib-compare.v1.json",
+            schema_of::<CalibCompareReport>("lidarstereo/calib-compare/v1"),
         ),
         (
             "mask-sky.v1.json",

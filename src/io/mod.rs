@@ -28,6 +28,7 @@ mod labels_yolo;
 mod lzf;
 pub mod mcap_read;
 mod opencv_rig;
+mod opencv_stereo_export;
 mod opencv_storage;
 mod opencv_xml_parse;
 mod opencv_yaml_parse;
@@ -85,6 +86,7 @@ pub use opencv_rig::{
     LengthUnit, MAX_BASELINE_M, OpenCvReadOptions, opencv_storage_from_rig, opencv_yaml_from_rig,
     read_opencv_rig, read_opencv_rig_split, rig_from_opencv_storage, write_opencv_rig,
 };
+pub use opencv_stereo_export::{opencv_stereo_yaml, write_opencv_stereo};
 pub use opencv_storage::{
     FsMap, FsMatrix, FsNode, FsScalar, looks_like_opencv_storage, parse_opencv_storage,
     read_opencv_storage,

@@ -1,0 +1,272 @@
+//! Fitting the board problem: Levenberg–Marquardt, then k·σ outlier rounds (drop, refit), then
+//! the covariance of the parameters scaled by the residual variance `σ² = Σr² / (N − P)`.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::mono_error::CalibError;
+use super::mono_problem::{BoardProblem, Observation};
+use crate::solve::{
+    LeastSquares, LmConfig, NormalEquations, RobustLoss, SolveError, covariance,
+    levenberg_marquardt,
+};
+use crate::stats;
+
+/// Median of a Rayleigh distribution over its σ: √(2 ln 2).
+const RAYLEIGH_MEDIAN: f64 = 1.177_410_022_515_474_6;
+/// The noise estimate never goes below this, px, so that exact data flag no outliers.
+const MIN_SIGMA_PX: f64 = 1e-3;
+/// A view (per camera) keeps at least this many corners; below it the view's corners in that
+/// camera are all dropped.
+const MIN_VIEW_CORNERS: usize = 4;
+
+impl LeastSquares for BoardProblem<'_> {
+    fn param_count(&self) -> usize {
+        self.layout.param_count()
+    }
+
+    fn normal_equations(&self, params: &DVector<f64>) -> Result<NormalEquations, SolveError> {
+        let cams = self.cameras(params).ok_or_else(non_finite)?;
+        let mut ne = NormalEquations::new(self.layout.param_count());
+        for (o, _) in self.obs.iter().zip(&self.active).filter(|(_, a)| **a) {
+            let rj = self.residual_jac(params, &cams, o).ok_or_else(non_finite)?;
+            let (cols, jac) = self.block(o, &rj);
+            ne.add_block(&rj.r, &cols, &jac, RobustLoss::None);
+        }
+        Ok(ne)
+    }
+
+    fn cost(&self, params: &DVector<f64>) -> Result<f64, SolveError> {
+        // A step that puts a corner behind its camera is simply a bad step.
+        let Some(cams) = self.cameras(params) else {
+            return Ok(f64::INFINITY);
+        };
+        let mut cost = 0.0;
+        for (o, _) in self.obs.iter().zip(&self.active).filter(|(_, a)| **a) {
+            match self.residual(params, &cams, o) {
+                Some(r) => cost += 0.5 * (r[0] * r[0] + r[1] * r[1]),
+                None => return Ok(f64::INFINITY),
+            }
+        }
+        Ok(cost)
+    }
+}
+
+fn non_finite() -> SolveError {
+    SolveError::NonFinite
+}
+
+/// What a fit produced.
+#[derive(Clone, Debug)]
+pub(crate) struct BoardFit {
+    /// Parameters at the solution.
+    pub params: DVector<f64>,
+    /// Which observations were used in the final fit.
+    pub active: Vec<bool>,
+    /// Residual of every observation at the solution (`None`: not projectable).
+    pub residuals: Vec<Option<[f64; 2]>>,
+    /// Observations dropped as outliers, in the order found.
+    pub outliers: Vec<usize>,
+    /// Covariance of the parameters (fixed ones zero).
+    pub covariance: DMatrix<f64>,
+    /// Per-coordinate residual σ, px: `√(Σr² / (N − P))`.
+    pub sigma_px: f64,
+    /// LM iterations over all rounds.
+    pub iterations: usize,
+    /// Fixed parameter indices.
+    pub fixed: Vec<usize>,
+}
+
+impl BoardFit {
+    /// Standard deviation of parameter `i`.
+    pub fn std(&self, i: usize) -> f64 {
+        self.covariance
+            .get((i, i))
+            .map_or(f64::NAN, |v| v.max(0.0).sqrt())
+    }
+}
+
+/// Active corners per (view, camera).
+fn view_counts(problem: &BoardProblem<'_>) -> Vec<[usize; 2]> {
+    let mut counts = vec![[0usize; 2]; problem.layout.n_views];
+    for (o, _) in problem.obs.iter().zip(&problem.active).filter(|(_, a)| **a) {
+        if let Some(c) = counts.get_mut(o.view).and_then(|c| c.get_mut(o.camera)) {
+            *c += 1;
+        }
+    }
+    counts
+}
+
+fn residual_norm(r: Option<[f64; 2]>) -> f64 {
+    r.map_or(f64::INFINITY, |r| r[0].hypot(r[1]))
+}
+
+/// Fits `problem` from `start` holding `fixed`; runs the outlier rounds; computes the
+/// covariance.
+///
+/// # Errors
+/// [`CalibError::NotConverged`], [`CalibError::Solve`], [`CalibError::TooFewViews`] when too
+/// few residuals remain for the parameters.
+pub(crate) fn fit_board(
+    mut problem: BoardProblem<'_>,
+    start: DVector<f64>,
+    fixed: &[usize],
+    outlier_k_sigma: Option<f64>,
+    max_rounds: usize,
+    max_iterations: usize,
+) -> Result<BoardFit, CalibError> {
+    let mut params = start;
+    let mut outliers = Vec::new();
+    let mut iterations = 0;
+    let mut round = 0;
+    let (solution, fixed_all) = loop {
+        let mut fixed_all = fixed.to_vec();
+        // A view left without corners has an unconstrained pose: hold it.
+        for (v, c) in view_counts(&problem).iter().enumerate() {
+            if c[0] + c[1] == 0 {
+                let at = problem.layout.view_offset(v);
+                fixed_all.extend(at..at + 6);
+            }
+        }
+        fixed_all.sort_unstable();
+        fixed_all.dedup();
+        let config = LmConfig {
+            max_iterations,
+            fixed: fixed_all.clone(),
+            ..LmConfig::default()
+        };
+        let sol = levenberg_marquardt(&problem, params.clone(), &config).map_err(|e| {
+            CalibError::Solve {
+                reason: e.to_string(),
+            }
+        })?;
+        iterations += sol.report.iterations;
+        if !sol.report.converged {
+            return Err(CalibError::NotConverged {
+                iterations: sol.report.iterations,
+                final_cost: sol.report.final_cost,
+            });
+        }
+        params = sol.params.clone();
+        let Some(k) = outlier_k_sigma.filter(|_| round < max_rounds) else {
+            break (sol, fixed_all);
+        };
+        round += 1;
+        let cams = problem.cameras(&params).ok_or_else(|| CalibError::Solve {
+            reason: "non-finite camera parameters".into(),
+        })?;
+        let norms: Vec<f64> = problem
+            .obs
+            .iter()
+            .map(|o| residual_norm(problem.residual(&params, &cams, o)))
+            .collect();
+        let active_norms: Vec<f64> = norms
+            .iter()
+            .zip(&problem.active)
+            .filter(|(_, a)| **a)
+            .map(|(n, _)| *n)
+            .collect();
+        let sigma = (stats::median(&active_norms).unwrap_or(0.0) / RAYLEIGH_MEDIAN)
+            .max(MIN_SIGMA_PX);
+        let mut dropped = false;
+        for (i, n) in norms.iter().enumerate() {
+            if problem.active.get(i) == Some(&true) && *n > k * sigma {
+                problem.active[i] = false;
+                outliers.push(i);
+                dropped = true;
+            }
+        }
+        // Views with too few corners left in a camera lose that camera's corners.
+        let counts = view_counts(&problem);
+        for (i, o) in problem.obs.iter().enumerate() {
+            let left = counts
+                .get(o.view)
+                .and_then(|c| c.get(o.camera))
+                .copied()
+                .unwrap_or(0);
+            if problem.active.get(i) == Some(&true) && left < MIN_VIEW_CORNERS {
+                problem.active[i] = false;
+                outliers.push(i);
+                dropped = true;
+            }
+        }
+        if !dropped {
+            break (sol, fixed_all);
+        }
+    };
+    let cams = problem.cameras(&params).ok_or_else(|| CalibError::Solve {
+        reason: "non-finite camera parameters".into(),
+    })?;
+    let residuals: Vec<Option<[f64; 2]>> = problem
+        .obs
+        .iter()
+        .map(|o| problem.residual(&params, &cams, o))
+        .collect();
+    let active_count = problem.active.iter().filter(|a| **a).count();
+    let sum_sq: f64 = residuals
+        .iter()
+        .zip(&problem.active)
+        .filter(|(_, a)| **a)
+        .map(|(r, _)| r.map_or(0.0, |r| r[0] * r[0] + r[1] * r[1]))
+        .sum();
+    let free = problem.layout.param_count() - fixed_all.len();
+    let n = 2 * active_count;
+    if n <= free {
+        return Err(CalibError::TooFewViews {
+            found: problem.layout.n_views,
+            needed: problem.layout.n_views + (free - n) / 12 + 1,
+        });
+    }
+    #[allow(clippy::cast_precision_loss)]
+    let sigma2 = sum_sq / (n - free) as f64;
+    let cov = covariance(&solution.jtj, sigma2, &fixed_all).map_err(|e| CalibError::Degenerate {
+        reason: format!("the normal equations are singular at the solution ({e}): the views do not determine every parameter"),
+    })?;
+    Ok(BoardFit {
+        params,
+        active: problem.active,
+        residuals,
+        outliers,
+        covariance: cov,
+        sigma_px: sigma2.sqrt(),
+        iterations,
+        fixed: fixed_all,
+    })
+}
+
+/// Observation indices of each view (for per-view figures).
+pub(crate) fn per_view_rms(
+    obs: &[Observation],
+    fit: &BoardFit,
+    n_views: usize,
+    camera: Option<usize>,
+) -> Vec<f64> {
+    let mut sums = vec![(0.0, 0usize); n_views];
+    for ((o, r), a) in obs.iter().zip(&fit.residuals).zip(&fit.active) {
+        if !*a || camera.is_some_and(|c| c != o.camera) {
+            continue;
+        }
+        if let (Some(s), Some(r)) = (sums.get_mut(o.view), r) {
+            s.0 += r[0] * r[0] + r[1] * r[1];
+            s.1 += 1;
+        }
+    }
+    #[allow(clippy::cast_precision_loss)]
+    sums.iter()
+        .map(|(s, n)| if *n == 0 { f64::NAN } else { (s / *n as f64).sqrt() })
+        .collect()
+}
+
+/// RMS and mean of the residual norms of the active observations (of one camera, or all).
+pub(crate) fn rms_and_mean(obs: &[Observation], fit: &BoardFit, camera: Option<usize>) -> (f64, f64) {
+    let norms: Vec<f64> = obs
+        .iter()
+        .zip(&fit.residuals)
+        .zip(&fit.active)
+        .filter(|((o, _), a)| **a && camera.is_none_or(|c| c == o.camera))
+        .filter_map(|((_, r), _)| r.map(|r| r[0].hypot(r[1])))
+        .collect();
+    (
+        stats::rms(&norms).unwrap_or(f64::NAN),
+        stats::mean(&norms).unwrap_or(f64::NAN),
+    )
+}
