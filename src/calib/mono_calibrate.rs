@@ -46,13 +46,8 @@ pub(crate) fn observations(views: &[Vec<Point2<f64>>], camera: usize) -> Vec<Obs
 
 fn init_error(e: CalibInitError) -> CalibError {
     match e {
-        CalibInitError::TooFewPoints { found, needed } => {
-            CalibError::TooFewViews { found, needed }
-        }
+        CalibInitError::TooFewPoints { found, needed } => CalibError::TooFewViews { found, needed },
         CalibInitError::Degenerate { reason } => CalibError::Degenerate { reason },
-        other => CalibError::Degenerate {
-            reason: other.to_string(),
-        },
     }
 }
 
@@ -117,13 +112,11 @@ pub(crate) fn zhang_start(
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let distortion = Distortion::from_coefficients(
-        config.model,
-        &vec![0.0; config.model.coefficient_count()],
-    )
-    .ok_or_else(|| CalibError::BadInput {
-        reason: "no zero distortion for the model".into(),
-    })?;
+    let distortion =
+        Distortion::from_coefficients(config.model, &vec![0.0; config.model.coefficient_count()])
+            .ok_or_else(|| CalibError::BadInput {
+            reason: "no zero distortion for the model".into(),
+        })?;
     let cam = CameraModel {
         width: size.0,
         height: size.1,
@@ -229,11 +222,12 @@ pub fn calibrate_mono(
     };
     let fixed = camera_fixed(&layout, 0, config);
     let fit = fit_staged(problem, start, &fixed, &layout, config)?;
-    let camera = camera_at(&fit.params, &layout, 0, size, config.fixes.fy_over_fx).ok_or_else(
-        || CalibError::Solve {
-            reason: "non-finite camera parameters".into(),
-        },
-    )?;
+    let camera =
+        camera_at(&fit.params, &layout, 0, size, config.fixes.fy_over_fx).ok_or_else(|| {
+            CalibError::Solve {
+                reason: "non-finite camera parameters".into(),
+            }
+        })?;
     let n = layout.intrinsics_len();
     let (rms_px, mean_error_px) = rms_and_mean(&obs, &fit, None);
     Ok(MonoCalibration {

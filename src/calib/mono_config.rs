@@ -87,9 +87,15 @@ mod tests {
             fix_principal_point: true,
             fix_intrinsics: false,
         };
-        assert_eq!(f.fixed_intrinsics(ModelKind::BrownConrady), vec![1, 2, 3, 6, 7, 8]);
+        assert_eq!(
+            f.fixed_intrinsics(ModelKind::BrownConrady),
+            vec![1, 2, 3, 6, 7, 8]
+        );
         assert_eq!(f.fixed_intrinsics(ModelKind::Fisheye), vec![1, 2, 3, 6]);
-        let all = CalibFixes { fix_intrinsics: true, ..CalibFixes::default() };
+        let all = CalibFixes {
+            fix_intrinsics: true,
+            ..CalibFixes::default()
+        };
         assert_eq!(all.fixed_intrinsics(ModelKind::Rational).len(), 12);
     }
 }

@@ -67,7 +67,12 @@ pub(crate) fn pose_at(params: &DVector<f64>, at: usize) -> (Vector3<f64>, Vector
 }
 
 /// Writes `rvec, t` at `at`.
-pub(crate) fn set_pose(params: &mut DVector<f64>, at: usize, rvec: &Vector3<f64>, t: &Vector3<f64>) {
+pub(crate) fn set_pose(
+    params: &mut DVector<f64>,
+    at: usize,
+    rvec: &Vector3<f64>,
+    t: &Vector3<f64>,
+) {
     for i in 0..3 {
         params[at + i] = rvec[i];
         params[at + 3 + i] = t[i];
@@ -108,6 +113,14 @@ pub(crate) fn camera_at(
         distortion: Distortion::from_coefficients(layout.kind, &coeffs)?,
     })
 }
+
+/// A board corner in its camera's frame, with `∂p/∂(right_from_left)` (right camera only) and
+/// `∂p/∂(view pose)`.
+type PointInCamera = (
+    Point3<f64>,
+    Option<nalgebra::Matrix3x6<f64>>,
+    nalgebra::Matrix3x6<f64>,
+);
 
 /// The board problem: observations, which are used, and the cameras' fixed properties.
 #[derive(Clone, Debug)]
@@ -152,11 +165,7 @@ impl BoardProblem<'_> {
 
     /// The point of observation `o` in its camera's frame, with `right_from_left`'s and the
     /// view pose's Jacobians when `jac` is set.
-    fn point_in_camera(
-        &self,
-        params: &DVector<f64>,
-        o: &Observation,
-    ) -> Option<(Point3<f64>, Option<nalgebra::Matrix3x6<f64>>, nalgebra::Matrix3x6<f64>)> {
+    fn point_in_camera(&self, params: &DVector<f64>, o: &Observation) -> Option<PointInCamera> {
         let x = self.board_m.get(o.corner)?;
         let (rv, tv) = pose_at(params, self.layout.view_offset(o.view));
         let (p_left, d_left) = d_point_d_pose(&rv, &tv, x);
@@ -171,7 +180,12 @@ impl BoardProblem<'_> {
 
     /// Residual of observation `o` without Jacobians; `None` when the corner is behind the
     /// camera or the parameters are not usable.
-    pub fn residual(&self, params: &DVector<f64>, cams: &[CameraModel], o: &Observation) -> Option<[f64; 2]> {
+    pub fn residual(
+        &self,
+        params: &DVector<f64>,
+        cams: &[CameraModel],
+        o: &Observation,
+    ) -> Option<[f64; 2]> {
         let x = self.board_m.get(o.corner)?;
         let (rv, tv) = pose_at(params, self.layout.view_offset(o.view));
         let mut p = rotation_from_rodrigues(&rv) * x + tv;
@@ -255,11 +269,21 @@ mod tests {
     #[test]
     fn analytic_jacobians_match_central_differences() {
         let board: Vec<Point3<f64>> = (0..4)
-            .flat_map(|r| (0..5).map(move |c| Point3::new(0.03 * f64::from(c), 0.03 * f64::from(r), 0.0)))
+            .flat_map(|r| {
+                (0..5).map(move |c| Point3::new(0.03 * f64::from(c), 0.03 * f64::from(r), 0.0))
+            })
             .collect();
-        for kind in [ModelKind::BrownConrady, ModelKind::Rational, ModelKind::Fisheye] {
+        for kind in [
+            ModelKind::BrownConrady,
+            ModelKind::Rational,
+            ModelKind::Fisheye,
+        ] {
             for fixed_aspect in [None, Some(1.002)] {
-                let layout = Layout { kind, n_cameras: 2, n_views: 2 };
+                let layout = Layout {
+                    kind,
+                    n_cameras: 2,
+                    n_views: 2,
+                };
                 let mut params = DVector::zeros(layout.param_count());
                 let coeffs: Vec<f64> = match kind {
                     ModelKind::BrownConrady => vec![-0.2, 0.05, 1e-3, -5e-4, -0.01],
@@ -269,15 +293,46 @@ mod tests {
                 for c in 0..2 {
                     let cam = CameraModel {
                         distortion: Distortion::from_coefficients(kind, &coeffs).unwrap(),
-                        ..CameraModel::pinhole(640, 480, 500.0 + f64::from(c as u8), 498.0, 321.0, 239.0)
+                        ..CameraModel::pinhole(
+                            640,
+                            480,
+                            500.0 + f64::from(c as u8),
+                            498.0,
+                            321.0,
+                            239.0,
+                        )
                     };
                     set_camera(&mut params, layout.camera_offset(c), &cam);
                 }
-                set_pose(&mut params, layout.extrinsic_offset().unwrap(), &Vector3::new(0.01, -0.02, 0.005), &Vector3::new(-0.12, 0.002, 0.001));
-                set_pose(&mut params, layout.view_offset(0), &Vector3::new(0.2, -0.3, 0.1), &Vector3::new(-0.05, -0.04, 0.8));
-                set_pose(&mut params, layout.view_offset(1), &Vector3::new(-0.3, 0.25, 1.4), &Vector3::new(0.02, -0.03, 1.1));
+                set_pose(
+                    &mut params,
+                    layout.extrinsic_offset().unwrap(),
+                    &Vector3::new(0.01, -0.02, 0.005),
+                    &Vector3::new(-0.12, 0.002, 0.001),
+                );
+                set_pose(
+                    &mut params,
+                    layout.view_offset(0),
+                    &Vector3::new(0.2, -0.3, 0.1),
+                    &Vector3::new(-0.05, -0.04, 0.8),
+                );
+                set_pose(
+                    &mut params,
+                    layout.view_offset(1),
+                    &Vector3::new(-0.3, 0.25, 1.4),
+                    &Vector3::new(0.02, -0.03, 1.1),
+                );
                 let obs: Vec<Observation> = (0..2)
-                    .flat_map(|view| (0..2).flat_map(move |camera| [0, 7, 19].map(|corner| Observation { view, camera, corner, uv_px: Point2::new(300.0, 200.0) })))
+                    .flat_map(|view| {
+                        (0..2).flat_map(move |camera| {
+                            [0, 7, 19].map(|corner| Observation {
+                                view,
+                                camera,
+                                corner,
+                                uv_px: Point2::new(300.0, 200.0),
+                            })
+                        })
+                    })
                     .collect();
                 let problem = BoardProblem {
                     layout,

@@ -2,6 +2,7 @@
 //! the covariance of the parameters scaled by the residual variance `σ² = Σr² / (N − P)`.
 
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 
 use super::mono_error::CalibError;
 use super::mono_problem::{BoardProblem, Observation};
@@ -19,6 +20,20 @@ const MIN_SIGMA_PX: f64 = 1e-3;
 /// camera are all dropped.
 const MIN_VIEW_CORNERS: usize = 4;
 
+/// Observations per parallel chunk: a function of the problem size only, so the sums (done in
+/// chunk order) are the same at any thread count.
+const CHUNK: usize = 1024;
+
+impl BoardProblem<'_> {
+    /// The chunks of (observation, active) pairs.
+    fn chunks(&self) -> Vec<(&[Observation], &[bool])> {
+        self.obs
+            .chunks(CHUNK)
+            .zip(self.active.chunks(CHUNK))
+            .collect()
+    }
+}
+
 impl LeastSquares for BoardProblem<'_> {
     fn param_count(&self) -> usize {
         self.layout.param_count()
@@ -26,13 +41,25 @@ impl LeastSquares for BoardProblem<'_> {
 
     fn normal_equations(&self, params: &DVector<f64>) -> Result<NormalEquations, SolveError> {
         let cams = self.cameras(params).ok_or_else(non_finite)?;
-        let mut ne = NormalEquations::new(self.layout.param_count());
-        for (o, _) in self.obs.iter().zip(&self.active).filter(|(_, a)| **a) {
-            let rj = self.residual_jac(params, &cams, o).ok_or_else(non_finite)?;
-            let (cols, jac) = self.block(o, &rj);
-            ne.add_block(&rj.r, &cols, &jac, RobustLoss::None);
+        let n = self.layout.param_count();
+        let parts = self
+            .chunks()
+            .par_iter()
+            .map(|(obs, active)| {
+                let mut ne = NormalEquations::new(n);
+                for (o, _) in obs.iter().zip(*active).filter(|(_, a)| **a) {
+                    let rj = self.residual_jac(params, &cams, o).ok_or_else(non_finite)?;
+                    let (cols, jac) = self.block(o, &rj);
+                    ne.add_block(&rj.r, &cols, &jac, RobustLoss::None)?;
+                }
+                Ok(ne)
+            })
+            .collect::<Result<Vec<_>, SolveError>>()?;
+        let mut total = NormalEquations::new(n);
+        for part in &parts {
+            total.add_assign(part)?;
         }
-        Ok(ne)
+        Ok(total)
     }
 
     fn cost(&self, params: &DVector<f64>) -> Result<f64, SolveError> {
@@ -40,19 +67,26 @@ impl LeastSquares for BoardProblem<'_> {
         let Some(cams) = self.cameras(params) else {
             return Ok(f64::INFINITY);
         };
-        let mut cost = 0.0;
-        for (o, _) in self.obs.iter().zip(&self.active).filter(|(_, a)| **a) {
-            match self.residual(params, &cams, o) {
-                Some(r) => cost += 0.5 * (r[0] * r[0] + r[1] * r[1]),
-                None => return Ok(f64::INFINITY),
-            }
-        }
-        Ok(cost)
+        let parts: Vec<f64> = self
+            .chunks()
+            .par_iter()
+            .map(|(obs, active)| {
+                let mut cost = 0.0;
+                for (o, _) in obs.iter().zip(*active).filter(|(_, a)| **a) {
+                    match self.residual(params, &cams, o) {
+                        Some(r) => cost += 0.5 * (r[0] * r[0] + r[1] * r[1]),
+                        None => return f64::INFINITY,
+                    }
+                }
+                cost
+            })
+            .collect();
+        Ok(parts.iter().sum())
     }
 }
 
 fn non_finite() -> SolveError {
-    SolveError::NonFinite
+    SolveError::Evaluation("a corner is behind its camera or a parameter is not finite".into())
 }
 
 /// What a fit produced.
@@ -64,7 +98,7 @@ pub(crate) struct BoardFit {
     pub active: Vec<bool>,
     /// Residual of every observation at the solution (`None`: not projectable).
     pub residuals: Vec<Option<[f64; 2]>>,
-    /// Observations dropped as outliers, in the order found.
+    /// Observations dropped as outliers (active at the start, not at the end), by index.
     pub outliers: Vec<usize>,
     /// Covariance of the parameters (fixed ones zero).
     pub covariance: DMatrix<f64>,
@@ -72,8 +106,6 @@ pub(crate) struct BoardFit {
     pub sigma_px: f64,
     /// LM iterations over all rounds.
     pub iterations: usize,
-    /// Fixed parameter indices.
-    pub fixed: Vec<usize>,
 }
 
 impl BoardFit {
@@ -115,7 +147,7 @@ pub(crate) fn fit_board(
     max_iterations: usize,
 ) -> Result<BoardFit, CalibError> {
     let mut params = start;
-    let mut outliers = Vec::new();
+    let initially_active = problem.active.clone();
     let mut iterations = 0;
     let mut round = 0;
     let (solution, fixed_all) = loop {
@@ -165,30 +197,27 @@ pub(crate) fn fit_board(
             .filter(|(_, a)| **a)
             .map(|(n, _)| *n)
             .collect();
-        let sigma = (stats::median(&active_norms).unwrap_or(0.0) / RAYLEIGH_MEDIAN)
-            .max(MIN_SIGMA_PX);
-        let mut dropped = false;
-        for (i, n) in norms.iter().enumerate() {
-            if problem.active.get(i) == Some(&true) && *n > k * sigma {
-                problem.active[i] = false;
-                outliers.push(i);
-                dropped = true;
-            }
+        let sigma =
+            (stats::median(&active_norms).unwrap_or(0.0) / RAYLEIGH_MEDIAN).max(MIN_SIGMA_PX);
+        // Every corner is judged afresh each round, so a corner dropped while a neighbouring
+        // outlier still pulled the fit comes back.
+        let before = problem.active.clone();
+        for (a, n) in problem.active.iter_mut().zip(&norms) {
+            *a = *n <= k * sigma;
         }
         // Views with too few corners left in a camera lose that camera's corners.
         let counts = view_counts(&problem);
-        for (i, o) in problem.obs.iter().enumerate() {
-            let left = counts
+        for (a, o) in problem.active.iter_mut().zip(problem.obs) {
+            let kept = counts
                 .get(o.view)
                 .and_then(|c| c.get(o.camera))
                 .copied()
                 .unwrap_or(0);
-            if problem.active.get(i) == Some(&true) && left < MIN_VIEW_CORNERS {
-                problem.active[i] = false;
-                outliers.push(i);
-                dropped = true;
+            if kept < MIN_VIEW_CORNERS {
+                *a = false;
             }
         }
+        let dropped = problem.active != before;
         if !dropped {
             break (sol, fixed_all);
         }
@@ -218,9 +247,16 @@ pub(crate) fn fit_board(
     }
     #[allow(clippy::cast_precision_loss)]
     let sigma2 = sum_sq / (n - free) as f64;
-    let cov = covariance(&solution.jtj, sigma2, &fixed_all).map_err(|e| CalibError::Degenerate {
+    let cov = scaled_covariance(&solution.jtj, sigma2, &fixed_all).map_err(|e| CalibError::Degenerate {
         reason: format!("the normal equations are singular at the solution ({e}): the views do not determine every parameter"),
     })?;
+    let outliers = problem
+        .active
+        .iter()
+        .enumerate()
+        .filter(|(i, a)| !**a && initially_active.get(*i) == Some(&true))
+        .map(|(i, _)| i)
+        .collect();
     Ok(BoardFit {
         params,
         active: problem.active,
@@ -229,8 +265,29 @@ pub(crate) fn fit_board(
         covariance: cov,
         sigma_px: sigma2.sqrt(),
         iterations,
-        fixed: fixed_all,
     })
+}
+
+/// [`covariance`] of the Jacobi-scaled normal matrix `D JᵀJ D` (`D = diag(1/√JᵀJᵢᵢ)`), scaled
+/// back: the same matrix in exact arithmetic, but focal lengths (~1e3 px) and high-order
+/// distortion terms (~1e-3) no longer put 1e12 between diagonal entries, which made Cholesky
+/// fail on the rational model.
+fn scaled_covariance(
+    jtj: &DMatrix<f64>,
+    sigma2: f64,
+    fixed: &[usize],
+) -> Result<DMatrix<f64>, SolveError> {
+    let d: Vec<f64> = (0..jtj.nrows())
+        .map(|i| {
+            let v = jtj[(i, i)];
+            if v > 0.0 { 1.0 / v.sqrt() } else { 1.0 }
+        })
+        .collect();
+    let scaled = DMatrix::from_fn(jtj.nrows(), jtj.ncols(), |i, j| jtj[(i, j)] * d[i] * d[j]);
+    let cov = covariance(&scaled, sigma2, fixed)?;
+    Ok(DMatrix::from_fn(cov.nrows(), cov.ncols(), |i, j| {
+        cov[(i, j)] * d[i] * d[j]
+    }))
 }
 
 /// Observation indices of each view (for per-view figures).
@@ -252,12 +309,22 @@ pub(crate) fn per_view_rms(
     }
     #[allow(clippy::cast_precision_loss)]
     sums.iter()
-        .map(|(s, n)| if *n == 0 { f64::NAN } else { (s / *n as f64).sqrt() })
+        .map(|(s, n)| {
+            if *n == 0 {
+                f64::NAN
+            } else {
+                (s / *n as f64).sqrt()
+            }
+        })
         .collect()
 }
 
 /// RMS and mean of the residual norms of the active observations (of one camera, or all).
-pub(crate) fn rms_and_mean(obs: &[Observation], fit: &BoardFit, camera: Option<usize>) -> (f64, f64) {
+pub(crate) fn rms_and_mean(
+    obs: &[Observation],
+    fit: &BoardFit,
+    camera: Option<usize>,
+) -> (f64, f64) {
     let norms: Vec<f64> = obs
         .iter()
         .zip(&fit.residuals)

@@ -8,12 +8,12 @@ use nalgebra::{DVector, Matrix3, Point2, Point3, Rotation3, Vector3};
 
 use super::board::BoardSpec;
 use super::mono_calibrate::{
-    calibrate_mono, camera_fixed, fit_staged, intrinsics_std, observations, outliers, view_pose,
+    calibrate_mono, camera_fixed, intrinsics_std, observations, outliers, view_pose,
 };
 use super::mono_config::{CalibConfig, CalibFixes};
 use super::mono_error::CalibError;
 use super::mono_problem::{BoardProblem, Layout, camera_at, set_camera, set_pose};
-use super::mono_solve::{per_view_rms, rms_and_mean};
+use super::mono_solve::{fit_board, per_view_rms, rms_and_mean};
 use super::stereo_epipolar::epipolar_rms_px;
 use super::stereo_result::{StereoCalibration, StereoViewQuality};
 use crate::camera::{Rig, RigQuality};
@@ -136,20 +136,8 @@ pub fn calibrate_stereo(
             &p.translation_m(),
         );
     }
-    // The mono outliers stay out.
-    let mut active = vec![true; obs.len()];
-    let mut mono_outliers = Vec::new();
-    for (c, mono) in [(0usize, &mono_l), (1, &mono_r)] {
-        for out in &mono.outliers {
-            if let Some(i) = obs
-                .iter()
-                .position(|o| o.camera == c && o.view == out.view && o.corner == out.corner)
-            {
-                active[i] = false;
-                mono_outliers.push(i);
-            }
-        }
-    }
+    // Every corner takes part again: the joint solve's own rounds judge the outliers.
+    let active = vec![true; obs.len()];
     let problem = BoardProblem {
         layout,
         sizes: vec![left_size, right_size],
@@ -160,25 +148,33 @@ pub fn calibrate_stereo(
     };
     let mut fixed = camera_fixed(&layout, 0, config);
     fixed.extend(camera_fixed(&layout, 1, config));
-    let mut fit = fit_staged(problem, start, &fixed, &layout, config).map_err(joint)?;
-    // Mono outliers first in the report, then the joint solve's.
-    mono_outliers.extend(fit.outliers.iter().copied());
-    fit.outliers = mono_outliers;
-
+    // The mono results are a close start: no distortion-held first stage.
+    let fit = fit_board(
+        problem,
+        start,
+        &fixed,
+        config.outlier_k_sigma,
+        config.max_outlier_rounds,
+        config.max_iterations,
+    )
+    .map_err(joint)?;
     let bad = || {
         joint(CalibError::Solve {
             reason: "non-finite camera parameters".into(),
         })
     };
-    let cam_l = camera_at(&fit.params, &layout, 0, left_size, config.fixes.fy_over_fx)
-        .ok_or_else(bad)?;
-    let cam_r = camera_at(&fit.params, &layout, 1, right_size, config.fixes.fy_over_fx)
-        .ok_or_else(bad)?;
+    let cam_l =
+        camera_at(&fit.params, &layout, 0, left_size, config.fixes.fy_over_fx).ok_or_else(bad)?;
+    let cam_r =
+        camera_at(&fit.params, &layout, 1, right_size, config.fixes.fy_over_fx).ok_or_else(bad)?;
     let right_from_left: Transform<Right, Left> = view_pose(&fit.params, ext_at);
     let t = right_from_left.translation_m();
     let baseline_m = t.norm();
     let g = t / baseline_m.max(f64::MIN_POSITIVE);
-    let cov_t = fit.covariance.view((ext_at + 3, ext_at + 3), (3, 3)).into_owned();
+    let cov_t = fit
+        .covariance
+        .view((ext_at + 3, ext_at + 3), (3, 3))
+        .into_owned();
     let baseline_std_m = (g.transpose() * cov_t * g)[(0, 0)].max(0.0).sqrt();
     let rig = Rig {
         left: cam_l,
@@ -190,9 +186,9 @@ pub fn calibrate_stereo(
         quality: RigQuality::default(),
     };
     let rectification = rig.derive_rectification(0.0).ok().flatten();
-    let epipolar = rectification.as_ref().and_then(|rect| {
-        epipolar_rms_px(&cam_l, &cam_r, rect, &obs, &fit.active, left.len())
-    });
+    let epipolar = rectification
+        .as_ref()
+        .and_then(|rect| epipolar_rms_px(&cam_l, &cam_r, rect, &obs, &fit.active, left.len()));
     let (rms_px, mean_error_px) = rms_and_mean(&obs, &fit, None);
     let (left_rms_px, _) = rms_and_mean(&obs, &fit, Some(0));
     let (right_rms_px, _) = rms_and_mean(&obs, &fit, Some(1));

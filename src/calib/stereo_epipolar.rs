@@ -7,7 +7,12 @@ use super::mono_problem::Observation;
 use crate::camera::{CameraModel, Rectification};
 
 /// The rectified pixel of `uv`: converged undistortion, then `P · R · (x, y, 1)`.
-fn rectified_px(cam: &CameraModel, r: &Matrix3<f64>, p: &Matrix3<f64>, uv: &Point2<f64>) -> Option<Point2<f64>> {
+fn rectified_px(
+    cam: &CameraModel,
+    r: &Matrix3<f64>,
+    p: &Matrix3<f64>,
+    uv: &Point2<f64>,
+) -> Option<Point2<f64>> {
     let n = cam.undistort_normalized(uv).ok()?;
     let q = p * r * Vector3::new(n.x, n.y, 1.0);
     (q.z > 0.0).then(|| Point2::new(q.x / q.z, q.y / q.z))
@@ -26,9 +31,13 @@ pub(crate) fn epipolar_rms_px(
     let p1 = rect.p1.fixed_view::<3, 3>(0, 0).into_owned();
     let p2 = rect.p2.fixed_view::<3, 3>(0, 0).into_owned();
     // Per view, the left corners' rectified rows by corner index.
-    let mut left_rows: Vec<std::collections::BTreeMap<usize, f64>> = vec![Default::default(); n_views];
+    let mut left_rows: Vec<std::collections::BTreeMap<usize, f64>> =
+        vec![Default::default(); n_views];
     for (o, _) in obs.iter().zip(active).filter(|(o, a)| **a && o.camera == 0) {
-        if let (Some(map), Some(q)) = (left_rows.get_mut(o.view), rectified_px(left, &rect.r1, &p1, &o.uv_px)) {
+        if let (Some(map), Some(q)) = (
+            left_rows.get_mut(o.view),
+            rectified_px(left, &rect.r1, &p1, &o.uv_px),
+        ) {
             map.insert(o.corner, q.y);
         }
     }

@@ -95,7 +95,10 @@ impl StereoCalibration {
         let mut e = std::collections::BTreeMap::new();
         e.insert("rms_px".to_owned(), num(self.rms_px));
         e.insert("views_used".to_owned(), json!(self.per_view.len()));
-        e.insert("mean_reprojection_error_px".to_owned(), num(self.mean_error_px));
+        e.insert(
+            "mean_reprojection_error_px".to_owned(),
+            num(self.mean_error_px),
+        );
         e.insert("left_rms_px".to_owned(), num(self.left_rms_px));
         e.insert("right_rms_px".to_owned(), num(self.right_rms_px));
         e.insert("mono_left_rms_px".to_owned(), num(self.mono_left_rms_px));

@@ -77,7 +77,7 @@ pub struct CalibCompareReport {
     pub diff_px: Vec<Option<f64>>,
 }
 
-fn camera_of(path: &PathBuf, which: CameraArg) -> anyhow::Result<CameraModel> {
+fn camera_of(path: &std::path::Path, which: CameraArg) -> anyhow::Result<CameraModel> {
     let (rig, _) = io::read_calibration(path, &CalibReadOptions::default())?;
     match which {
         CameraArg::Left => Ok(rig.left),
@@ -93,7 +93,11 @@ fn ramp(t: f64) -> [u8; 3] {
     let t = t.clamp(0.0, 1.0);
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     let c = |x: f64| (255.0 * x.clamp(0.0, 1.0)).round() as u8;
-    [c(2.0 * t - 1.0), c(1.0 - (2.0 * t - 1.0).abs()), c(1.0 - 2.0 * t)]
+    [
+        c(2.0 * t - 1.0),
+        c(1.0 - (2.0 * t - 1.0).abs()),
+        c(1.0 - 2.0 * t),
+    ]
 }
 
 fn heatmap(d: &ProjectionDiff) -> AnyImage {

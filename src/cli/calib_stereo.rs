@@ -164,7 +164,10 @@ fn expand(patterns: &[String], flag: &str) -> anyhow::Result<Vec<PathBuf>> {
 }
 
 /// Corners of the board in one image, or why not; with the image size.
-fn detect(path: &Path, board: &BoardSpec) -> anyhow::Result<((u32, u32), Result<Vec<Point2<f64>>, String>)> {
+/// An image's size and its corners, or why the board was not found.
+type Detection = ((u32, u32), Result<Vec<Point2<f64>>, String>);
+
+fn detect(path: &Path, board: &BoardSpec) -> anyhow::Result<Detection> {
     let img = io::read_image(path)?;
     let gray = GrayF32::from_any(&img);
     let found = detect_checkerboard_f32(&gray, board, &DetectConfig::default())
@@ -179,16 +182,24 @@ fn names(pair: (&PathBuf, &PathBuf)) -> String {
 
 /// The calibration error in words, naming the images of the view at fault.
 fn explain(err: &crate::calib::StereoCalibError, used: &[(PathBuf, PathBuf)]) -> String {
-    let side = err.camera.map(|c| format!("{c} camera: ")).unwrap_or_default();
+    let side = err
+        .camera
+        .map(|c| format!("{c} camera: "))
+        .unwrap_or_default();
     match &err.source {
         CalibError::BadView { view, reason } => {
-            let who = used.get(*view).map_or_else(|| format!("view {view}"), |(l, r)| names((l, r)));
+            let who = used
+                .get(*view)
+                .map_or_else(|| format!("view {view}"), |(l, r)| names((l, r)));
             format!("{side}{who}: {reason}")
         }
         CalibError::Degenerate { reason } => format!(
             "{side}the {} views are degenerate ({reason}): {}",
             used.len(),
-            used.iter().map(|(l, r)| names((l, r))).collect::<Vec<_>>().join(", ")
+            used.iter()
+                .map(|(l, r)| names((l, r)))
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
         other => format!("{side}{other}"),
     }
@@ -322,7 +333,9 @@ pub fn run(args: &StereoArgs) -> anyhow::Result<ExitCode> {
             report.mean_reprojection_error_px,
             report.baseline_m,
             report.baseline_std_m,
-            report.epipolar_rms_px.map_or_else(|| "n/a".into(), |e| format!("{e:.4} px")),
+            report
+                .epipolar_rms_px
+                .map_or_else(|| "n/a".into(), |e| format!("{e:.4} px")),
             report.outlier_count,
             report.rig
         ));

@@ -46,14 +46,22 @@ mod tests {
 
     #[test]
     fn rms_is_written_beside_the_rig_keys() {
-        let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/calib/zed2i-mid70.json"));
+        let path = Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/calib/zed2i-mid70.json"
+        ));
         let rig = crate::io::read_rig(path).unwrap();
         let text = opencv_stereo_yaml(&rig, 0.1234);
         let map = parse_opencv_storage(&text, Path::new("x.yml")).unwrap();
-        for key in ["M1", "D1", "M2", "D2", "R", "T", "R1", "R2", "P1", "P2", "Q"] {
+        for key in [
+            "M1", "D1", "M2", "D2", "R", "T", "R1", "R2", "P1", "P2", "Q",
+        ] {
             assert!(map.get(key).and_then(FsNode::as_matrix).is_some(), "{key}");
         }
-        let rms = map.get("rms").and_then(FsNode::as_scalar).and_then(FsScalar::as_f64);
+        let rms = map
+            .get("rms")
+            .and_then(FsNode::as_scalar)
+            .and_then(FsScalar::as_f64);
         assert_eq!(rms, Some(0.1234));
         assert!(write_opencv_stereo(Path::new("/tmp/x.xml"), &rig, 0.1).is_err());
     }
