@@ -24,6 +24,7 @@ mod mono_solve;
 mod stereo_calibrate;
 mod stereo_epipolar;
 mod stereo_result;
+mod view_pose;
 mod zhang;
 
 pub use board::{BOARD_SCHEMA, BoardError, BoardKind, BoardSpec};
@@ -40,4 +41,5 @@ pub use mono_error::CalibError;
 pub use mono_result::{CornerOutlier, IntrinsicsStd, MonoCalibration, projection_std_px};
 pub use stereo_calibrate::{StereoCalibError, calibrate_stereo};
 pub use stereo_result::{StereoCalibration, StereoViewQuality};
+pub use view_pose::{ViewPose, refine_view_pose};
 pub use zhang::{ZhangIntrinsics, zhang_intrinsics, zhang_pose};
