@@ -14,6 +14,15 @@ mod grid_grow;
 mod grid_order;
 mod homography;
 mod init_error;
+mod lidar_board_edges;
+mod lidar_board_plane;
+mod lidar_board_rect;
+mod lidar_board_search;
+mod lidar_error;
+mod lidar_extrinsic;
+mod lidar_extrinsic_init;
+mod lidar_extrinsic_problem;
+mod lidar_view_pose;
 mod zhang;
 
 pub use board::{BOARD_SCHEMA, BoardError, BoardKind, BoardSpec};
@@ -23,4 +32,20 @@ pub use detect_error::DetectError;
 pub use gray_image::GrayF32;
 pub use homography::homography_from_plane;
 pub use init_error::CalibInitError;
+pub use lidar_board_edges::{BoardEdges, ScanOrder, board_edge_points};
+pub use lidar_board_plane::{Plane, fit_plane, ransac_plane};
+pub use lidar_board_rect::{Rect2, fit_rect, min_area_rect};
+pub use lidar_board_search::{
+    BoardPrior, BoardSearch, BoardSearchConfig, LidarBoard, find_board, to_2d, to_3d,
+};
+pub use lidar_error::LidarCalibError;
+pub use lidar_extrinsic::{
+    CrossValidation, DroppedPose, ExtrinsicOptions, ExtrinsicPose, ExtrinsicQuality,
+    ExtrinsicSolution, FoldResult, NoiseReport, PoseResidual, estimate_left_from_lidar,
+};
+pub use lidar_extrinsic_init::{
+    MIN_NORMAL_SPREAD_EIGENVALUE, check_normal_spread, closed_form_left_from_lidar,
+};
+pub use lidar_extrinsic_problem::{NoiseLevels, PoseObservation};
+pub use lidar_view_pose::{BoardViewPose, board_pose_from_corners};
 pub use zhang::{ZhangIntrinsics, zhang_intrinsics, zhang_pose};

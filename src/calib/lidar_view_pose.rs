@@ -1,0 +1,213 @@
+//! The board's pose in the left camera from its detected corners, with the calibrated
+//! (distorted) camera model: a closed-form start (corners undistorted to normalised
+//! coordinates, homography, Zhang's pose decomposition), then Levenberg–Marquardt on the
+//! reprojection error through the full lens model — no undistort-then-pinhole shortcut.
+
+use nalgebra::{DVector, Point2, Point3, Vector3};
+
+use super::board::BoardSpec;
+use super::homography::homography_from_plane;
+use super::lidar_error::LidarCalibError;
+use super::zhang::{ZhangIntrinsics, zhang_pose};
+use crate::camera::{CameraModel, d_point_d_pose};
+use crate::geom::rotation::rodrigues_from_rotation;
+use crate::geom::{Board, Left, Transform};
+use crate::solve::{
+    LeastSquares, LmConfig, NormalEquations, RobustLoss, SolveError, levenberg_marquardt,
+};
+
+/// A board pose from one image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BoardViewPose {
+    /// Pose of the board in the left camera frame.
+    pub left_from_board: Transform<Left, Board>,
+    /// RMS reprojection error of the corners, px.
+    pub rms_px: f64,
+    /// Reprojection error per corner (Euclidean), px.
+    pub residuals_px: Vec<f64>,
+}
+
+/// The reprojection residual `π(R X + t) − uv` (px) of a board point under the pose
+/// `(rvec, t)` and its 2×6 Jacobian (row-major) with respect to `(rvec, t)`; `None` behind the
+/// camera.
+pub(crate) fn corner_residual(
+    camera: &CameraModel,
+    rvec: &Vector3<f64>,
+    t: &Vector3<f64>,
+    board_point: &Point3<f64>,
+    uv: &Point2<f64>,
+) -> Option<([f64; 2], [f64; 12])> {
+    let (p_cam, d_p) = d_point_d_pose(rvec, t, board_point);
+    let pj = camera.project_with_jacobians(&p_cam)?;
+    let j = pj.d_uv_d_point * d_p;
+    let mut jac = [0.0; 12];
+    for r in 0..2 {
+        for c in 0..6 {
+            jac[r * 6 + c] = j[(r, c)];
+        }
+    }
+    Some(([pj.uv.x - uv.x, pj.uv.y - uv.y], jac))
+}
+
+/// `(rvec, t)` of a pose as a 6-vector.
+pub(crate) fn pose_params<A: crate::geom::Frame, B: crate::geom::Frame>(
+    t: &Transform<A, B>,
+) -> [f64; 6] {
+    let r = rodrigues_from_rotation(&t.rotation());
+    let tr = t.translation_m();
+    [r.x, r.y, r.z, tr.x, tr.y, tr.z]
+}
+
+/// The pose of 6 parameters starting at `at`.
+pub(crate) fn pose_from_params<A: crate::geom::Frame, B: crate::geom::Frame>(
+    p: &DVector<f64>,
+    at: usize,
+) -> Transform<A, B> {
+    let g = |i: usize| p.get(at + i).copied().unwrap_or(0.0);
+    Transform::from_rodrigues(
+        Vector3::new(g(0), g(1), g(2)),
+        Vector3::new(g(3), g(4), g(5)),
+    )
+}
+
+struct PoseProblem<'a> {
+    camera: &'a CameraModel,
+    board_points: &'a [Point3<f64>],
+    corners_px: &'a [Point2<f64>],
+}
+
+impl LeastSquares for PoseProblem<'_> {
+    fn param_count(&self) -> usize {
+        6
+    }
+
+    fn normal_equations(&self, params: &DVector<f64>) -> Result<NormalEquations, SolveError> {
+        let rvec = Vector3::new(params[0], params[1], params[2]);
+        let t = Vector3::new(params[3], params[4], params[5]);
+        let mut ne = NormalEquations::new(6);
+        let cols = [0, 1, 2, 3, 4, 5];
+        for (x, uv) in self.board_points.iter().zip(self.corners_px) {
+            if let Some((r, j)) = corner_residual(self.camera, &rvec, &t, x, uv) {
+                ne.add_block(&r, &cols, &j, RobustLoss::None)?;
+            } else {
+                // A corner behind the camera: a large constant cost keeps LM from going there.
+                ne.add_block(&[1e6], &[], &[], RobustLoss::None)?;
+            }
+        }
+        Ok(ne)
+    }
+}
+
+/// The board pose from its detected corners (index `r * cols + c`, as the detector orders them)
+/// with the camera's full model.
+///
+/// # Errors
+/// [`LidarCalibError::ViewPose`] when the corner count does not match the board, a corner
+/// cannot be undistorted, or the closed form or the refinement fails.
+pub fn board_pose_from_corners(
+    camera: &CameraModel,
+    board: &BoardSpec,
+    corners_px: &[Point2<f64>],
+) -> Result<BoardViewPose, LidarCalibError> {
+    let fail = |reason: String| LidarCalibError::ViewPose { reason };
+    let board_points = board.corners_board_m();
+    if corners_px.len() != board_points.len() {
+        return Err(fail(format!(
+            "{} corners given, the board has {}",
+            corners_px.len(),
+            board_points.len()
+        )));
+    }
+    let normalised = corners_px
+        .iter()
+        .map(|uv| camera.undistort_normalized(uv))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| fail(format!("undistorting a corner: {e}")))?;
+    let plane: Vec<Point2<f64>> = board_points.iter().map(|p| Point2::new(p.x, p.y)).collect();
+    let h = homography_from_plane(&plane, &normalised).map_err(|e| fail(e.to_string()))?;
+    let unit = ZhangIntrinsics {
+        fx_px: 1.0,
+        fy_px: 1.0,
+        cx_px: 0.0,
+        cy_px: 0.0,
+    };
+    let start = zhang_pose(&h, &unit).map_err(|e| fail(e.to_string()))?;
+    let problem = PoseProblem {
+        camera,
+        board_points: &board_points,
+        corners_px,
+    };
+    let x0 = DVector::from_row_slice(&pose_params(&start));
+    let sol = levenberg_marquardt(&problem, x0, &LmConfig::default())
+        .map_err(|e| fail(format!("refinement: {e}")))?;
+    let left_from_board: Transform<Left, Board> = pose_from_params(&sol.params, 0);
+    let residuals_px: Vec<f64> = board_points
+        .iter()
+        .zip(corners_px)
+        .map(|(x, uv)| {
+            camera
+                .project(&left_from_board.transform_point(x))
+                .map_or(f64::INFINITY, |p| (p - uv).norm())
+        })
+        .collect();
+    let rms_px = crate::stats::rms(&residuals_px).unwrap_or(f64::INFINITY);
+    if !rms_px.is_finite() {
+        return Err(fail("a corner projects behind the camera".into()));
+    }
+    Ok(BoardViewPose {
+        left_from_board,
+        rms_px,
+        residuals_px,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::{BOARD_SCHEMA, BoardKind};
+    use crate::camera::Distortion;
+
+    fn board() -> BoardSpec {
+        BoardSpec {
+            schema: BOARD_SCHEMA.into(),
+            kind: BoardKind::Checkerboard,
+            cols: 8,
+            rows: 5,
+            square_m: 0.08,
+            board_width_m: 0.9,
+            board_height_m: 0.7,
+            pattern_offset_m: None,
+        }
+    }
+
+    #[test]
+    fn recovers_the_pose_through_strong_distortion() {
+        let mut cam = CameraModel::pinhole(1280, 720, 520.0, 520.0, 640.0, 360.0);
+        for distortion in [
+            Distortion::BrownConrady {
+                k: [-0.3, 0.12, -0.02],
+                p: [0.001, -0.0005],
+            },
+            Distortion::Fisheye {
+                k: [0.05, -0.01, 0.002, 0.0],
+            },
+        ] {
+            cam.distortion = distortion;
+            let b = board();
+            let truth: Transform<Left, Board> = Transform::from_rodrigues(
+                Vector3::new(0.3, -0.5, 0.2),
+                Vector3::new(-0.4, -0.1, 1.8),
+            );
+            let corners: Vec<Point2<f64>> = b
+                .corners_board_m()
+                .iter()
+                .map(|p| cam.project(&truth.transform_point(p)).unwrap())
+                .collect();
+            let pose = board_pose_from_corners(&cam, &b, &corners).unwrap();
+            let d = pose.left_from_board.inverse() * truth;
+            assert!(d.translation_m().norm() < 1e-7, "{distortion:?}");
+            assert!(d.rotation().angle() < 1e-8);
+            assert!(pose.rms_px < 1e-6);
+        }
+    }
+}
