@@ -213,7 +213,8 @@ fn evaluate(
         let too_small = *m < t * (1.0 - cfg.size_tol) - short_slack;
         if too_big || too_small {
             return Err(format!(
-                "{} points, {:.2} x {:.2} m (board {:.2} x {:.2} m)",
+                "{} {} points, {:.2} x {:.2} m (board {:.2} x {:.2} m)",
+                if too_big { "too large:" } else { "too small:" },
                 patch.len(),
                 rect.size[0],
                 rect.size[1],
@@ -268,6 +269,9 @@ pub fn find_board(
     let mut remaining: Vec<usize> = (0..pts.len()).collect();
     let mut found: Vec<LidarBoard> = Vec::new();
     let mut refused = Vec::new();
+    let mut planes: Vec<Plane> = Vec::new();
+    // Patches too large for the board: kept to be split once every plane is known.
+    let mut oversize: Vec<(usize, Vec<usize>)> = Vec::new();
     for k in 0..cfg.max_planes {
         if remaining.len() < cfg.min_points {
             break;
@@ -289,6 +293,7 @@ pub fn find_board(
         if inl.len() < cfg.min_points {
             break;
         }
+        planes.push(plane);
         let flat: Vec<Point2<f64>> = inl
             .iter()
             .filter_map(|&i| pts.get(i))
@@ -301,8 +306,48 @@ pub fn find_board(
             let members: Vec<usize> = comp.iter().filter_map(|&j| inl.get(j)).copied().collect();
             match evaluate(&pts, &members, board, cfg) {
                 Ok(b) => found.push(b),
-                Err(why) if refused.len() < 12 => refused.push(format!("plane {k}: {why}")),
-                Err(_) => {}
+                Err(why) => {
+                    if why.starts_with("too large") {
+                        oversize.push((k, members));
+                    }
+                    if refused.len() < 12 {
+                        refused.push(format!("plane {k}: {why}"));
+                    }
+                }
+            }
+        }
+    }
+    // A board near the floor or a wall takes the strip of that surface within the tolerance
+    // of its own plane: without the points that also fit another plane, it stands alone.
+    for (k, members) in oversize {
+        let own: Vec<usize> = members
+            .iter()
+            .copied()
+            .filter(|&i| {
+                pts.get(i).is_some_and(|p| {
+                    planes
+                        .iter()
+                        .enumerate()
+                        .all(|(j, q)| j == k || q.distance_m(p).abs() >= cfg.plane_tol_m)
+                })
+            })
+            .collect();
+        if own.len() == members.len() || own.len() < cfg.min_points {
+            continue;
+        }
+        let Some(plane) = planes.get(k) else { continue };
+        let flat: Vec<Point2<f64>> = own
+            .iter()
+            .filter_map(|&i| pts.get(i))
+            .map(|p| ray_projected(plane, p))
+            .collect();
+        for comp in components(&flat, cfg.cell_m, cfg.bridge_cells) {
+            if comp.len() < cfg.min_points {
+                continue;
+            }
+            let sub: Vec<usize> = comp.iter().filter_map(|&j| own.get(j)).copied().collect();
+            if let Ok(b) = evaluate(&pts, &sub, board, cfg) {
+                found.push(b);
             }
         }
     }

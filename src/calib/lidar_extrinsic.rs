@@ -43,6 +43,8 @@ pub struct ExtrinsicOptions {
     pub huber: f64,
     /// At most this fraction of the poses is dropped for disagreeing (0.34).
     pub max_drop_fraction: f64,
+    /// Leave-one-pose-out jackknife of the covariance (true).
+    pub jackknife: bool,
 }
 
 impl Default for ExtrinsicOptions {
@@ -51,6 +53,7 @@ impl Default for ExtrinsicOptions {
             folds: 5,
             huber: 2.5,
             max_drop_fraction: 0.34,
+            jackknife: true,
         }
     }
 }
@@ -143,6 +146,13 @@ pub struct ExtrinsicQuality {
     pub rotation_std_deg: [f64; 3],
     /// Standard deviation of the translation along the left camera's x, y, z, mm.
     pub translation_std_mm: [f64; 3],
+    /// The standard deviations come from: `jackknife` (leave-one-pose-out, when it exceeds the
+    /// formal covariance, as per-pose systematic errors make it do) or `formal` (`(JᵀWJ)⁻¹`).
+    pub std_source: String,
+    /// The formal covariance's rotation standard deviations, degrees.
+    pub formal_rotation_std_deg: [f64; 3],
+    /// The formal covariance's translation standard deviations, mm.
+    pub formal_translation_std_mm: [f64; 3],
     /// `√(Σ rotation variances)`: the expected rotation error, degrees.
     pub rotation_std_total_deg: f64,
     /// `√(Σ translation variances)`: the expected translation error, mm.
@@ -163,6 +173,8 @@ pub struct ExtrinsicQuality {
     pub per_pose: Vec<PoseResidual>,
     /// Poses not used, and why.
     pub dropped: Vec<DroppedPose>,
+    /// Notes on the inputs (a cloud recognised as millimetres, …).
+    pub notes: Vec<String>,
     /// Leave-poses-out cross-validation (absent below 4 poses).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cross_validation: Option<CrossValidation>,
@@ -499,7 +511,21 @@ pub fn estimate_left_from_lidar(
     j6.fixed_view_mut::<3, 3>(3, 3)
         .copy_from(&Matrix3::identity());
     let c6 = Matrix6::from_fn(|r, c| cov.get((r, c)).copied().unwrap_or(0.0));
-    let covariance6 = j6 * c6 * j6.transpose();
+    let formal = j6 * c6 * j6.transpose();
+    let jack = if opts.jackknife {
+        jackknife(&s, &act, &params, noise)?
+    } else {
+        None
+    };
+    // Per-pose errors that do not average over a pose's points (mixed returns, edge effects)
+    // make the formal covariance optimistic; the jackknife over poses sees them.
+    let covariance6 = match jack {
+        Some(j) if j.trace() > formal.trace() => j,
+        _ => formal,
+    };
+    let formal_std = |i: usize| formal[(i, i)].max(0.0).sqrt();
+    let formal_rotation_std_deg = [0, 1, 2].map(|i| formal_std(i).to_degrees());
+    let formal_translation_std_mm = [3, 4, 5].map(|i| formal_std(i) * 1e3);
     let std_of = |i: usize| covariance6[(i, i)].max(0.0).sqrt();
     let rotation_std_deg = [0, 1, 2].map(|i| std_of(i).to_degrees());
     let translation_std_mm = [3, 4, 5].map(|i| std_of(i) * 1e3);
@@ -541,6 +567,13 @@ pub fn estimate_left_from_lidar(
             * std::f64::consts::SQRT_2,
         rotation_std_deg,
         translation_std_mm,
+        std_source: if jack.is_some_and(|j| j.trace() > formal.trace()) {
+            "jackknife".into()
+        } else {
+            "formal".into()
+        },
+        formal_rotation_std_deg,
+        formal_translation_std_mm,
         rotation_std_total_deg: rotation_std_deg.iter().map(|v| v * v).sum::<f64>().sqrt(),
         translation_std_total_mm: translation_std_mm.iter().map(|v| v * v).sum::<f64>().sqrt(),
         livox_mean_abs_du_px: mean(&du_all),
@@ -554,6 +587,7 @@ pub fn estimate_left_from_lidar(
         closed_form_translation_diff_mm: cf_tr,
         per_pose,
         dropped,
+        notes: Vec::new(),
         cross_validation,
     };
     Ok(ExtrinsicSolution {
@@ -562,6 +596,47 @@ pub fn estimate_left_from_lidar(
         left_from_board,
         quality,
     })
+}
+
+/// Jackknife covariance over poses (leave one out; left-frame rotation vector and translation);
+/// `None` below 6 poses.
+fn jackknife(
+    s: &Setup,
+    act: &[&ExtrinsicPose],
+    params: &DVector<f64>,
+    noise: NoiseLevels,
+) -> Result<Option<Matrix6<f64>>, LidarCalibError> {
+    let n = act.len();
+    if n < 6 {
+        return Ok(None);
+    }
+    let full = ext_of(params);
+    let full_t: Transform<Left, Lidar> = pose_from_params(params, 0);
+    let mut xs = Vec::new();
+    for leave in 0..n {
+        let kept: Vec<usize> = (0..n).filter(|&i| i != leave).collect();
+        let sub: Vec<&ExtrinsicPose> = kept.iter().filter_map(|&i| act.get(i).copied()).collect();
+        let starts: Vec<[f64; 6]> = kept
+            .iter()
+            .map(|&i| std::array::from_fn(|c| params.get(6 + 6 * i + c).copied().unwrap_or(0.0)))
+            .collect();
+        let (p, _) = solve(s, &sub, &full, &starts, noise)?;
+        let t: Transform<Left, Lidar> = pose_from_params(&p, 0);
+        let w = crate::geom::rotation::rodrigues_from_rotation(
+            &(t.rotation() * full_t.rotation().inverse()),
+        );
+        let dt = t.translation_m() - full_t.translation_m();
+        xs.push(nalgebra::Vector6::new(w.x, w.y, w.z, dt.x, dt.y, dt.z));
+    }
+    #[allow(clippy::cast_precision_loss)]
+    let nf = n as f64;
+    let m = xs.iter().sum::<nalgebra::Vector6<f64>>() / nf;
+    let c = xs
+        .iter()
+        .map(|x| (x - m) * (x - m).transpose())
+        .sum::<Matrix6<f64>>()
+        * ((nf - 1.0) / nf);
+    Ok(Some(c))
 }
 
 /// Leave-poses-out: fold `f` leaves out the poses `i ≡ f (mod folds)`.

@@ -18,6 +18,7 @@ mod lidar_board_edges;
 mod lidar_board_plane;
 mod lidar_board_rect;
 mod lidar_board_search;
+mod lidar_calibrate;
 mod lidar_error;
 mod lidar_extrinsic;
 mod lidar_extrinsic_init;
@@ -37,6 +38,9 @@ pub use lidar_board_plane::{Plane, fit_plane, ransac_plane};
 pub use lidar_board_rect::{Rect2, fit_rect, min_area_rect};
 pub use lidar_board_search::{
     BoardPrior, BoardSearch, BoardSearchConfig, LidarBoard, find_board, to_2d, to_3d,
+};
+pub use lidar_calibrate::{
+    LidarCalibInput, LidarCalibration, MAX_PLANE_POINTS, PreparedPose, calibrate_lidar,
 };
 pub use lidar_error::LidarCalibError;
 pub use lidar_extrinsic::{

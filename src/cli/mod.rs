@@ -6,6 +6,8 @@
 mod args;
 mod calib_convert;
 mod calib_detect;
+mod calib_lidar;
+mod calib_lidar_report;
 mod cloud_filter;
 mod eval_detect;
 mod eval_detect_load;
@@ -108,6 +110,12 @@ pub enum CalibCommand {
     ///
     /// Example: lidarstereo calib detect --board calib/boards/checker-9x6-25mm.json left*.png --json
     Detect(calib_detect::DetectArgs),
+    /// LiDAR–camera extrinsic from board captures: board found automatically in each cloud,
+    /// robust joint fit, covariance, cross-validation. Exit 1 when --max-rms-mm fails, 2 on
+    /// bad input (too few or near-parallel poses).
+    ///
+    /// Example: lidarstereo calib lidar --rig rig.json --board calib/boards/checker-8x5-80mm.json --captures synth/captures --out rig-lidar.json
+    Lidar(calib_lidar::CalibLidarArgs),
 }
 
 /// Runs the command line and returns the process exit code (0 ok, 1 quality gate, 2 error).
@@ -124,6 +132,7 @@ pub fn main() -> ExitCode {
         Command::Cloud(CloudCommand::Filter(args)) => cloud_filter::run(args),
         Command::Mask(MaskCommand::Sky(args)) => mask_sky::run(args),
         Command::Calib(CalibCommand::Detect(args)) => calib_detect::run(args),
+        Command::Calib(CalibCommand::Lidar(args)) => calib_lidar::run(args),
     };
     match result {
         Ok(code) => code,

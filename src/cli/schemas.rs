@@ -13,6 +13,7 @@ use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
 use super::inspect_recording::InspectRecording;
 use super::mask_sky::MaskSkyReport;
 use crate::calib::BoardSpec;
+use crate::calib::ExtrinsicQuality;
 use crate::io::rig_file::RigFile;
 use crate::synth::calib_scene::BoardPoseFile;
 use crate::synth::writer::CaptureMeta;
@@ -31,6 +32,10 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "board.v1.json",
             schema_of::<BoardSpec>("lidarstereo/board/v1"),
+        ),
+        (
+            "calib-lidar-quality.v1.json",
+            schema_of::<ExtrinsicQuality>("lidarstereo/calib-lidar-quality/v1"),
         ),
         (
             "inspect-rig.v1.json",

@@ -21,6 +21,7 @@ pub mod orchard;
 pub mod raycast;
 pub mod render_camera;
 pub mod rig_size;
+pub mod ring_lidar;
 pub mod scene;
 pub mod scene_config;
 pub mod shading;
