@@ -9,6 +9,8 @@ mod calib_convert;
 mod calib_detect;
 mod capture_extract;
 mod calib_stereo;
+mod calib_lidar;
+mod calib_lidar_report;
 mod cloud_filter;
 mod dataset;
 mod eval_detect;
@@ -154,6 +156,12 @@ pub enum CalibCommand {
     ///
     /// Example: lidarstereo calib compare rig.json zed.yaml --heatmap diff.png
     Compare(calib_compare::CompareArgs),
+    /// LiDAR–camera extrinsic from board captures: board found automatically in each cloud,
+    /// robust joint fit, covariance, cross-validation. Exit 1 when --max-rms-mm fails, 2 on
+    /// bad input (too few or near-parallel poses).
+    ///
+    /// Example: lidarstereo calib lidar --rig rig.json --board calib/boards/checker-8x5-80mm.json --captures synth/captures --out rig-lidar.json
+    Lidar(calib_lidar::CalibLidarArgs),
 }
 
 /// Runs the command line and returns the process exit code (0 ok, 1 quality gate, 2 error).
@@ -175,6 +183,7 @@ pub fn main() -> ExitCode {
         Command::Capture(CaptureCommand::Extract(args)) => capture_extract::run(args),
         Command::Calib(CalibCommand::Stereo(args)) => calib_stereo::run(args),
         Command::Calib(CalibCommand::Compare(args)) => calib_compare::run(args),
+        Command::Calib(CalibCommand::Lidar(args)) => calib_lidar::run(args),
     };
     match result {
         Ok(code) => code,

@@ -20,6 +20,7 @@ use crate::calib::BoardSpec;
 use crate::dataset::Manifest;
 use crate::io::capture_extract::ExtractReport;
 use crate::io::capture_extract_cloud::CaptureMetaFile;
+use crate::calib::ExtrinsicQuality;
 use crate::io::rig_file::RigFile;
 use crate::synth::calib_scene::BoardPoseFile;
 use crate::synth::writer::CaptureMeta;
@@ -38,6 +39,10 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "board.v1.json",
             schema_of::<BoardSpec>("lidarstereo/board/v1"),
+        ),
+        (
+            "calib-lidar-quality.v1.json",
+            schema_of::<ExtrinsicQuality>("lidarstereo/calib-lidar-quality/v1"),
         ),
         (
             "inspect-rig.v1.json",
