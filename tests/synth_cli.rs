@@ -102,11 +102,12 @@ fn calib_writes_corners_and_poses() {
         serde_json::from_slice(&std::fs::read(out.join("truth/000000/board_pose.json")).unwrap())
             .unwrap();
     assert_eq!(pose["schema"], "lidarstereo/board-pose/v1");
+    // In front of the camera; at 320×180 the range is pulled in to fx·square/12 px ≈ 0.86 m.
     assert!(
         pose["left_from_board"]["translation_m"][2]
             .as_f64()
             .unwrap()
-            > 1.0
+            > 0.5
     );
     assert!(out.join("truth/000000/corners_right.csv").is_file());
     assert!(out.join("captures/000000/cloud.pcd").is_file());

@@ -13,7 +13,9 @@ use crate::io::{self, Provenance};
 use crate::synth::calib_scene::{CalibOptions, write_calib_view};
 use crate::synth::rig_size::rig_for_render;
 use crate::synth::writer::{prepare_out_dir, write_field_capture, write_rig_file};
-use crate::synth::{Effects, FieldOptions, build_orchard, render_field_capture};
+use crate::synth::{
+    Effects, FieldOptions, RenderConfig, Supersample, build_orchard, render_field_capture,
+};
 
 /// `lidarstereo synth …`
 #[derive(Debug, Subcommand)]
@@ -59,9 +61,32 @@ pub struct CommonArgs {
     /// LiDAR integration window, seconds.
     #[arg(long, default_value_t = 3.0)]
     pub window_s: f64,
+    /// Anti-aliasing: `quincunx` (centre + shared corners, about 2 rays per pixel; the field
+    /// default) or N for an N×N grid per pixel (1..=8; the calib default is 3).
+    #[arg(long, value_parser = parse_supersample)]
+    pub supersample: Option<Supersample>,
+    /// Exposure difference of the right camera: its gain is 1 + this (0.2: 20 % brighter,
+    /// -0.2: 20 % darker).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub exposure_diff: f64,
+    /// Blur: each pixel's sampling footprint is widened by this many pixels on each side (needs
+    /// a grid --supersample; defaults: field 0, calib 0.6).
+    #[arg(long)]
+    pub blur_px: Option<f64>,
     /// Write into a non-empty --out (files of the same names are replaced).
     #[arg(long)]
     pub force: bool,
+}
+
+/// `quincunx` or a grid size.
+fn parse_supersample(s: &str) -> Result<Supersample, String> {
+    if s.eq_ignore_ascii_case("quincunx") {
+        return Ok(Supersample::Quincunx);
+    }
+    match s.parse::<u32>() {
+        Ok(n) if (1..=8).contains(&n) => Ok(Supersample::Grid(n)),
+        _ => Err(format!("expected `quincunx` or 1..=8, got `{s}`")),
+    }
 }
 
 impl CommonArgs {
@@ -71,6 +96,24 @@ impl CommonArgs {
             tailing: !self.no_tailing,
             wind: !self.no_wind,
         }
+    }
+
+    /// The rendering flags over a verb's defaults.
+    fn apply_render(&self, render: &mut RenderConfig) -> anyhow::Result<()> {
+        if let Some(s) = self.supersample {
+            render.supersample = s;
+        }
+        if let Some(b) = self.blur_px {
+            anyhow::ensure!(b.is_finite() && b >= 0.0, "--blur-px must be ≥ 0, got {b}");
+            render.blur_px = b;
+        }
+        anyhow::ensure!(
+            self.exposure_diff.is_finite() && self.exposure_diff > -1.0,
+            "--exposure-diff must be > -1 (a positive right gain), got {}",
+            self.exposure_diff
+        );
+        render.right_exposure_gain = 1.0 + self.exposure_diff;
+        Ok(())
     }
 }
 
@@ -120,6 +163,7 @@ fn run_field(a: &FieldArgs) -> anyhow::Result<ExitCode> {
         ..FieldOptions::default()
     };
     opts.lidar.window_s = c.window_s;
+    c.apply_render(&mut opts.render)?;
     prepare_out_dir(&c.out, c.force)?;
     let provenance = Provenance::for_run(std::env::args().collect(), &[c.rig.as_path()])?;
     write_rig_file(&c.out, &rig, &provenance)?;
@@ -151,6 +195,7 @@ fn run_calib(a: &CalibArgs) -> anyhow::Result<ExitCode> {
         ..CalibOptions::default()
     };
     opts.lidar.window_s = c.window_s;
+    c.apply_render(&mut opts.render)?;
     prepare_out_dir(&c.out, c.force)?;
     let provenance = Provenance::for_run(
         std::env::args().collect(),

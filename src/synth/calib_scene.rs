@@ -14,15 +14,15 @@ use super::field::{render_pair, rig_poses};
 use super::hash::{hash_keys, stream, unit_f64};
 use super::lidar_effects::scan;
 use super::scene::{CheckerPattern, Lighting, Material, ObjectClass, Scene, SceneBuilder, Sway};
-use super::scene_config::{Effects, LidarConfig, RenderConfig};
+use super::scene_config::{Effects, LidarConfig, RenderConfig, Supersample};
 use super::shape::Shape;
 use super::truth::{render_disparity, render_left_truth};
 use super::writer::{
-    CAPTURE_SCHEMA, CaptureMeta, capture_dirs, transform_file, write_json, write_sensor_files,
+    CAPTURE_SCHEMA, CaptureMeta, capture_dirs, run_write_jobs, sensor_write_jobs, transform_file,
+    truth_image_jobs, write_json,
 };
 use crate::calib::BoardSpec;
 use crate::camera::{CameraModel, Rig};
-use crate::image::AnyImage;
 use crate::io::rig_file::TransformFile;
 use crate::io::{self, Provenance};
 
@@ -37,8 +37,12 @@ const CORNER_MARGIN_PX: f64 = 8.0;
 pub struct CalibOptions {
     /// The seed.
     pub seed: u64,
-    /// Board distance range from the left camera, metres ([1.5, 3.5]).
+    /// Board distance range from the left camera, metres ([1.5, 3.5]); its far end is pulled in
+    /// so that a square spans at least `min_square_px` (see [`board_distance_range_m`]).
     pub distance_m: [f64; 2],
+    /// The smallest square side a view may show, pixels, at the image centre's focal length
+    /// (12: the corner detector misses squares of about 5 px).
+    pub min_square_px: f64,
     /// Largest board tilt about its x and y axes, degrees (35).
     pub max_tilt_deg: f64,
     /// Rendering (default: 3×3 supersampling, 0.6 px blur, noise σ 2).
@@ -54,9 +58,10 @@ impl Default for CalibOptions {
         Self {
             seed: 0,
             distance_m: [1.5, 3.5],
+            min_square_px: 12.0,
             max_tilt_deg: 35.0,
             render: RenderConfig {
-                supersample: 3,
+                supersample: Supersample::Grid(3),
                 blur_px: 0.6,
                 ..RenderConfig::default()
             },
@@ -101,6 +106,19 @@ fn corners_visible(cam: &CameraModel, pts: &[Point3<f64>]) -> bool {
     })
 }
 
+/// The board distances drawn from: `distance_m`, its far end at most
+/// `fx · square / min_square_px` (the left camera's `fx`), its near end at most the far one.
+#[must_use]
+pub fn board_distance_range_m(rig: &Rig, board: &BoardSpec, opts: &CalibOptions) -> [f64; 2] {
+    let far_px = if opts.min_square_px > 0.0 {
+        rig.left.fx_px * board.square_m / opts.min_square_px
+    } else {
+        f64::INFINITY
+    };
+    let far = opts.distance_m[1].min(far_px);
+    [opts.distance_m[0].min(far), far]
+}
+
 /// Draws view `k`'s board pose (`left_from_board`): the whole backing board in front of both
 /// cameras with every corner inside both images, and its centre within 30° of the LiDAR's axis.
 ///
@@ -128,6 +146,7 @@ pub fn board_pose(
         0.0,
     );
     let tilt = opts.max_tilt_deg.to_radians();
+    let range = board_distance_range_m(rig, board, opts);
     for attempt in 0..500u64 {
         let u = |i: u64| {
             unit_f64(hash_keys(
@@ -135,7 +154,7 @@ pub fn board_pose(
                 &[stream::POSE, u64::from(k), attempt, i],
             ))
         };
-        let d = opts.distance_m[0] + (opts.distance_m[1] - opts.distance_m[0]) * u(0);
+        let d = range[0] + (range[1] - range[0]) * u(0);
         let lateral = Vector3::new((u(1) - 0.5) * d * 0.8, (u(2) - 0.5) * d * 0.5, d);
         let rvec = Vector3::new(
             tilt * (2.0 * u(3) - 1.0),
@@ -165,8 +184,7 @@ pub fn board_pose(
     }
     Err(SynthError::BadConfig {
         reason: format!(
-            "no board pose with every corner in both images in 500 draws (distance {:?} m)",
-            opts.distance_m
+            "no board pose with every corner in both images in 500 draws (distance {range:?} m)"
         ),
     })
 }
@@ -315,7 +333,7 @@ pub fn write_calib_view(
     let room_from_left = room_from_left();
     let scene = calib_scene(board, &(room_from_left * left_from_board), opts.seed)?;
     let poses = rig_poses(rig, &room_from_left)?;
-    let (left, right_img) = render_pair(
+    let ((left, right_img), truth) = render_pair(
         &scene,
         rig,
         &room_from_left,
@@ -331,11 +349,10 @@ pub fn write_calib_view(
         &opts.effects,
         hash_keys(opts.seed, &[u64::from(k)]),
     )?;
-    let truth = render_left_truth(&scene, &rig.left, &room_from_left);
+    let truth = truth.unwrap_or_else(|| render_left_truth(&scene, &rig.left, &room_from_left));
     let disp = render_disparity(&scene, rect, &room_from_left, &poses.right_centre_left);
 
     let (cap_dir, truth_dir) = capture_dirs(out, k)?;
-    write_sensor_files(&cap_dir, &left, &right_img, &cloud)?;
     let no_return = cloud.xyz_m().iter().filter(|p| **p == [0.0; 3]).count();
     let meta = CaptureMeta {
         schema: CAPTURE_SCHEMA.into(),
@@ -350,18 +367,10 @@ pub fn write_calib_view(
         field: None,
         calib: Some(opts.clone()),
     };
-    write_json(&cap_dir.join("meta.json"), &meta)?;
-    io::write_pfm_disparity(&truth_dir.join("depth.pfm"), &truth.depth_m)?;
-    io::write_pfm_disparity(&truth_dir.join("disparity.pfm"), &disp.disparity_px)?;
-    io::write_pfm_disparity(&truth_dir.join("disparity_noc.pfm"), &disp.disparity_noc_px)?;
-    io::write_image(
-        &truth_dir.join("sky_mask.png"),
-        &AnyImage::Gray8(truth.sky_mask),
-    )?;
-    io::write_image(
-        &truth_dir.join("instances.png"),
-        &AnyImage::Gray16(truth.instance),
-    )?;
+    let mut jobs = sensor_write_jobs(&cap_dir, &left, &right_img, &cloud);
+    jobs.extend(truth_image_jobs(&truth_dir, &truth, &disp));
+    jobs.push(Box::new(|| write_json(&cap_dir.join("meta.json"), &meta)));
+    run_write_jobs(jobs)?;
     let right_from_board = right_from_left.isometry() * left_from_board;
     io::write_atomic(
         &truth_dir.join("corners_left.csv"),

@@ -8,9 +8,9 @@ use super::hash::{hash_keys, stream, unit_f64};
 use super::labels::{ObjectLabel, label_objects};
 use super::lidar_effects::scan;
 use super::orchard::Orchard;
-use super::render_camera::{Exposure, render_image};
+use super::render_camera::{Exposure, render_image, render_image_and_truth};
 use super::scene::Scene;
-use super::scene_config::{Effects, LidarConfig, RenderConfig, SceneConfig};
+use super::scene_config::{Effects, LidarConfig, RenderConfig, SceneConfig, Supersample};
 use super::truth::{DisparityTruth, LeftTruth, render_disparity, render_left_truth};
 use crate::camera::Rig;
 use crate::cloud::PointCloud;
@@ -113,7 +113,8 @@ pub(super) fn rig_poses(
     })
 }
 
-/// Renders both cameras of a capture.
+/// Renders both cameras of a capture, and the left truth when the sampling gives it for free
+/// (quincunx: the centre rays).
 pub(super) fn render_pair(
     scene: &Scene,
     rig: &Rig,
@@ -122,17 +123,28 @@ pub(super) fn render_pair(
     effects: &Effects,
     seed: u64,
     k: u32,
-) -> Result<Pair, SynthError> {
+) -> Result<(Pair, Option<LeftTruth>), SynthError> {
     let scene_from_right = rig_poses(rig, scene_from_left)?.scene_from_right;
     let Some(right_cam) = &rig.right else {
         return Err(SynthError::Rig {
             reason: "no right camera".into(),
         });
     };
-    if !(1..=8).contains(&render.supersample) {
-        return Err(SynthError::BadConfig {
-            reason: format!("supersample {} is not in 1..=8", render.supersample),
-        });
+    match render.supersample {
+        Supersample::Grid(n) if !(1..=8).contains(&n) => {
+            return Err(SynthError::BadConfig {
+                reason: format!("supersample {n} is not in 1..=8"),
+            });
+        }
+        Supersample::Quincunx if render.blur_px != 0.0 => {
+            return Err(SynthError::BadConfig {
+                reason: format!(
+                    "blur {} px needs a grid supersample (quincunx shares pixel corners)",
+                    render.blur_px
+                ),
+            });
+        }
+        _ => {}
     }
     let sigma = if effects.noise {
         render.noise_sigma_dn as f32
@@ -146,7 +158,7 @@ pub(super) fn render_pair(
         supersample: render.supersample,
         blur_px: render.blur_px as f32,
     };
-    let left = render_image(
+    let (left, truth) = render_image_and_truth(
         scene,
         &rig.left,
         scene_from_left,
@@ -158,7 +170,7 @@ pub(super) fn render_pair(
         &scene_from_right,
         &exposure(render.right_exposure_gain, stream::NOISE_RIGHT),
     );
-    Ok((left, right))
+    Ok(((left, right), truth))
 }
 
 /// Renders capture `k` of `orchard` with `rig` (from [`super::rig_size::rig_for_render`]: it
@@ -181,7 +193,7 @@ pub fn render_field_capture(
     let scene = &orchard.scene;
     let scene_from_left = capture_pose(&opts.scene, opts.seed, k);
     let poses = rig_poses(rig, &scene_from_left)?;
-    let (left, right) = render_pair(
+    let ((left, right), truth) = render_pair(
         scene,
         rig,
         &scene_from_left,
@@ -190,7 +202,7 @@ pub fn render_field_capture(
         opts.seed,
         k,
     )?;
-    let left_truth = render_left_truth(scene, &rig.left, &scene_from_left);
+    let left_truth = truth.unwrap_or_else(|| render_left_truth(scene, &rig.left, &scene_from_left));
     let disparity = render_disparity(scene, rect, &scene_from_left, &poses.right_centre_left);
     let labels = label_objects(
         scene,

@@ -34,6 +34,6 @@ pub use field::{FieldCapture, FieldOptions, render_field_capture};
 pub use orchard::{Orchard, build_orchard};
 pub use raycast::RayHit;
 pub use scene::{ObjectClass, Scene};
-pub use scene_config::{Effects, LidarConfig, RenderConfig, SceneConfig};
+pub use scene_config::{Effects, LidarConfig, RenderConfig, SceneConfig, Supersample};
 #[cfg(test)]
 mod tests;

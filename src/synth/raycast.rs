@@ -1,6 +1,7 @@
 //! Ray casting through the scene's BVH: distance, normal, instance and class of the first hit.
 
 use nalgebra::{Point3, Vector3};
+use parry3d::partitioning::BvhNode;
 use parry3d::query::Ray;
 
 use super::scene::{ObjectClass, Scene};
@@ -42,6 +43,85 @@ impl RayHit {
     }
 }
 
+/// A ray with its inverse direction, for the BVH's box tests: parry's `BvhNode::cast_ray`
+/// divides by the direction at every node; the products here are the same numbers
+/// (`(min − o) · (1/d)`), so the traversal, and the hit found, are unchanged.
+struct SlabRay {
+    origin: [f32; 3],
+    inv_dir: [f32; 3],
+    /// Which direction components are zero.
+    zero: [bool; 3],
+    /// No direction component is zero (the branch-free test applies).
+    all_nonzero: bool,
+}
+
+/// `min`/`max` as plain compares (`minss`): the operands are never NaN here, and `f32::min`'s
+/// NaN handling costs more than the rest of the box test.
+#[inline(always)]
+fn lesser(a: f32, b: f32) -> f32 {
+    if a > b { b } else { a }
+}
+
+#[inline(always)]
+fn greater(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
+impl SlabRay {
+    fn new(ray: &Ray) -> Self {
+        Self {
+            origin: ray.origin.coords.into(),
+            inv_dir: ray.dir.map(|d| 1.0 / d).into(),
+            zero: ray.dir.map(|d| d == 0.0).into(),
+            all_nonzero: ray.dir.iter().all(|d| *d != 0.0),
+        }
+    }
+
+    /// The ray parameter where the ray enters the node's box (0 inside it), or `f32::MAX`
+    /// when it misses the box before `max_toi` (parry's `cast_ray` with `solid`).
+    #[inline(always)]
+    fn entry(&self, node: &BvhNode, max_toi: f32) -> f32 {
+        let (lo, hi) = (node.mins(), node.maxs());
+        if !self.all_nonzero {
+            return self.entry_with_zero_components(&lo.coords.into(), &hi.coords.into(), max_toi);
+        }
+        let (o, inv) = (&self.origin, &self.inv_dir);
+        let (ax, bx) = ((lo.x - o[0]) * inv[0], (hi.x - o[0]) * inv[0]);
+        let (ay, by) = ((lo.y - o[1]) * inv[1], (hi.y - o[1]) * inv[1]);
+        let (az, bz) = ((lo.z - o[2]) * inv[2], (hi.z - o[2]) * inv[2]);
+        let t_near = greater(
+            greater(greater(0.0, lesser(ax, bx)), lesser(ay, by)),
+            lesser(az, bz),
+        );
+        let t_far = lesser(
+            lesser(lesser(max_toi, greater(ax, bx)), greater(ay, by)),
+            greater(az, bz),
+        );
+        if t_near > t_far { f32::MAX } else { t_near }
+    }
+
+    /// [`Self::entry`] when a direction component is zero: the origin must then lie in that
+    /// slab (parry's test).
+    #[cold]
+    fn entry_with_zero_components(&self, lo: &[f32; 3], hi: &[f32; 3], max_toi: f32) -> f32 {
+        let mut t_near = 0.0f32;
+        let mut t_far = max_toi;
+        for k in 0..3 {
+            if self.zero[k] {
+                if self.origin[k] < lo[k] || self.origin[k] > hi[k] {
+                    return f32::MAX;
+                }
+                continue;
+            }
+            let a = (lo[k] - self.origin[k]) * self.inv_dir[k];
+            let b = (hi[k] - self.origin[k]) * self.inv_dir[k];
+            t_near = greater(t_near, lesser(a, b));
+            t_far = lesser(t_far, greater(a, b));
+        }
+        if t_near > t_far { f32::MAX } else { t_near }
+    }
+}
+
 impl Scene {
     /// Casts a ray from `origin` along `dir` (any length) at time `t_s` of the wind, up to
     /// `max_toi` (in units of `dir`). The scene is cast in f32 relative to the origin given.
@@ -51,9 +131,14 @@ impl Scene {
         let t = t_s as f32;
         let wind = self.has_wind && t != 0.0;
         let max = (max_toi.min(f64::from(f32::MAX))) as f32;
-        let found = self.bvh.find_best(
+        let slab = SlabRay::new(&ray);
+        let bvh = match (&self.bvh_rest, wind) {
+            (Some(rest), false) => rest,
+            _ => &self.bvh,
+        };
+        let found = bvh.find_best(
             max,
-            |node, best| node.cast_ray(&ray, best),
+            |node, best| slab.entry(node, best),
             |leaf, best| {
                 self.cast_primitive(leaf, &ray, t, wind, best)
                     .map(|h| (h.toi, h.normal))
@@ -129,7 +214,21 @@ impl Scene {
         if len <= margin_m {
             return false;
         }
-        let hit = self.cast(from, &(d / len), 0.0, len - margin_m);
-        !hit.is_sky()
+        let dir = d / len;
+        let ray = Ray::new(from.cast::<f32>(), dir.cast::<f32>());
+        let max = (len - margin_m) as f32;
+        let slab = SlabRay::new(&ray);
+        let bvh = self.bvh_rest.as_ref().unwrap_or(&self.bvh);
+        // Any hit will do: a hit scores 0, which prunes every other box at once.
+        bvh.find_best(
+            max,
+            |node, best| slab.entry(node, best),
+            |leaf, best| {
+                let prim = self.primitives.get(leaf as usize)?;
+                let hit = prim.shape.cast(&ray, best)?;
+                (hit.toi < best).then_some(0.0f32)
+            },
+        )
+        .is_some()
     }
 }

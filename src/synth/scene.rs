@@ -175,7 +175,11 @@ pub struct Scene {
     pub objects: Vec<SceneObject>,
     /// The primitives, by BVH leaf index.
     pub primitives: Vec<Primitive>,
+    /// Boxes grown by each object's sway reach (casts during the wind).
     pub(super) bvh: Bvh,
+    /// Tight boxes of the rest pose (casts at wind time 0: the cameras and the truth); the
+    /// same as `bvh` when nothing sways.
+    pub(super) bvh_rest: Option<Bvh>,
     /// Lighting.
     pub lighting: Lighting,
     /// Seed of the textures.
@@ -247,15 +251,20 @@ impl SceneBuilder {
     #[must_use]
     pub fn build(self, lighting: Lighting, texture_seed: u64) -> Scene {
         let objects = self.objects;
-        let aabbs = self.primitives.iter().map(|p| {
-            let reach = objects
-                .get(p.object as usize)
-                .map_or(0.0, |o| o.sway.reach_m());
-            let aabb = p.shape.aabb();
-            parry3d::bounding_volume::BoundingVolume::loosened(&aabb, reach + 1e-5)
-        });
-        let bvh = Bvh::from_iter(BvhBuildStrategy::Binned, aabbs.enumerate());
+        let boxes = |with_sway: bool| {
+            let aabbs = self.primitives.iter().map(|p| {
+                let reach = objects
+                    .get(p.object as usize)
+                    .filter(|_| with_sway)
+                    .map_or(0.0, |o| o.sway.reach_m());
+                let aabb = p.shape.aabb();
+                parry3d::bounding_volume::BoundingVolume::loosened(&aabb, reach + 1e-5)
+            });
+            Bvh::from_iter(BvhBuildStrategy::Binned, aabbs.enumerate())
+        };
         let has_wind = objects.iter().any(|o| o.sway.reach_m() > 0.0);
+        let bvh = boxes(true);
+        let bvh_rest = has_wind.then(|| boxes(false));
         let mut by_object = vec![Vec::new(); objects.len()];
         for (i, p) in self.primitives.iter().enumerate() {
             if let Some(list) = by_object.get_mut(p.object as usize) {
@@ -267,6 +276,7 @@ impl SceneBuilder {
             objects,
             primitives: self.primitives,
             bvh,
+            bvh_rest,
             lighting,
             texture_seed,
             has_wind,

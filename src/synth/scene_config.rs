@@ -122,12 +122,24 @@ impl Default for Effects {
     }
 }
 
+/// How the rays of a pixel are placed (anti-aliasing).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Supersample {
+    /// The pixel centre (weight 1/2) and its four corners (1/8 each), the corners shared with
+    /// the neighbouring pixels: about 2 rays per pixel, and the left image's centre rays are
+    /// also its truth rays. Needs `blur_px = 0`.
+    Quincunx,
+    /// `n × n` rays on a regular grid over the pixel (widened by `blur_px`), `n` in 1..=8.
+    Grid(u32),
+}
+
 /// Camera rendering.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct RenderConfig {
-    /// Supersampling: `n × n` rays per pixel (2).
-    pub supersample: u32,
+    /// Anti-aliasing (quincunx).
+    pub supersample: Supersample,
     /// Sensor noise standard deviation, 8-bit levels (2.0), when noise is on.
     pub noise_sigma_dn: f64,
     /// Exposure (gain) of the right camera relative to the left (1.0).
@@ -139,7 +151,7 @@ pub struct RenderConfig {
 impl Default for RenderConfig {
     fn default() -> Self {
         Self {
-            supersample: 2,
+            supersample: Supersample::Quincunx,
             noise_sigma_dn: 2.0,
             right_exposure_gain: 1.0,
             blur_px: 0.0,

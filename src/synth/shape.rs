@@ -144,11 +144,14 @@ impl Shape {
 
 /// Ray–capsule in closed form (cylinder quadratic, then the end spheres), in f64.
 fn cast_capsule(c: &Capsule, ray: &Ray, max_toi: f32) -> Option<ShapeHit> {
-    let len = f64::from(ray.dir.norm());
+    // The length in f64: the quadratic below assumes |rd| = 1, and an f32 norm's 1e-7 error
+    // moves grazing hits by tens of micrometres (outside the capsule's box).
+    let dir = ray.dir.cast::<f64>();
+    let len = dir.norm();
     if len == 0.0 {
         return None;
     }
-    let rd = ray.dir.cast::<f64>() / len;
+    let rd = dir / len;
     let ro = ray.origin.cast::<f64>();
     let (pa, pb) = (c.segment.a.cast::<f64>(), c.segment.b.cast::<f64>());
     let r = f64::from(c.radius);
@@ -265,6 +268,21 @@ mod tests {
             cap.cast(&ray([1.011, 0.0, 0.0], [0.0, 0.0, 1.0]), 10.0)
                 .is_none()
         );
+        // A steep ray 1.8 m long meeting a thin wire near its silhouette (a case from a scene):
+        // the hit lies on the surface (an f32 direction norm once put it 40 µm outside).
+        let wire = Capsule::new(
+            Point3::new(-1.2, -1.25, 1.7),
+            Point3::new(-0.79999995, -1.25, 1.7),
+            0.001_348_710_6,
+        );
+        let r = ray(
+            [0.0, -0.034_735_866, 0.7],
+            [-0.453_390_33, -0.688_604_5, 0.565_916_2],
+        );
+        let h = Shape::Capsule(wire).cast(&r, 10.0).unwrap();
+        let p = (r.origin + r.dir * h.toi).cast::<f64>();
+        let off_axis = (p.y + 1.25).hypot(p.z - 1.7);
+        assert!((off_axis - 0.001_348_710_6).abs() < 2e-6, "{off_axis}");
         // Along the axis, from outside: the near cap.
         let h = cap
             .cast(&ray([-2.0, 0.0, 1.0], [1.0, 0.0, 0.0]), 10.0)

@@ -278,7 +278,7 @@ fn rendered_checkerboard_matches_the_projected_corners() {
         let left_from_board = board_pose(&rig, &board, &opts, k).unwrap();
         let room_from_left = room_from_left();
         let scene = calib_scene(&board, &(room_from_left * left_from_board), 5).unwrap();
-        let (left, right) = render_pair(
+        let ((left, right), _) = render_pair(
             &scene,
             &rig,
             &room_from_left,
@@ -327,5 +327,94 @@ fn rendered_checkerboard_matches_the_projected_corners() {
             }
             assert_eq!(checked, board.corner_count());
         }
+    }
+}
+
+#[test]
+fn quincunx_centre_rays_are_the_truth_rays() {
+    // The left image's centre rays double as its truth: the shared truth must equal the truth
+    // cast on its own, bit for bit, and grid sampling must not claim to have it.
+    let rig = rig(160, 90);
+    let opts = small_options(Effects::default());
+    let orchard = build_orchard(&opts.scene, opts.seed, 1, true).unwrap();
+    let pose = super::field::capture_pose(&opts.scene, opts.seed, 0);
+    let ((_, _), shared) = render_pair(
+        &orchard.scene,
+        &rig,
+        &pose,
+        &opts.render,
+        &opts.effects,
+        opts.seed,
+        0,
+    )
+    .unwrap();
+    let shared = shared.unwrap();
+    let alone = super::truth::render_left_truth(&orchard.scene, &rig.left, &pose);
+    let bits = |i: &crate::image::ImageBuf<f32>| -> Vec<u32> {
+        i.as_slice().iter().map(|v| v.to_bits()).collect()
+    };
+    assert_eq!(bits(&shared.depth_m), bits(&alone.depth_m));
+    assert_eq!(shared.instance, alone.instance);
+    assert_eq!(shared.sky_mask, alone.sky_mask);
+    assert_eq!(shared.rays_cam, alone.rays_cam);
+    assert!(shared.sky_mask.as_slice().contains(&255));
+    assert!(shared.sky_mask.as_slice().contains(&0));
+    let mut grid = opts.render.clone();
+    grid.supersample = super::scene_config::Supersample::Grid(2);
+    let (_, none) = render_pair(
+        &orchard.scene,
+        &rig,
+        &pose,
+        &grid,
+        &opts.effects,
+        opts.seed,
+        0,
+    )
+    .unwrap();
+    assert!(none.is_none());
+    // Blur cannot be combined with shared corners.
+    let mut blurred = opts.render.clone();
+    blurred.blur_px = 0.5;
+    assert!(render_pair(&orchard.scene, &rig, &pose, &blurred, &opts.effects, 1, 0).is_err());
+}
+
+#[test]
+fn calibration_views_keep_squares_large_enough_to_detect() {
+    // At 640×360 the default 1.5–3.5 m would give ~6 px squares at the far end; the range is
+    // pulled in to fx·square/12 px.
+    let rig = rig(640, 360);
+    let board = io::read_board(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("calib/boards/checker-8x5-80mm.json"),
+    )
+    .unwrap();
+    let opts = CalibOptions::default();
+    let range = super::calib_scene::board_distance_range_m(&rig, &board, &opts);
+    let far = rig.left.fx_px * board.square_m / 12.0;
+    assert!(
+        (range[1] - far).abs() < 1e-12 && range[0] <= range[1],
+        "{range:?}"
+    );
+    let corners = board.corners_board_m();
+    for k in 0..12 {
+        let left_from_board = board_pose(&rig, &board, &opts, k).unwrap();
+        let uv: Vec<Point2<f64>> = corners
+            .iter()
+            .map(|p| rig.left.project(&(left_from_board * p)).unwrap())
+            .collect();
+        // Mean side along rows and columns (foreshortening by the tilt shortens one of them).
+        let cols = board.cols as usize;
+        let (mut sum, mut n) = (0.0, 0);
+        for (i, p) in uv.iter().enumerate() {
+            if i % cols + 1 < cols {
+                sum += (uv[i + 1] - p).norm();
+                n += 1;
+            }
+            if let Some(q) = uv.get(i + cols) {
+                sum += (q - p).norm();
+                n += 1;
+            }
+        }
+        let mean = sum / f64::from(n);
+        assert!(mean >= 10.0, "view {k}: mean square side {mean:.1} px");
     }
 }

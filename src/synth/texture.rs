@@ -4,27 +4,58 @@
 
 use super::hash::mix64;
 
+/// Per-axis odd multipliers of the lattice hash (from splitmix/xxhash constants): the
+/// corner's key is their wrapping combination, then one strong finaliser per corner.
+const LATTICE_K: [u64; 3] = [
+    0x9E37_79B9_7F4A_7C15,
+    0xC2B2_AE3D_27D4_EB4F,
+    0x1656_67B1_9E37_79F9,
+];
+
+/// `floor` as an integer without a libm call (baseline x86-64 has no `roundss`); exact for
+/// every finite `f32` in `i64` range (beyond 2²⁴ every `f32` is an integer).
+#[inline]
+fn floor_i64(v: f32) -> i64 {
+    let i = v as i64;
+    i - i64::from((i as f32) > v)
+}
+
+/// A cheap bijective finaliser (xor-shift, multiply, xor-shift) for lattice keys.
+#[inline]
+fn lattice_mix(k: u64) -> u64 {
+    let k = (k ^ (k >> 32)).wrapping_mul(0xD6E8_FEB8_6659_FD93);
+    k ^ (k >> 32)
+}
+
 /// Value noise in `[0, 1]` at a 3D point (lattice spacing 1), smooth (C¹) between lattice points.
 #[must_use]
 pub fn value_noise3(seed: u64, p: [f32; 3]) -> f32 {
-    let fl = [p[0].floor(), p[1].floor(), p[2].floor()];
-    let f = [p[0] - fl[0], p[1] - fl[1], p[2] - fl[2]];
+    let i = p.map(floor_i64);
+    let f = [p[0] - i[0] as f32, p[1] - i[1] as f32, p[2] - i[2] as f32];
     let s = f.map(|t| t * t * (3.0 - 2.0 * t));
     // Lattice coordinates as wrapping integers: scenes stay far below 2^31 lattice cells.
-    let i = fl.map(|v| v as i64 as u64);
-    let corner = |dx: u64, dy: u64, dz: u64| -> f32 {
-        let h = mix64(
-            seed ^ mix64(
-                i[0].wrapping_add(dx) ^ mix64(i[1].wrapping_add(dy) ^ mix64(i[2].wrapping_add(dz))),
-            ),
-        );
-        (h >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+    let key = |axis: usize, d: u64| {
+        (i[axis] as u64)
+            .wrapping_add(d)
+            .wrapping_mul(LATTICE_K[axis])
+    };
+    let (kx0, kx1) = (key(0, 0) ^ seed, key(0, 1) ^ seed);
+    let (ky0, ky1) = (key(1, 0), key(1, 1));
+    let (kz0, kz1) = (key(2, 0), key(2, 1));
+    let corner = |kx: u64, kyz: u64| -> f32 {
+        (lattice_mix(kx.wrapping_add(kyz)) >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
     };
     let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-    let x00 = lerp(corner(0, 0, 0), corner(1, 0, 0), s[0]);
-    let x10 = lerp(corner(0, 1, 0), corner(1, 1, 0), s[0]);
-    let x01 = lerp(corner(0, 0, 1), corner(1, 0, 1), s[0]);
-    let x11 = lerp(corner(0, 1, 1), corner(1, 1, 1), s[0]);
+    let (k00, k10, k01, k11) = (
+        ky0.wrapping_add(kz0),
+        ky1.wrapping_add(kz0),
+        ky0.wrapping_add(kz1),
+        ky1.wrapping_add(kz1),
+    );
+    let x00 = lerp(corner(kx0, k00), corner(kx1, k00), s[0]);
+    let x10 = lerp(corner(kx0, k10), corner(kx1, k10), s[0]);
+    let x01 = lerp(corner(kx0, k01), corner(kx1, k01), s[0]);
+    let x11 = lerp(corner(kx0, k11), corner(kx1, k11), s[0]);
     lerp(lerp(x00, x10, s[1]), lerp(x01, x11, s[1]), s[2])
 }
 

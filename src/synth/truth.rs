@@ -5,6 +5,7 @@
 use nalgebra::{IsometryMatrix3, Point2, Point3, Vector3};
 use rayon::prelude::*;
 
+use super::raycast::RayHit;
 use super::scene::{ObjectClass, Scene};
 use crate::camera::{CameraModel, Rectification};
 use crate::image::ImageBuf;
@@ -27,38 +28,59 @@ pub struct LeftTruth {
     pub rays_cam: Vec<Vector3<f64>>,
 }
 
-/// Casts one ray through each raw left pixel centre (wind time 0).
-#[must_use]
-pub fn render_left_truth(
+/// The truth of one raw pixel centre: `z` (NaN for sky), instance id and the unit camera ray
+/// (zero where unprojection failed), with the hit and the scene-frame ray direction.
+pub(super) struct CentreSample {
+    /// z in the camera frame, metres (NaN: sky or no ray).
+    pub z_m: f32,
+    /// Instance id (0: sky or no ray).
+    pub instance: u16,
+    /// Unit ray, camera frame.
+    pub ray_cam: Vector3<f64>,
+    /// The hit and the scene-frame direction, when the pixel unprojects.
+    pub hit: Option<(RayHit, Vector3<f64>)>,
+}
+
+/// Casts the ray through pixel centre `(x, y)` of `camera` (wind time 0).
+pub(super) fn centre_sample(
     scene: &Scene,
     camera: &CameraModel,
-    scene_from_left: &IsometryMatrix3<f64>,
+    scene_from_cam: &IsometryMatrix3<f64>,
+    x: usize,
+    y: usize,
+) -> CentreSample {
+    let Ok(r) = camera.unproject(&Point2::new(x as f64, y as f64)) else {
+        return CentreSample {
+            z_m: f32::NAN,
+            instance: 0,
+            ray_cam: Vector3::zeros(),
+            hit: None,
+        };
+    };
+    let r = r.normalize();
+    let origin: Point3<f64> = scene_from_cam.translation.vector.into();
+    let dir = scene_from_cam.rotation * r;
+    let hit = scene.cast(&origin, &dir, 0.0, f64::INFINITY);
+    let z_m = if hit.is_sky() {
+        f32::NAN
+    } else {
+        (hit.toi * r.z) as f32
+    };
+    CentreSample {
+        z_m,
+        instance: hit.instance_id,
+        ray_cam: r,
+        hit: Some((hit, dir)),
+    }
+}
+
+/// Assembles the truth from the pixel centres' `(z, instance, ray)`, row-major.
+pub(super) fn left_truth_from_pixels(
+    scene: &Scene,
+    w: u32,
+    h: u32,
+    flat: Vec<(f32, u16, Vector3<f64>)>,
 ) -> LeftTruth {
-    let (w, h) = (camera.width as usize, camera.height as usize);
-    let origin: Point3<f64> = scene_from_left.translation.vector.into();
-    let rows: Vec<Vec<(f32, u16, Vector3<f64>)>> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            (0..w)
-                .map(|x| {
-                    let Ok(r) = camera.unproject(&Point2::new(x as f64, y as f64)) else {
-                        return (f32::NAN, 0, Vector3::zeros());
-                    };
-                    let r = r.normalize();
-                    let hit =
-                        scene.cast(&origin, &(scene_from_left.rotation * r), 0.0, f64::INFINITY);
-                    let z = if hit.is_sky() {
-                        f32::NAN
-                    } else {
-                        (hit.toi * r.z) as f32
-                    };
-                    (z, hit.instance_id, r)
-                })
-                .collect()
-        })
-        .collect();
-    let flat: Vec<_> = rows.into_iter().flatten().collect();
-    let (w32, h32) = (w as u32, h as u32);
     let depth = flat.iter().map(|p| p.0).collect();
     let inst = flat.iter().map(|p| p.1).collect();
     let sky = flat
@@ -72,14 +94,35 @@ pub fn render_left_truth(
         })
         .collect();
     LeftTruth {
-        depth_m: ImageBuf::from_vec(w32, h32, depth)
-            .unwrap_or_else(|| ImageBuf::filled(w32, h32, f32::NAN)),
-        instance: ImageBuf::from_vec(w32, h32, inst)
-            .unwrap_or_else(|| ImageBuf::filled(w32, h32, 0)),
-        sky_mask: ImageBuf::from_vec(w32, h32, sky)
-            .unwrap_or_else(|| ImageBuf::filled(w32, h32, 255)),
+        depth_m: ImageBuf::from_vec(w, h, depth)
+            .unwrap_or_else(|| ImageBuf::filled(w, h, f32::NAN)),
+        instance: ImageBuf::from_vec(w, h, inst).unwrap_or_else(|| ImageBuf::filled(w, h, 0)),
+        sky_mask: ImageBuf::from_vec(w, h, sky).unwrap_or_else(|| ImageBuf::filled(w, h, 255)),
         rays_cam: flat.into_iter().map(|p| p.2).collect(),
     }
+}
+
+/// Casts one ray through each raw left pixel centre (wind time 0).
+#[must_use]
+pub fn render_left_truth(
+    scene: &Scene,
+    camera: &CameraModel,
+    scene_from_left: &IsometryMatrix3<f64>,
+) -> LeftTruth {
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    let rows: Vec<Vec<(f32, u16, Vector3<f64>)>> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            (0..w)
+                .map(|x| {
+                    let c = centre_sample(scene, camera, scene_from_left, x, y);
+                    (c.z_m, c.instance, c.ray_cam)
+                })
+                .collect()
+        })
+        .collect();
+    let flat: Vec<_> = rows.into_iter().flatten().collect();
+    left_truth_from_pixels(scene, camera.width, camera.height, flat)
 }
 
 /// Disparity truth in the rectified left frame.

@@ -22,6 +22,7 @@ use serde::Serialize;
 use super::SynthError;
 use super::field::{FieldCapture, FieldOptions};
 use super::labels::ObjectLabel;
+use super::truth::{DisparityTruth, LeftTruth};
 use crate::camera::Rig;
 use crate::image::{AnyImage, ImageBuf};
 use crate::io::rig_file::TransformFile;
@@ -123,24 +124,79 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), SynthError
     Ok(())
 }
 
-/// Writes a stereo pair and the cloud into `captures/NNNNNN`.
+/// One file to write (a closure, so that independent files are encoded in parallel).
+pub type WriteJob<'a> = Box<dyn FnOnce() -> Result<(), SynthError> + Send + 'a>;
+
+/// Runs write jobs in parallel (PNG compression dominates); the first error in job order is
+/// returned, so the message does not depend on scheduling.
 ///
 /// # Errors
-/// [`SynthError::Io`].
-pub fn write_sensor_files(
-    cap_dir: &Path,
-    left: &ImageBuf<[u8; 3]>,
-    right: &ImageBuf<[u8; 3]>,
-    cloud: &crate::cloud::PointCloud,
-) -> Result<(), SynthError> {
-    io::write_image(&cap_dir.join("left.png"), &AnyImage::Rgb8(left.clone()))?;
-    io::write_image(&cap_dir.join("right.png"), &AnyImage::Rgb8(right.clone()))?;
-    io::write_cloud(
-        &cap_dir.join("cloud.pcd"),
-        cloud,
-        &CloudWriteOptions::default(),
-    )?;
-    Ok(())
+/// The first job's error.
+pub fn run_write_jobs(jobs: Vec<WriteJob<'_>>) -> Result<(), SynthError> {
+    use rayon::prelude::*;
+    let results: Vec<Result<(), SynthError>> = jobs.into_par_iter().map(|job| job()).collect();
+    results.into_iter().collect()
+}
+
+/// The jobs that write a stereo pair and the cloud into `captures/NNNNNN`.
+pub fn sensor_write_jobs<'a>(
+    cap_dir: &'a Path,
+    left: &'a ImageBuf<[u8; 3]>,
+    right: &'a ImageBuf<[u8; 3]>,
+    cloud: &'a crate::cloud::PointCloud,
+) -> Vec<WriteJob<'a>> {
+    let image = |name: &'static str, img: &'a ImageBuf<[u8; 3]>| -> WriteJob<'a> {
+        Box::new(move || {
+            io::write_image(&cap_dir.join(name), &AnyImage::Rgb8(img.clone()))?;
+            Ok(())
+        })
+    };
+    vec![
+        image("left.png", left),
+        image("right.png", right),
+        Box::new(move || {
+            io::write_cloud(
+                &cap_dir.join("cloud.pcd"),
+                cloud,
+                &CloudWriteOptions::default(),
+            )?;
+            Ok(())
+        }),
+    ]
+}
+
+/// The jobs that write a capture's depth, disparities, sky mask and instance ids into
+/// `truth/NNNNNN`.
+pub fn truth_image_jobs<'a>(
+    truth_dir: &'a Path,
+    left_truth: &'a LeftTruth,
+    disparity: &'a DisparityTruth,
+) -> Vec<WriteJob<'a>> {
+    let pfm = |name: &'static str, img: &'a ImageBuf<f32>| -> WriteJob<'a> {
+        Box::new(move || {
+            io::write_pfm_disparity(&truth_dir.join(name), img)?;
+            Ok(())
+        })
+    };
+    vec![
+        pfm("depth.pfm", &left_truth.depth_m),
+        pfm("disparity.pfm", &disparity.disparity_px),
+        pfm("disparity_noc.pfm", &disparity.disparity_noc_px),
+        Box::new(move || {
+            io::write_image(
+                &truth_dir.join("sky_mask.png"),
+                &AnyImage::Gray8(left_truth.sky_mask.clone()),
+            )?;
+            Ok(())
+        }),
+        Box::new(move || {
+            io::write_image(
+                &truth_dir.join("instances.png"),
+                &AnyImage::Gray16(left_truth.instance.clone()),
+            )?;
+            Ok(())
+        }),
+    ]
 }
 
 /// Writes one field capture and its truth.
@@ -155,7 +211,6 @@ pub fn write_field_capture(
     provenance: &Provenance,
 ) -> Result<(), SynthError> {
     let (cap_dir, truth_dir) = capture_dirs(out, cap.index)?;
-    write_sensor_files(&cap_dir, &cap.left, &cap.right, &cap.cloud)?;
     let no_return = cap.cloud.xyz_m().iter().filter(|p| **p == [0.0; 3]).count();
     let meta = CaptureMeta {
         schema: CAPTURE_SCHEMA.into(),
@@ -170,33 +225,23 @@ pub fn write_field_capture(
         field: Some(opts.clone()),
         calib: None,
     };
-    write_json(&cap_dir.join("meta.json"), &meta)?;
-
-    io::write_pfm_disparity(&truth_dir.join("depth.pfm"), &cap.left_truth.depth_m)?;
-    io::write_pfm_disparity(
-        &truth_dir.join("disparity.pfm"),
-        &cap.disparity.disparity_px,
-    )?;
-    io::write_pfm_disparity(
-        &truth_dir.join("disparity_noc.pfm"),
-        &cap.disparity.disparity_noc_px,
-    )?;
-    io::write_image(
-        &truth_dir.join("sky_mask.png"),
-        &AnyImage::Gray8(cap.left_truth.sky_mask.clone()),
-    )?;
-    io::write_image(
-        &truth_dir.join("instances.png"),
-        &AnyImage::Gray16(cap.left_truth.instance.clone()),
-    )?;
-    write_labels(
+    let mut jobs = sensor_write_jobs(&cap_dir, &cap.left, &cap.right, &cap.cloud);
+    jobs.extend(truth_image_jobs(
         &truth_dir,
-        &cap.labels,
-        cap.index,
-        rig.left.width,
-        rig.left.height,
-    )?;
-    Ok(())
+        &cap.left_truth,
+        &cap.disparity,
+    ));
+    jobs.push(Box::new(|| write_json(&cap_dir.join("meta.json"), &meta)));
+    jobs.push(Box::new(|| {
+        write_labels(
+            &truth_dir,
+            &cap.labels,
+            cap.index,
+            rig.left.width,
+            rig.left.height,
+        )
+    }));
+    run_write_jobs(jobs)
 }
 
 /// Writes `labels.txt`, `fruit.csv` and `objects.csv` for a capture's labels.
