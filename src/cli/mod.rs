@@ -8,6 +8,7 @@ mod calib_convert;
 mod calib_detect;
 mod capture_extract;
 mod cloud_filter;
+mod dataset;
 mod eval_detect;
 mod eval_detect_load;
 mod eval_inputs;
@@ -19,6 +20,7 @@ mod inspect_recording;
 mod mask_sky;
 mod output;
 mod pr_curve_svg;
+mod project_disparity;
 pub mod schemas;
 mod synth;
 
@@ -58,6 +60,12 @@ pub enum Command {
     /// Image masks.
     #[command(subcommand)]
     Mask(MaskCommand),
+    /// LiDAR projection into the rectified left camera.
+    #[command(subcommand)]
+    Project(ProjectCommand),
+    /// Stereo training sets from field captures.
+    #[command(subcommand)]
+    Dataset(dataset::DatasetCommand),
     /// Recordings (MCAP, ROS 1 bags, Livox LVX) turned into capture folders.
     #[command(subcommand)]
     Capture(CaptureCommand),
@@ -71,6 +79,16 @@ pub enum CaptureCommand {
     ///
     /// Example: lidarstereo capture extract --input run.mcap --out captures --left-topic /zed/left --right-topic /zed/right --cloud-topic /livox/lidar
     Extract(capture_extract::ExtractArgs),
+}
+
+/// `lidarstereo project …`
+#[derive(Debug, Subcommand)]
+pub enum ProjectCommand {
+    /// A cloud as disparity in the rectified left frame (z-buffer, occlusion test, right-view
+    /// visibility; with --image the sky mask of TSPFA stage 2).
+    ///
+    /// Example: lidarstereo project disparity --rig rig.json --cloud cloud.pcd --out disp.png --image left.png
+    Disparity(project_disparity::ProjectArgs),
 }
 
 /// `lidarstereo cloud …`
@@ -138,6 +156,8 @@ pub fn main() -> ExitCode {
         Command::Eval(EvalCommand::Locate(args)) => eval_locate::run(args),
         Command::Cloud(CloudCommand::Filter(args)) => cloud_filter::run(args),
         Command::Mask(MaskCommand::Sky(args)) => mask_sky::run(args),
+        Command::Project(ProjectCommand::Disparity(args)) => project_disparity::run(args),
+        Command::Dataset(cmd) => dataset::run(cmd),
         Command::Calib(CalibCommand::Detect(args)) => calib_detect::run(args),
         Command::Capture(CaptureCommand::Extract(args)) => capture_extract::run(args),
     };

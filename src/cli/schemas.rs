@@ -13,7 +13,9 @@ use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
 use super::inspect_lvx::InspectLvx;
 use super::inspect_recording::InspectRecording;
 use super::mask_sky::MaskSkyReport;
+use super::project_disparity::ProjectDisparityReport;
 use crate::calib::BoardSpec;
+use crate::dataset::Manifest;
 use crate::io::capture_extract::ExtractReport;
 use crate::io::capture_extract_cloud::CaptureMetaFile;
 use crate::io::rig_file::RigFile;
@@ -98,6 +100,14 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "capture-extract.v1.json",
             schema_of::<ExtractReport>("lidarstereo/capture-extract/v1"),
+        ),
+        (
+            "project-disparity.v1.json",
+            schema_of::<ProjectDisparityReport>("lidarstereo/project-disparity/v1"),
+        ),
+        (
+            "dataset.v1.json",
+            schema_of::<Manifest>("lidarstereo/dataset/v1"),
         ),
     ]
 }
