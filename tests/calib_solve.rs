@@ -17,13 +17,14 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// A 16×12 board of 40 mm squares (192 corners) on 0.75 × 0.6 m.
+/// A 16×12 board (192 corners) on 0.75 × 0.6 m, squares of 5/128 m ≈ 39 mm: exactly
+/// representable in float32, so OpenCV (float32 object points) sees the same board.
 fn board() -> BoardSpec {
     let mut b =
         lidarstereo::io::read_board(&root().join("calib/boards/checker-8x5-80mm.json")).unwrap();
     b.cols = 16;
     b.rows = 12;
-    b.square_m = 0.04;
+    b.square_m = 0.039_062_5;
     b.board_width_m = 0.75;
     b.board_height_m = 0.6;
     b.validate().unwrap();
@@ -504,4 +505,60 @@ fn speed_55_view_stereo_calibration() {
         s.rms_px
     );
     assert!(dt < 2.0, "{dt} s");
+}
+
+/// Writes 20 noisy views (rounded to float32, as OpenCV takes them), the truth and our stereo
+/// calibration (outlier rejection off, so both tools fit the same corners) to `$LIDARSTEREO_STEREO_CORNERS` for
+/// `bench/peers/opencv_stereo_calibrate.py`.
+#[test]
+#[ignore = "run by bench/peers/opencv_stereo_calibrate.py"]
+fn export_corners_for_opencv() {
+    let Some(path) = std::env::var_os("LIDARSTEREO_STEREO_CORNERS") else {
+        return;
+    };
+    let rig = rig(ModelKind::BrownConrady);
+    let mut v = views(&rig, 20, 0.2, 11);
+    // OpenCV takes float32 corners: round ours the same way so both fit identical data.
+    #[allow(clippy::cast_possible_truncation)]
+    for p in v.left.iter_mut().chain(v.right.iter_mut()).flatten() {
+        *p = Point2::new(f64::from(p.x as f32), f64::from(p.y as f32));
+    }
+    let config = CalibConfig {
+        outlier_k_sigma: None,
+        ..CalibConfig::default()
+    };
+    let s = stereo(&rig, &v, &config);
+    let cam = |c: &CameraModel| {
+        serde_json::json!({"fx": c.fx_px, "fy": c.fy_px, "cx": c.cx_px, "cy": c.cy_px,
+            "dist": c.distortion.coefficients()})
+    };
+    let pts = |views: &[Vec<Point2<f64>>]| -> Vec<Vec<[f64; 2]>> {
+        views
+            .iter()
+            .map(|v| v.iter().map(|p| [p.x, p.y]).collect())
+            .collect()
+    };
+    let rt = |t: &lidarstereo::geom::Transform<
+        lidarstereo::geom::Right,
+        lidarstereo::geom::Left,
+    >| {
+        let r = t.rotation();
+        let m = r.matrix();
+        serde_json::json!({
+            "R": (0..3).map(|i| (0..3).map(|j| m[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
+            "T": t.translation_m().iter().copied().collect::<Vec<_>>(),
+        })
+    };
+    let b = board();
+    let doc = serde_json::json!({
+        "image_size": [rig.left.width, rig.left.height],
+        "object_points": b.corners_board_m().iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+        "left": pts(&v.left),
+        "right": pts(&v.right),
+        "noise_px": 0.2,
+        "truth": {"left": cam(&rig.left), "right": cam(&rig.right.unwrap()), "extrinsic": rt(&rig.right_from_left.unwrap())},
+        "ours": {"rms_px": s.rms_px, "left": cam(&s.left), "right": cam(&s.right), "extrinsic": rt(&s.right_from_left),
+                 "baseline_m": s.baseline_m, "baseline_std_m": s.baseline_std_m},
+    });
+    std::fs::write(path, serde_json::to_string(&doc).unwrap()).unwrap();
 }
