@@ -9,10 +9,10 @@ use anyhow::Context;
 use clap::{Args, Subcommand};
 
 use super::output;
-use crate::io::{self, Provenance};
+use crate::io::{self, PcdEncoding, Provenance};
 use crate::synth::calib_scene::{CalibOptions, write_calib_view};
 use crate::synth::rig_size::rig_for_render;
-use crate::synth::writer::{prepare_out_dir, write_field_capture, write_rig_file};
+use crate::synth::writer::{WriteOptions, prepare_out_dir, write_field_capture, write_rig_file};
 use crate::synth::{
     Effects, FieldOptions, RenderConfig, Supersample, build_orchard, render_field_capture,
 };
@@ -73,9 +73,29 @@ pub struct CommonArgs {
     /// a grid --supersample; defaults: field 0, calib 0.6).
     #[arg(long)]
     pub blur_px: Option<f64>,
+    /// Encoding of cloud.pcd: binary (default), binary_compressed (LZF, about half the size)
+    /// or ascii.
+    #[arg(long, default_value = "binary", value_parser = parse_pcd_encoding)]
+    pub pcd_encoding: PcdEncoding,
+    /// Leave out the dense truth (depth.pfm, disparity*.pfm, instances.png): for compact
+    /// calibration sets that need only the corners and poses.
+    #[arg(long)]
+    pub no_dense_truth: bool,
     /// Write into a non-empty --out (files of the same names are replaced).
     #[arg(long)]
     pub force: bool,
+}
+
+/// A PCD `DATA` word.
+fn parse_pcd_encoding(s: &str) -> Result<PcdEncoding, String> {
+    match s {
+        "binary" => Ok(PcdEncoding::Binary),
+        "binary_compressed" => Ok(PcdEncoding::BinaryCompressed),
+        "ascii" => Ok(PcdEncoding::Ascii),
+        _ => Err(format!(
+            "expected binary, binary_compressed or ascii, got `{s}`"
+        )),
+    }
 }
 
 /// `quincunx` or a grid size.
@@ -95,6 +115,13 @@ impl CommonArgs {
             noise: !self.no_noise,
             tailing: !self.no_tailing,
             wind: !self.no_wind,
+        }
+    }
+
+    fn files(&self) -> WriteOptions {
+        WriteOptions {
+            pcd: self.pcd_encoding,
+            dense_truth: !self.no_dense_truth,
         }
     }
 
@@ -170,7 +197,7 @@ fn run_field(a: &FieldArgs) -> anyhow::Result<ExitCode> {
     let orchard = build_orchard(&opts.scene, opts.seed, a.captures, opts.effects.wind)?;
     for k in 0..a.captures {
         let cap = render_field_capture(&orchard, &rig, &opts, k)?;
-        write_field_capture(&c.out, &rig, &cap, &opts, &provenance)?;
+        write_field_capture(&c.out, &rig, &cap, &opts, &provenance, &c.files())?;
     }
     output::line(&format!(
         "wrote {} field captures ({}x{}) to {} in {:.2} s",
@@ -203,7 +230,7 @@ fn run_calib(a: &CalibArgs) -> anyhow::Result<ExitCode> {
     )?;
     write_rig_file(&c.out, &rig, &provenance)?;
     for k in 0..a.views {
-        write_calib_view(&c.out, &rig, &board, &opts, &provenance, k)?;
+        write_calib_view(&c.out, &rig, &board, &opts, &provenance, k, &c.files())?;
     }
     output::line(&format!(
         "wrote {} calibration views to {} in {:.2} s",
@@ -212,4 +239,45 @@ fn run_calib(a: &CalibArgs) -> anyhow::Result<ExitCode> {
         start.elapsed().as_secs_f64()
     ));
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_parse_and_apply() {
+        assert_eq!(parse_supersample("quincunx"), Ok(Supersample::Quincunx));
+        assert_eq!(parse_supersample("3"), Ok(Supersample::Grid(3)));
+        assert!(parse_supersample("0").is_err() && parse_supersample("9").is_err());
+        assert_eq!(
+            parse_pcd_encoding("binary_compressed"),
+            Ok(PcdEncoding::BinaryCompressed)
+        );
+        assert!(parse_pcd_encoding("lzf").is_err());
+        let mut c = CommonArgs {
+            out: PathBuf::from("x"),
+            seed: 0,
+            rig: PathBuf::from("r"),
+            width_px: None,
+            height_px: None,
+            no_noise: false,
+            no_tailing: false,
+            no_wind: false,
+            window_s: 1.0,
+            supersample: Some(Supersample::Grid(2)),
+            exposure_diff: -0.25,
+            blur_px: Some(0.5),
+            pcd_encoding: PcdEncoding::Binary,
+            no_dense_truth: true,
+            force: false,
+        };
+        let mut r = RenderConfig::default();
+        c.apply_render(&mut r).unwrap();
+        assert_eq!(r.supersample, Supersample::Grid(2));
+        assert!((r.right_exposure_gain - 0.75).abs() < 1e-12 && r.blur_px == 0.5);
+        assert!(!c.files().dense_truth);
+        c.exposure_diff = -1.0;
+        assert!(c.apply_render(&mut r).is_err());
+    }
 }

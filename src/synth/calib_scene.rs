@@ -18,8 +18,8 @@ use super::scene_config::{Effects, LidarConfig, RenderConfig, Supersample};
 use super::shape::Shape;
 use super::truth::{render_disparity, render_left_truth};
 use super::writer::{
-    CAPTURE_SCHEMA, CaptureMeta, capture_dirs, run_write_jobs, sensor_write_jobs, transform_file,
-    truth_image_jobs, write_json,
+    CAPTURE_SCHEMA, CaptureMeta, WriteOptions, capture_dirs, run_write_jobs, sensor_write_jobs,
+    transform_file, truth_image_jobs, write_json,
 };
 use crate::calib::BoardSpec;
 use crate::camera::{CameraModel, Rig};
@@ -316,6 +316,7 @@ pub fn write_calib_view(
     opts: &CalibOptions,
     provenance: &Provenance,
     k: u32,
+    files: &WriteOptions,
 ) -> Result<(), SynthError> {
     let Some(rect) = &rig.rectification else {
         return Err(SynthError::Rig {
@@ -367,8 +368,13 @@ pub fn write_calib_view(
         field: None,
         calib: Some(opts.clone()),
     };
-    let mut jobs = sensor_write_jobs(&cap_dir, &left, &right_img, &cloud);
-    jobs.extend(truth_image_jobs(&truth_dir, &truth, &disp));
+    let mut jobs = sensor_write_jobs(&cap_dir, &left, &right_img, &cloud, files.pcd);
+    jobs.extend(truth_image_jobs(
+        &truth_dir,
+        &truth,
+        &disp,
+        files.dense_truth,
+    ));
     jobs.push(Box::new(|| write_json(&cap_dir.join("meta.json"), &meta)));
     run_write_jobs(jobs)?;
     let right_from_board = right_from_left.isometry() * left_from_board;

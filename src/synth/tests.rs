@@ -234,7 +234,7 @@ fn same_seed_same_bytes_at_one_and_two_threads() {
                 prepare_out_dir(dir, false).unwrap();
                 let prov = Provenance::default();
                 write_rig_file(dir, &rig, &prov).unwrap();
-                write_field_capture(dir, &rig, &cap, &opts, &prov).unwrap();
+                write_field_capture(dir, &rig, &cap, &opts, &prov, &Default::default()).unwrap();
             });
     };
     let tmp = tempfile::tempdir().unwrap();

@@ -26,7 +26,7 @@ use super::truth::{DisparityTruth, LeftTruth};
 use crate::camera::Rig;
 use crate::image::{AnyImage, ImageBuf};
 use crate::io::rig_file::TransformFile;
-use crate::io::{self, CloudWriteOptions, FruitRow, Provenance, YoloLabel};
+use crate::io::{self, CloudWriteOptions, FruitRow, PcdEncoding, Provenance, YoloLabel};
 
 /// A fruit or calyx is labelled when at least this fraction of its silhouette is visible.
 pub const MIN_VISIBLE_FRACTION: f64 = 0.1;
@@ -124,6 +124,25 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), SynthError
     Ok(())
 }
 
+/// How files are written (not part of the scene: the same capture either way).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WriteOptions {
+    /// The cloud's PCD encoding (binary; `binary_compressed` is LZF, about half the size).
+    pub pcd: PcdEncoding,
+    /// Write `depth.pfm`, `disparity.pfm`, `disparity_noc.pfm` and `instances.png` (true);
+    /// calibration sets that only need corners and poses can leave them out.
+    pub dense_truth: bool,
+}
+
+impl Default for WriteOptions {
+    fn default() -> Self {
+        Self {
+            pcd: PcdEncoding::Binary,
+            dense_truth: true,
+        }
+    }
+}
+
 /// One file to write (a closure, so that independent files are encoded in parallel).
 pub type WriteJob<'a> = Box<dyn FnOnce() -> Result<(), SynthError> + Send + 'a>;
 
@@ -144,6 +163,7 @@ pub fn sensor_write_jobs<'a>(
     left: &'a ImageBuf<[u8; 3]>,
     right: &'a ImageBuf<[u8; 3]>,
     cloud: &'a crate::cloud::PointCloud,
+    pcd: PcdEncoding,
 ) -> Vec<WriteJob<'a>> {
     let image = |name: &'static str, img: &'a ImageBuf<[u8; 3]>| -> WriteJob<'a> {
         Box::new(move || {
@@ -158,19 +178,23 @@ pub fn sensor_write_jobs<'a>(
             io::write_cloud(
                 &cap_dir.join("cloud.pcd"),
                 cloud,
-                &CloudWriteOptions::default(),
+                &CloudWriteOptions {
+                    pcd,
+                    ..CloudWriteOptions::default()
+                },
             )?;
             Ok(())
         }),
     ]
 }
 
-/// The jobs that write a capture's depth, disparities, sky mask and instance ids into
-/// `truth/NNNNNN`.
+/// The jobs that write a capture's sky mask and (with `dense`) depth, disparities and
+/// instance ids into `truth/NNNNNN`.
 pub fn truth_image_jobs<'a>(
     truth_dir: &'a Path,
     left_truth: &'a LeftTruth,
     disparity: &'a DisparityTruth,
+    dense: bool,
 ) -> Vec<WriteJob<'a>> {
     let pfm = |name: &'static str, img: &'a ImageBuf<f32>| -> WriteJob<'a> {
         Box::new(move || {
@@ -178,25 +202,26 @@ pub fn truth_image_jobs<'a>(
             Ok(())
         })
     };
-    vec![
-        pfm("depth.pfm", &left_truth.depth_m),
-        pfm("disparity.pfm", &disparity.disparity_px),
-        pfm("disparity_noc.pfm", &disparity.disparity_noc_px),
-        Box::new(move || {
-            io::write_image(
-                &truth_dir.join("sky_mask.png"),
-                &AnyImage::Gray8(left_truth.sky_mask.clone()),
-            )?;
-            Ok(())
-        }),
-        Box::new(move || {
+    let mut jobs: Vec<WriteJob<'a>> = vec![Box::new(move || {
+        io::write_image(
+            &truth_dir.join("sky_mask.png"),
+            &AnyImage::Gray8(left_truth.sky_mask.clone()),
+        )?;
+        Ok(())
+    })];
+    if dense {
+        jobs.push(pfm("depth.pfm", &left_truth.depth_m));
+        jobs.push(pfm("disparity.pfm", &disparity.disparity_px));
+        jobs.push(pfm("disparity_noc.pfm", &disparity.disparity_noc_px));
+        jobs.push(Box::new(move || {
             io::write_image(
                 &truth_dir.join("instances.png"),
                 &AnyImage::Gray16(left_truth.instance.clone()),
             )?;
             Ok(())
-        }),
-    ]
+        }));
+    }
+    jobs
 }
 
 /// Writes one field capture and its truth.
@@ -209,6 +234,7 @@ pub fn write_field_capture(
     cap: &FieldCapture,
     opts: &FieldOptions,
     provenance: &Provenance,
+    files: &WriteOptions,
 ) -> Result<(), SynthError> {
     let (cap_dir, truth_dir) = capture_dirs(out, cap.index)?;
     let no_return = cap.cloud.xyz_m().iter().filter(|p| **p == [0.0; 3]).count();
@@ -225,11 +251,12 @@ pub fn write_field_capture(
         field: Some(opts.clone()),
         calib: None,
     };
-    let mut jobs = sensor_write_jobs(&cap_dir, &cap.left, &cap.right, &cap.cloud);
+    let mut jobs = sensor_write_jobs(&cap_dir, &cap.left, &cap.right, &cap.cloud, files.pcd);
     jobs.extend(truth_image_jobs(
         &truth_dir,
         &cap.left_truth,
         &cap.disparity,
+        files.dense_truth,
     ));
     jobs.push(Box::new(|| write_json(&cap_dir.join("meta.json"), &meta)));
     jobs.push(Box::new(|| {
