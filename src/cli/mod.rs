@@ -4,19 +4,27 @@
 //! the file and what is wrong).
 
 mod args;
+mod calib_compare;
 mod calib_convert;
 mod calib_detect;
+mod calib_lidar;
+mod calib_lidar_report;
+mod calib_stereo;
+mod capture_extract;
 mod cloud_filter;
+mod dataset;
 mod eval_detect;
 mod eval_detect_load;
 mod eval_inputs;
 mod eval_locate;
 mod eval_stereo;
 mod inspect;
+mod inspect_lvx;
 mod inspect_recording;
 mod mask_sky;
 mod output;
 mod pr_curve_svg;
+mod project_disparity;
 pub mod schemas;
 mod synth;
 
@@ -56,6 +64,35 @@ pub enum Command {
     /// Image masks.
     #[command(subcommand)]
     Mask(MaskCommand),
+    /// LiDAR projection into the rectified left camera.
+    #[command(subcommand)]
+    Project(ProjectCommand),
+    /// Stereo training sets from field captures.
+    #[command(subcommand)]
+    Dataset(dataset::DatasetCommand),
+    /// Recordings (MCAP, ROS 1 bags, Livox LVX) turned into capture folders.
+    #[command(subcommand)]
+    Capture(CaptureCommand),
+}
+
+/// `lidarstereo project …`
+#[derive(Debug, Subcommand)]
+pub enum ProjectCommand {
+    /// A cloud as disparity in the rectified left frame (z-buffer, occlusion test, right-view
+    /// visibility; with --image the sky mask of TSPFA stage 2).
+    ///
+    /// Example: lidarstereo project disparity --rig rig.json --cloud cloud.pcd --out disp.png --image left.png
+    Disparity(project_disparity::ProjectArgs),
+}
+
+/// `lidarstereo capture …`
+#[derive(Debug, Subcommand)]
+pub enum CaptureCommand {
+    /// Pair left/right images by stamp, accumulate the cloud over a window around each, and
+    /// write NNNNNN/left.png right.png cloud.pcd meta.json.
+    ///
+    /// Example: lidarstereo capture extract --input run.mcap --out captures --left-topic /zed/left --right-topic /zed/right --cloud-topic /livox/lidar
+    Extract(capture_extract::ExtractArgs),
 }
 
 /// `lidarstereo cloud …`
@@ -108,6 +145,23 @@ pub enum CalibCommand {
     ///
     /// Example: lidarstereo calib detect --board calib/boards/checker-9x6-25mm.json left*.png --json
     Detect(calib_detect::DetectArgs),
+    /// Stereo calibration from checkerboard image pairs (paired by sorted name): both cameras,
+    /// right_from_left, the rectification and a quality block (RMS, MATLAB mean, per-view RMS,
+    /// outliers, standard deviations, epipolar error). Exit 1 when --max-rms-px fails.
+    ///
+    /// Example: lidarstereo calib stereo --board calib/boards/checker-9x6-25mm.json --left 'cal/*/left.png' --right 'cal/*/right.png' --out rig.json
+    Stereo(calib_stereo::StereoArgs),
+    /// Projection difference of two calibrations' camera over the image, as mrcal computes it
+    /// (rotation between the models fitted near the centre): median and worst px, heat map.
+    ///
+    /// Example: lidarstereo calib compare rig.json zed.yaml --heatmap diff.png
+    Compare(calib_compare::CompareArgs),
+    /// LiDAR–camera extrinsic from board captures: board found automatically in each cloud,
+    /// robust joint fit, covariance, cross-validation. Exit 1 when --max-rms-mm fails, 2 on
+    /// bad input (too few or near-parallel poses).
+    ///
+    /// Example: lidarstereo calib lidar --rig rig.json --board calib/boards/checker-8x5-80mm.json --captures synth/captures --out rig-lidar.json
+    Lidar(calib_lidar::CalibLidarArgs),
 }
 
 /// Runs the command line and returns the process exit code (0 ok, 1 quality gate, 2 error).
@@ -123,7 +177,13 @@ pub fn main() -> ExitCode {
         Command::Eval(EvalCommand::Locate(args)) => eval_locate::run(args),
         Command::Cloud(CloudCommand::Filter(args)) => cloud_filter::run(args),
         Command::Mask(MaskCommand::Sky(args)) => mask_sky::run(args),
+        Command::Project(ProjectCommand::Disparity(args)) => project_disparity::run(args),
+        Command::Dataset(cmd) => dataset::run(cmd),
         Command::Calib(CalibCommand::Detect(args)) => calib_detect::run(args),
+        Command::Capture(CaptureCommand::Extract(args)) => capture_extract::run(args),
+        Command::Calib(CalibCommand::Stereo(args)) => calib_stereo::run(args),
+        Command::Calib(CalibCommand::Compare(args)) => calib_compare::run(args),
+        Command::Calib(CalibCommand::Lidar(args)) => calib_lidar::run(args),
     };
     match result {
         Ok(code) => code,

@@ -4,15 +4,23 @@
 
 use schemars::{JsonSchema, Schema, SchemaGenerator};
 
+use super::calib_compare::CalibCompareReport;
 use super::calib_detect::DetectReport;
+use super::calib_stereo::CalibStereoReport;
 use super::cloud_filter::CloudFilterReport;
 use super::eval_detect::EvalDetectReport;
 use super::eval_locate::EvalLocateReport;
 use super::eval_stereo::EvalStereoReport;
 use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
+use super::inspect_lvx::InspectLvx;
 use super::inspect_recording::InspectRecording;
 use super::mask_sky::MaskSkyReport;
+use super::project_disparity::ProjectDisparityReport;
 use crate::calib::BoardSpec;
+use crate::calib::ExtrinsicQuality;
+use crate::dataset::Manifest;
+use crate::io::capture_extract::ExtractReport;
+use crate::io::capture_extract_cloud::CaptureMetaFile;
 use crate::io::rig_file::RigFile;
 use crate::synth::calib_scene::BoardPoseFile;
 use crate::synth::writer::CaptureMeta;
@@ -31,6 +39,10 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "board.v1.json",
             schema_of::<BoardSpec>("lidarstereo/board/v1"),
+        ),
+        (
+            "calib-lidar-quality.v1.json",
+            schema_of::<ExtrinsicQuality>("lidarstereo/calib-lidar-quality/v1"),
         ),
         (
             "inspect-rig.v1.json",
@@ -81,8 +93,36 @@ pub fn all() -> Vec<(&'static str, Schema)> {
             schema_of::<CloudFilterReport>("lidarstereo/cloud-filter/v1"),
         ),
         (
+            "calib-stereo.v1.json",
+            schema_of::<CalibStereoReport>("lidarstereo/calib-stereo/v1"),
+        ),
+        (
+            "calib-compare.v1.json",
+            schema_of::<CalibCompareReport>("lidarstereo/calib-compare/v1"),
+        ),
+        (
             "mask-sky.v1.json",
             schema_of::<MaskSkyReport>("lidarstereo/mask-sky/v1"),
+        ),
+        (
+            "project-disparity.v1.json",
+            schema_of::<ProjectDisparityReport>("lidarstereo/project-disparity/v1"),
+        ),
+        (
+            "dataset.v1.json",
+            schema_of::<Manifest>("lidarstereo/dataset/v1"),
+        ),
+        (
+            "inspect-lvx.v1.json",
+            schema_of::<InspectLvx>("lidarstereo/inspect-lvx/v1"),
+        ),
+        (
+            "capture.v1.json",
+            schema_of::<CaptureMetaFile>("lidarstereo/capture/v1"),
+        ),
+        (
+            "capture-extract.v1.json",
+            schema_of::<ExtractReport>("lidarstereo/capture-extract/v1"),
         ),
     ]
 }

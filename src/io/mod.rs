@@ -10,6 +10,10 @@ pub mod board_file;
 pub mod calib_file;
 #[cfg(test)]
 mod calib_formats_tests;
+pub mod capture_extract;
+mod capture_extract_assembly;
+pub mod capture_extract_cloud;
+mod capture_extract_recording;
 mod cloud_fields;
 mod cloud_file;
 mod dir_listing;
@@ -25,9 +29,12 @@ mod kitti_calib_raw;
 mod labels_coco;
 mod labels_voc;
 mod labels_yolo;
+pub mod lvx;
+pub mod lvx_packets;
 mod lzf;
 pub mod mcap_read;
 mod opencv_rig;
+mod opencv_stereo_export;
 mod opencv_storage;
 mod opencv_xml_parse;
 mod opencv_yaml_parse;
@@ -40,6 +47,7 @@ mod ply_read;
 mod ply_write;
 pub mod provenance;
 pub mod recording;
+pub mod recording_pairing;
 pub mod rig_file;
 pub mod ros;
 mod ros_camera_info;
@@ -49,6 +57,7 @@ pub mod rosbag_read;
 pub use atomic::write_atomic;
 pub use board_file::read_board;
 pub use calib_file::{CalibFormat, read_calibration, write_calibration};
+pub use capture_extract::{ExtractOptions, ExtractReport, capture_extract};
 pub use cloud_file::{
     CloudFileInfo, CloudFormat, CloudWriteOptions, PcdViewpoint, read_cloud, write_cloud,
 };
@@ -62,6 +71,7 @@ pub use error::IoError;
 pub use fruit_csv::{
     FRUIT_CSV_HEADER, FruitRow, fruit_csv_text, parse_fruit_csv, read_fruit_csv, write_fruit_csv,
 };
+pub(crate) use image_file::encode_image;
 pub use image_file::read_image_size;
 pub use image_file::{JPEG_QUALITY, MAX_DECODED_BYTES, MAX_IMAGE_SIDE_PX, read_image, write_image};
 pub use kitti_bin::{decode_kitti_bin, encode_kitti_bin, read_kitti_bin, write_kitti_bin};
@@ -85,6 +95,7 @@ pub use opencv_rig::{
     LengthUnit, MAX_BASELINE_M, OpenCvReadOptions, opencv_storage_from_rig, opencv_yaml_from_rig,
     read_opencv_rig, read_opencv_rig_split, rig_from_opencv_storage, write_opencv_rig,
 };
+pub use opencv_stereo_export::{opencv_stereo_yaml, write_opencv_stereo};
 pub use opencv_storage::{
     FsMap, FsMatrix, FsNode, FsScalar, looks_like_opencv_storage, parse_opencv_storage,
     read_opencv_storage,
