@@ -1,6 +1,8 @@
 //! `dataset build` on `synth field` captures (noise, tailing and wind on) against their exact
-//! truth: variant ks's accuracy and density, Table 4's order (nf, ff, sf worse than ks), and
-//! the contract that `disp_occ_0/NNNNNN_10.png` is aligned with `truth/NNNNNN/disparity.pfm`.
+//! truth: variant ks's accuracy and density with `configs/dataset-ks-beyond-paper.toml`
+//! (issue 4's targets), Table 4's order (nf, ff, sf worse than ks) at paper 001's settings,
+//! and the contract that `disp_occ_0/NNNNNN_10.png` is aligned with
+//! `truth/NNNNNN/disparity.pfm`.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -111,6 +113,13 @@ fn ks_is_accurate_dense_aligned_and_best_of_table_4() {
         ])
         .assert()
         .success();
+    let tuned = tmp.path().join("tuned");
+    bin()
+        .args(["dataset", "build", "--rig", &s(&field.join("rig.json"))])
+        .args(["--captures", &s(&field), "--out", &s(&tuned.join("ks"))])
+        .args(["--config", "configs/dataset-ks-beyond-paper.toml"])
+        .assert()
+        .success();
     let truth = field.join("truth");
     let table: Vec<(&str, Figures)> = ["nf", "ff", "sf", "ks"]
         .into_iter()
@@ -127,16 +136,24 @@ fn ks_is_accurate_dense_aligned_and_best_of_table_4() {
     }
     let ks = table[3].1;
     let nf = table[0].1;
-    assert!(ks.epe() <= 0.3, "ks EPE {}", ks.epe());
-    // Issue 4 asks for bad-3 ≤ 1 % and ≥ 80 % of the canopy pixels hit; measured here 1.22 %
-    // (0.98 % without the kept pixels on the truth's sky, which count as bad) and 73 %: the
-    // paper's stage 1 (five SOR passes at α = 0.5) removes 43 % of the points. These bounds
-    // guard what is reached until that is closed.
-    assert!(ks.bad3() <= 0.015, "ks bad-3 {}", ks.bad3());
-    // The canopy pixels the LiDAR hit: those of the unfiltered projection on the truth's
-    // canopy.
-    let kept = ks.kept_on_canopy as f64 / nf.kept_on_canopy as f64;
-    assert!(kept >= 0.7, "ks keeps {kept:.3} of the canopy pixels hit");
+    // Issue 4's targets, on the beyond-paper settings: EPE ≤ 0.3 px and bad-3 ≤ 1 % on the
+    // kept pixels (a kept pixel on the truth's sky counts as bad), keeping ≥ 80 % of the
+    // canopy pixels the LiDAR hit. Denominator: the pixels where the unfiltered projection
+    // (variant nf) lands on the truth's canopy. Measured: 0.169 px, 0.78 %, 0.90.
+    let best = figures(&tuned, &truth, "ks", 2, (0, 0));
+    let hit = best.kept_on_canopy as f64 / nf.kept_on_canopy as f64;
+    eprintln!(
+        "ks beyond paper: EPE {:.3} px  bad-3 {:.2} %  canopy kept {hit:.3}",
+        best.epe(),
+        100.0 * best.bad3()
+    );
+    assert!(best.epe() <= 0.3, "ks EPE {}", best.epe());
+    assert!(best.bad3() <= 0.01, "ks bad-3 {}", best.bad3());
+    assert!(hit >= 0.8, "ks keeps {hit:.3} of the canopy pixels hit");
+    // At the paper's settings (measured 0.227 px, 1.22 %, 0.73: its five SOR passes remove
+    // 43 % of the points) these bounds guard against regressions.
+    assert!(ks.epe() <= 0.25, "paper ks EPE {}", ks.epe());
+    assert!(ks.bad3() <= 0.0135, "paper ks bad-3 {}", ks.bad3());
     for (v, f) in &table[..3] {
         assert!(
             // ff differs from ks only on the sky, which EPE does not score.

@@ -6,12 +6,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use clap::{Args, Subcommand, ValueEnum};
+use clap::{Args, Subcommand};
 
+use super::dataset_settings::BuildSettings;
 use super::output;
-use crate::dataset::{
-    self, BuildConfig, BuildRequest, DatasetError, Layout, Manifest, Shard, SplitRatio, Variant,
-};
+use crate::dataset::{self, BuildRequest, DatasetError, Manifest, Shard};
 use crate::io;
 
 /// `lidarstereo dataset …`
@@ -21,35 +20,11 @@ pub enum DatasetCommand {
     /// split files and manifest.json; resumes an earlier build of the same settings.
     ///
     /// Example: lidarstereo dataset build --rig rig.json --captures data-samples/orchard --out ds
-    Build(BuildArgs),
+    Build(Box<BuildArgs>),
     /// Joins the shards of a `--shard K/N` build into one dataset.
     ///
     /// Example: lidarstereo dataset merge ds-1 ds-2 --out ds
     Merge(MergeArgs),
-}
-
-/// `--variant`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum VariantArg {
-    /// No filtering.
-    Nf,
-    /// Stage 1 only (partitioned SOR).
-    Ff,
-    /// Stage 2 only (sky mask).
-    Sf,
-    /// Both stages (Dataset-KS).
-    Ks,
-    /// All four, one tree each (OUT/<variant>/…).
-    All,
-}
-
-/// `--layout`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum LayoutArg {
-    /// KITTI 2015 (training/image_2 …, 16-bit disparity PNG).
-    Kitti,
-    /// SceneFlow-like (PFM disparity, +inf invalid).
-    Sceneflow,
 }
 
 /// Arguments of `dataset build`.
@@ -65,18 +40,12 @@ pub struct BuildArgs {
     /// The output folder.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Which TSPFA variant (paper 001's Table 4).
-    #[arg(long, value_enum, default_value = "ks")]
-    pub variant: VariantArg,
-    /// Output layout.
-    #[arg(long, value_enum, default_value = "kitti")]
-    pub layout: LayoutArg,
-    /// Train:val:test weights.
-    #[arg(long, default_value = "7:2:1")]
-    pub split: SplitRatio,
-    /// Seed of the split.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    /// The settings (variant, layout, split and every stage's parameters).
+    #[command(flatten)]
+    pub settings: BuildSettings,
+    /// A TOML file with the flags' names as keys (`centre-k = 50`); flags win over it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
     /// Overwrite an output built otherwise (or holding other files).
     #[arg(long)]
     pub force: bool,
@@ -135,23 +104,7 @@ fn summary(m: &Manifest) -> String {
 fn run_build(a: &BuildArgs) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
     let rig = io::read_rig(&a.rig)?;
-    let variants = match a.variant {
-        VariantArg::All => Variant::ALL.to_vec(),
-        VariantArg::Nf => vec![Variant::Nf],
-        VariantArg::Ff => vec![Variant::Ff],
-        VariantArg::Sf => vec![Variant::Sf],
-        VariantArg::Ks => vec![Variant::Ks],
-    };
-    let config = BuildConfig {
-        variants,
-        layout: match a.layout {
-            LayoutArg::Kitti => Layout::Kitti,
-            LayoutArg::Sceneflow => Layout::Sceneflow,
-        },
-        split: a.split,
-        seed: a.seed,
-        ..BuildConfig::default()
-    };
+    let config = a.settings.over_file(a.config.as_deref())?.config()?;
     let args: Vec<String> = std::env::args().collect();
     let req = BuildRequest {
         rig: &rig,

@@ -8,6 +8,7 @@ mod calib_convert;
 mod calib_detect;
 mod cloud_filter;
 mod dataset;
+mod dataset_settings;
 mod eval_detect;
 mod eval_detect_load;
 mod eval_inputs;

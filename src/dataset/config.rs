@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cloud::TspfaConfig;
 use crate::image::SkyMaskParams;
-use crate::project::ProjectionConfig;
+use crate::project::{PhotometricConfig, ProjectionConfig};
 
 /// The datasets of paper 001's Table 4, by the TSPFA stages they apply.
 #[derive(
@@ -159,6 +159,9 @@ pub struct BuildConfig {
     pub sky: SkyMaskParams,
     /// Projection settings.
     pub projection: ProjectionConfig,
+    /// Stage 3, the photometric check, on every variant (absent: off).
+    #[serde(default)]
+    pub photometric: Option<PhotometricConfig>,
 }
 
 impl Default for BuildConfig {
@@ -171,6 +174,7 @@ impl Default for BuildConfig {
             tspfa: TspfaConfig::default(),
             sky: SkyMaskParams::default(),
             projection: ProjectionConfig::default(),
+            photometric: None,
         }
     }
 }

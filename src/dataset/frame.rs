@@ -13,7 +13,8 @@ use crate::cloud::tspfa_filter;
 use crate::image::{AnyImage, ImageBuf, LumaWeights, gray8, sky_mask};
 use crate::io::{self, KittiOverflow};
 use crate::project::{
-    PairRectifier, ProjectedDisparity, RectifiedGeometry, Side, apply_sky_mask, project_disparity,
+    PairRectifier, PhotometricPair, ProjectedDisparity, RectifiedGeometry, Side,
+    apply_photometric_check, apply_sky_mask, project_disparity,
 };
 
 /// What the frames share.
@@ -96,11 +97,15 @@ fn variant_disparity(
     ctx: &FrameContext<'_>,
     xyz_m: &[[f32; 3]],
     sky: Option<&ImageBuf<bool>>,
+    photometric: Option<&PhotometricPair>,
 ) -> Result<ProjectedDisparity, FrameFailure> {
     let mut d = project_disparity(xyz_m, &ctx.geometry, &ctx.config.projection)
         .map_err(|e| FrameFailure::Fatal(DatasetError::Config(e.to_string())))?;
     if let Some(s) = sky {
         apply_sky_mask(&mut d, s).map_err(|e| FrameFailure::Bad(e.to_string()))?;
+    }
+    if let Some(p) = photometric {
+        apply_photometric_check(&mut d, p).map_err(|e| FrameFailure::Bad(e.to_string()))?;
     }
     Ok(d)
 }
@@ -140,10 +145,18 @@ pub(crate) fn build_frame(
         )));
     }
     let cfg = ctx.config;
+    let left_gray = gray8(&left, &LumaWeights::default());
     let sky = if cfg.variants.iter().any(|v| v.stage2()) {
-        Some(sky_mask(&gray8(&left, &LumaWeights::default()), &cfg.sky))
+        Some(sky_mask(&left_gray, &cfg.sky))
     } else {
         None
+    };
+    let photometric = match &cfg.photometric {
+        Some(p) => Some(
+            PhotometricPair::new(&left_gray, &gray8(&right, &LumaWeights::default()), p)
+                .map_err(|e| bad(&e))?,
+        ),
+        None => None,
     };
     let stage1 = if cfg.variants.iter().any(|v| v.stage1()) {
         let outcome = tspfa_filter(xyz, &cfg.tspfa).map_err(|e| bad(&e))?;
@@ -184,6 +197,7 @@ pub(crate) fn build_frame(
             ctx,
             pts,
             sky.as_ref().filter(|_| v.stage2()).map(|s| &s.sky),
+            photometric.as_ref(),
         )?;
         let root = tree_root(Path::new(""), v, n_variants);
         let prefix = root.to_string_lossy().into_owned();

@@ -2,6 +2,20 @@
 
 use serde::{Deserialize, Serialize};
 
+/// How a kept pixel's disparity is estimated from its support points.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum SurfaceFit {
+    /// Mean disparity of the support points.
+    #[default]
+    Mean,
+    /// Least-squares plane in (u, v) through them, evaluated at the pixel centre (the mean
+    /// below 6 points or when they do not span a plane).
+    Plane,
+}
+
 /// Settings of [`super::project_disparity`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
@@ -38,6 +52,28 @@ pub struct ProjectionConfig {
     /// else it is dropped as an uncorroborated return (a range spike, a tail point, a leaf
     /// that moved). Default 2; 1 turns it off.
     pub min_support_points: u32,
+    /// The averaging half-size grows to this many local point spacings where the points are
+    /// sparser (never below `smooth_radius_px`): the same number of points, so the same noise,
+    /// at any image size. Default 0 (off: `smooth_radius_px` everywhere).
+    pub smooth_radius_spacings: f64,
+    /// Largest averaging half-size `smooth_radius_spacings` may reach, pixels. Default 6.
+    pub smooth_max_radius_px: u32,
+    /// The estimator. Default `mean`.
+    pub surface_fit: SurfaceFit,
+    /// Support points farther than this many robust standard deviations from the first fit
+    /// are left out of a second one; 0 turns it off. Default 0.
+    pub robust_sigmas: f64,
+    /// A pixel whose own nearest point lies farther than this many robust standard deviations
+    /// from the fit (and more than `consistency_min_px`) is dropped as inconsistent; 0 turns
+    /// it off. Default 0.
+    pub consistency_sigmas: f64,
+    /// Smallest residual the consistency check acts on, pixels. Default 0.5.
+    pub consistency_min_px: f64,
+    /// Foreground-edge test: a kept pixel with a point farther by more than `edge_margin`
+    /// within this half-size is dropped; 0 turns it off. Default 0.
+    pub edge_radius_px: u32,
+    /// Relative depth step of the foreground-edge test. Default 0.05, as the occlusion margin.
+    pub edge_margin: f64,
 }
 
 impl Default for ProjectionConfig {
@@ -53,6 +89,14 @@ impl Default for ProjectionConfig {
             smooth_radius_px: 2,
             smooth_margin: 0.05,
             min_support_points: 2,
+            smooth_radius_spacings: 0.0,
+            smooth_max_radius_px: 6,
+            surface_fit: SurfaceFit::Mean,
+            robust_sigmas: 0.0,
+            consistency_sigmas: 0.0,
+            consistency_min_px: 0.5,
+            edge_radius_px: 0,
+            edge_margin: 0.05,
         }
     }
 }
@@ -79,6 +123,11 @@ impl ProjectionConfig {
             ("occlusion_margin", self.occlusion_margin),
             ("smooth_margin", self.smooth_margin),
             ("occlusion_window_spacings", self.occlusion_window_spacings),
+            ("smooth_radius_spacings", self.smooth_radius_spacings),
+            ("robust_sigmas", self.robust_sigmas),
+            ("consistency_sigmas", self.consistency_sigmas),
+            ("consistency_min_px", self.consistency_min_px),
+            ("edge_margin", self.edge_margin),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(&format!("{what} must be finite and ≥ 0; it"), v));
@@ -88,14 +137,18 @@ impl ProjectionConfig {
             || self.occlusion_max_radius_px > 64
             || self.spacing_radius_px > 64
             || self.smooth_radius_px > 16
+            || self.smooth_max_radius_px > 16
+            || self.edge_radius_px > 16
         {
             return Err(super::ProjectError::BadConfig {
                 reason: format!(
-                    "window radii out of range: occlusion {}..={} (≤ 64), spacing {} (≤ 64), smooth {} (≤ 16) px",
+                    "window radii out of range: occlusion {}..={} (≤ 64), spacing {} (≤ 64), smooth {} and max {} (≤ 16), edge {} (≤ 16) px",
                     self.occlusion_min_radius_px,
                     self.occlusion_max_radius_px,
                     self.spacing_radius_px,
-                    self.smooth_radius_px
+                    self.smooth_radius_px,
+                    self.smooth_max_radius_px,
+                    self.edge_radius_px
                 ),
             });
         }

@@ -1,8 +1,9 @@
 //! The whole projection of one cloud: valid points → rectified left pixels → z-buffer →
 //! occlusion test → surface averaging → disparity cap → right-view visibility.
 
+use super::edge::drop_foreground_edges;
 use super::occlusion::occlusion_test;
-use super::smooth::averaged_disparity;
+use super::smooth::{Verdict, averaged_disparity};
 use super::visibility::right_visible;
 use super::zbuffer::project_points;
 use super::{ProjectError, ProjectionConfig, ProjectionReport, RectifiedGeometry};
@@ -34,12 +35,17 @@ pub fn project_disparity(
     let valid = valid_points(xyz_m);
     let pp = project_points(xyz_m, &valid.indices, geometry, config);
     let occ = occlusion_test(&pp, config);
-    let mut disparity = averaged_disparity(&pp, &occ.keep, geometry.fx_b_px_m, config);
     let mut keep = occ.keep;
-    let (mut too_large, mut unsupported) = (0, 0);
-    for (d, k) in disparity.iter_mut().zip(keep.iter_mut()) {
+    let edge_px = drop_foreground_edges(&pp, &mut keep, config);
+    let (mut disparity, verdicts) =
+        averaged_disparity(&pp, &keep, &occ.spacing_px, geometry.fx_b_px_m, config);
+    let (mut too_large, mut unsupported, mut inconsistent) = (0, 0, 0);
+    for ((d, k), v) in disparity.iter_mut().zip(keep.iter_mut()).zip(&verdicts) {
         if *k && d.is_nan() {
-            unsupported += 1;
+            match v {
+                Verdict::Inconsistent => inconsistent += 1,
+                _ => unsupported += 1,
+            }
             *k = false;
         } else if *k && f64::from(*d) >= config.max_disparity_px {
             too_large += 1;
@@ -73,8 +79,11 @@ pub fn project_disparity(
         pixels_hit,
         occluded_px: occ.occluded_px,
         unsupported_px: unsupported,
+        inconsistent_px: inconsistent,
+        edge_px,
         disparity_too_large_px: too_large,
         sky_px: 0,
+        photometric_px: 0,
         valid_px,
         not_visible_right_px: valid_px - noc_px,
         noc_px,

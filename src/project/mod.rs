@@ -7,9 +7,11 @@
 
 mod config;
 mod disparity;
+mod edge;
 mod error;
 mod geometry;
 mod occlusion;
+mod photometric;
 mod rectify_images;
 mod report;
 mod sky;
@@ -17,10 +19,11 @@ mod smooth;
 mod visibility;
 mod zbuffer;
 
-pub use config::ProjectionConfig;
+pub use config::{ProjectionConfig, SurfaceFit};
 pub use disparity::{ProjectedDisparity, project_disparity};
 pub use error::ProjectError;
 pub use geometry::RectifiedGeometry;
+pub use photometric::{PhotometricConfig, PhotometricPair, apply_photometric_check};
 pub use rectify_images::{PairRectifier, Side};
 pub use report::ProjectionReport;
 pub use sky::apply_sky_mask;

@@ -21,6 +21,8 @@ pub(crate) struct OcclusionResult {
     pub keep: Vec<bool>,
     /// Window half-size of each pixel, pixels.
     pub radius_px: Vec<u8>,
+    /// Local point spacing at each hit pixel, pixels (0 for empty pixels).
+    pub spacing_px: Vec<f32>,
     /// Hit pixels dropped as occluded.
     pub occluded_px: usize,
 }
@@ -58,14 +60,14 @@ pub(crate) fn clip_box(
     )
 }
 
-/// The occlusion window half-size at pixel `(x, y)`.
+/// The local point spacing at pixel `(x, y)` and the occlusion window half-size from it.
 fn window_radius(
     integral: &[u32],
     pp: &PixelPoints,
     x: usize,
     y: usize,
     cfg: &ProjectionConfig,
-) -> u8 {
+) -> (f32, u8) {
     let (w, h) = (pp.width as usize, pp.height as usize);
     let (x0, x1, y0, y1) = clip_box(x, y, cfg.spacing_radius_px as usize, w, h);
     let at = |xx: usize, yy: usize| integral.get(yy * (w + 1) + xx).copied().unwrap_or(0);
@@ -82,7 +84,9 @@ fn window_radius(
     // Clamped to ≤ 64 by the config's validation.
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     let r = r as u8;
-    r
+    #[allow(clippy::cast_possible_truncation)]
+    let spacing = spacing_px as f32;
+    (spacing, r)
 }
 
 /// True when `z_near` is nearer than `z` by more than the margin.
@@ -94,42 +98,49 @@ pub(crate) fn nearer(z_near: f32, z: f32, margin: f64) -> bool {
 pub(crate) fn occlusion_test(pp: &PixelPoints, cfg: &ProjectionConfig) -> OcclusionResult {
     let (w, h) = (pp.width as usize, pp.height as usize);
     let integral = occupancy_integral(pp);
-    let rows: Vec<(Vec<bool>, Vec<u8>)> = (0..h)
+    let rows: Vec<(Vec<bool>, Vec<u8>, Vec<f32>)> = (0..h)
         .into_par_iter()
         .map(|y| {
             let mut keep = vec![false; w];
             let mut radius = vec![0u8; w];
+            let mut spacing = vec![0.0f32; w];
             for x in 0..w {
                 let z = pp.z_min_m.get(y * w + x).copied().unwrap_or(f32::INFINITY);
                 if !z.is_finite() {
                     continue;
                 }
-                let r = window_radius(&integral, pp, x, y, cfg);
+                let (sp, r) = window_radius(&integral, pp, x, y, cfg);
                 let (x0, x1, y0, y1) = clip_box(x, y, usize::from(r), w, h);
                 let occluded = (y0..y1).any(|yy| {
                     pp.z_min_m.get(yy * w + x0..yy * w + x1).is_some_and(|row| {
                         row.iter().any(|&zq| nearer(zq, z, cfg.occlusion_margin))
                     })
                 });
-                if let (Some(k), Some(rr)) = (keep.get_mut(x), radius.get_mut(x)) {
+                if let (Some(k), Some(rr), Some(ss)) =
+                    (keep.get_mut(x), radius.get_mut(x), spacing.get_mut(x))
+                {
                     *k = !occluded;
                     *rr = r;
+                    *ss = sp;
                 }
             }
-            (keep, radius)
+            (keep, radius, spacing)
         })
         .collect();
     let mut keep = Vec::with_capacity(w * h);
     let mut radius_px = Vec::with_capacity(w * h);
-    for (k, r) in rows {
+    let mut spacing_px = Vec::with_capacity(w * h);
+    for (k, r, s) in rows {
         keep.extend(k);
         radius_px.extend(r);
+        spacing_px.extend(s);
     }
     let hit = pp.z_min_m.iter().filter(|z| z.is_finite()).count();
     let kept = keep.iter().filter(|&&k| k).count();
     OcclusionResult {
         keep,
         radius_px,
+        spacing_px,
         occluded_px: hit - kept,
     }
 }
@@ -150,6 +161,7 @@ mod tests {
             starts: vec![0; n + 1],
             z_m: vec![],
             u_px: vec![],
+            v_px: vec![],
             z_min_m,
             right_only: vec![],
             behind_camera: 0,

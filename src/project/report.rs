@@ -24,10 +24,19 @@ pub struct ProjectionReport {
     pub occluded_px: usize,
     /// Kept pixels dropped for too few supporting points (`min_support_points`).
     pub unsupported_px: usize,
+    /// Kept pixels dropped because their own nearest point disagrees with the surface fit.
+    #[serde(default)]
+    pub inconsistent_px: usize,
+    /// Kept pixels dropped by the foreground-edge test.
+    #[serde(default)]
+    pub edge_px: usize,
     /// Pixels dropped because their disparity was ≥ `max_disparity_px`.
     pub disparity_too_large_px: usize,
     /// Pixels deleted by the sky mask (stage 2; 0 without it).
     pub sky_px: usize,
+    /// Pixels deleted by the photometric check (stage 3; 0 without it).
+    #[serde(default)]
+    pub photometric_px: usize,
     /// Valid pixels of `disp_occ`.
     pub valid_px: usize,
     /// Valid pixels dropped from `disp_noc`: occluded in the right view or matching outside it.

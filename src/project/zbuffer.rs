@@ -8,8 +8,8 @@ use super::geometry::RectifiedGeometry;
 
 /// Where a valid point landed.
 enum Landing {
-    /// In front of the camera and inside the left image: pixel index, z, u.
-    Left(u32, f32, f32),
+    /// In front of the camera and inside the left image: pixel index, z, u, v.
+    Left(u32, f32, f32, f32),
     /// Outside the left image but inside the right one (it may still occlude there): row, z, u.
     RightOnly(u32, f32, f32),
     /// Outside both images.
@@ -31,6 +31,8 @@ pub(crate) struct PixelPoints {
     pub z_m: Vec<f32>,
     /// u of each point, pixels.
     pub u_px: Vec<f32>,
+    /// v of each point, pixels (the surface fit needs both coordinates).
+    pub v_px: Vec<f32>,
     /// Nearest z per pixel; +∞ where no point landed.
     pub z_min_m: Vec<f32>,
     /// Points outside the left image that land inside the right one: (row, z, u).
@@ -52,6 +54,17 @@ impl PixelPoints {
         let u = self.u_px.get(a..b).unwrap_or(&[]);
         z.iter().copied().zip(u.iter().copied())
     }
+
+    /// Pixel `p`'s points: (z, u, v) triples.
+    pub fn points_uv(&self, p: usize) -> impl Iterator<Item = (f32, f32, f32)> + '_ {
+        let v = match (self.starts.get(p), self.starts.get(p + 1)) {
+            (Some(&a), Some(&b)) => self.v_px.get(a as usize..b as usize).unwrap_or(&[]),
+            _ => &[],
+        };
+        self.points(p)
+            .zip(v.iter().copied())
+            .map(|((z, u), v)| (z, u, v))
+    }
 }
 
 fn land(g: &RectifiedGeometry, cfg: &ProjectionConfig, p: &[f32; 3]) -> Landing {
@@ -61,9 +74,9 @@ fn land(g: &RectifiedGeometry, cfg: &ProjectionConfig, p: &[f32; 3]) -> Landing 
     }
     let (u, v) = g.pixel(&q);
     #[allow(clippy::cast_possible_truncation)]
-    let (z32, u32_) = (q.z as f32, u as f32);
+    let (z32, u32_, v32) = (q.z as f32, u as f32, v as f32);
     if let Some((x, y)) = g.nearest_pixel(u, v) {
-        return Landing::Left(y * g.width + x, z32, u32_);
+        return Landing::Left(y * g.width + x, z32, u32_, v32);
     }
     let d = g.fx_b_px_m / q.z;
     match g.nearest_pixel(u - d, v) {
@@ -90,7 +103,7 @@ pub(crate) fn project_points(
     let mut right_only = Vec::new();
     for l in &landings {
         match *l {
-            Landing::Left(p, _, _) => {
+            Landing::Left(p, _, _, _) => {
                 if let Some(c) = counts.get_mut(p as usize + 1) {
                     *c += 1;
                 }
@@ -111,16 +124,20 @@ pub(crate) fn project_points(
     let mut cursor = counts;
     let mut z_m = vec![0.0f32; total];
     let mut u_px = vec![0.0f32; total];
+    let mut v_px = vec![0.0f32; total];
     let mut z_min_m = vec![f32::INFINITY; n_px];
     for l in &landings {
-        if let Landing::Left(p, z, u) = *l {
+        if let Landing::Left(p, z, u, v) = *l {
             let p = p as usize;
             if let Some(c) = cursor.get_mut(p) {
                 let k = *c as usize;
                 *c += 1;
-                if let (Some(zs), Some(us)) = (z_m.get_mut(k), u_px.get_mut(k)) {
+                if let (Some(zs), Some(us), Some(vs)) =
+                    (z_m.get_mut(k), u_px.get_mut(k), v_px.get_mut(k))
+                {
                     *zs = z;
                     *us = u;
+                    *vs = v;
                 }
             }
             if let Some(m) = z_min_m.get_mut(p) {
@@ -134,6 +151,7 @@ pub(crate) fn project_points(
         starts,
         z_m,
         u_px,
+        v_px,
         z_min_m,
         right_only,
         behind_camera: behind,
