@@ -279,3 +279,48 @@ fn shards_merge_into_the_unsharded_build_byte_for_byte() {
         .code(2)
         .stderr_has("missing");
 }
+
+#[test]
+fn settings_come_from_flags_over_the_config_file_and_land_in_the_manifest() {
+    let tmp = tempfile::tempdir().unwrap();
+    let caps = captures(tmp.path(), 1);
+    let cfg = tmp.path().join("build.toml");
+    std::fs::write(
+        &cfg,
+        "# comments are fine\ncentre-passes = 1\nedge-k = 8\nedge-radius-px = 3\n\
+         surface-fit = \"plane\"\nsky-radius-px = 9\npartition = \"range\"\n\
+         photometric-check = true\nphotometric-margin-bits = 5.5\nsplit = \"1:1:0\"\n",
+    )
+    .unwrap();
+    let out = tmp.path().join("ds");
+    build(
+        &caps,
+        &out,
+        &["--config", &s(&cfg), "--edge-k", "7", "--quiet"],
+    )
+    .success();
+    let c = &manifest(&out)["settings"]["config"];
+    assert_eq!(c["tspfa"]["centre"]["passes"], 1, "from the file");
+    assert_eq!(c["tspfa"]["edge"]["k"], 7, "the flag wins");
+    assert_eq!(c["tspfa"]["edge"]["passes"], 2, "the paper's default");
+    assert_eq!(c["tspfa"]["partition"], "range");
+    assert_eq!(c["projection"]["edge_radius_px"], 3);
+    assert_eq!(c["projection"]["surface_fit"], "plane");
+    assert_eq!(c["sky"]["radius_px"], 9);
+    assert_eq!(c["photometric"]["margin_bits"], 5.5);
+    assert_eq!(c["photometric"]["census_radius_px"], 3);
+    assert_eq!(c["split"], serde_json::json!([1, 1, 0]));
+    let v = &manifest(&out)["frames"][0]["variants"][0]["projection"];
+    assert!(v["photometric_px"].is_u64() && v["edge_px"].is_u64());
+    // An unknown key, a bad value and a stage-3 key without the check are refused by name.
+    for (text, says) in [
+        ("centre-passe = 1\n", "centre-passe"),
+        ("smooth-radius-px = 99\n", "smooth"),
+        ("census-radius-px = 2\n", "photometric-check"),
+    ] {
+        std::fs::write(&cfg, text).unwrap();
+        build(&caps, &tmp.path().join("bad"), &["--config", &s(&cfg)])
+            .failure()
+            .stderr_has(says);
+    }
+}

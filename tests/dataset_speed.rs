@@ -74,6 +74,15 @@ fn one_1280x720_capture_through_ks() {
             ];
         }
     }
+    // Rectification alone: both images of the pair, maps built once above.
+    let right = lidarstereo::io::read_image(&cap.join("right.png")).unwrap();
+    let mut rect_best = f64::INFINITY;
+    for _ in 0..5 {
+        let t = Instant::now();
+        let _pair = rectifier.rectify_pair(&left, &right).unwrap();
+        rect_best = rect_best.min(t.elapsed().as_secs_f64());
+    }
+    eprintln!("rectifying both 1280x720 images: {rect_best:.3} s");
     eprintln!(
         "ks pipeline, {} threads: stage 1 {:.3} s, projection {:.3} s, rectify + sky mask {:.3} s, total {:.3} s",
         rayon::current_num_threads(),

@@ -13,8 +13,8 @@ use crate::cloud::tspfa_filter;
 use crate::image::{AnyImage, ImageBuf, LumaWeights, gray8, sky_mask};
 use crate::io::{self, KittiOverflow};
 use crate::project::{
-    PairRectifier, PhotometricPair, ProjectedDisparity, RectifiedGeometry, Side,
-    apply_photometric_check, apply_sky_mask, project_disparity,
+    PairRectifier, PhotometricPair, ProjectedDisparity, RectifiedGeometry, apply_photometric_check,
+    apply_sky_mask, project_disparity,
 };
 
 /// What the frames share.
@@ -124,13 +124,9 @@ pub(crate) fn build_frame(
     };
     let left = io::read_image(left_path).map_err(|e| bad(&e))?;
     let right = io::read_image(right_path).map_err(|e| bad(&e))?;
-    let left = ctx
+    let (left, right) = ctx
         .rectifier
-        .rectify(&left, Side::Left)
-        .map_err(|e| bad(&e))?;
-    let right = ctx
-        .rectifier
-        .rectify(&right, Side::Right)
+        .rectify_pair(&left, &right)
         .map_err(|e| bad(&e))?;
     let (cloud, _) = io::read_cloud(cloud_path).map_err(|e| bad(&e))?;
     let xyz = cloud.xyz_m();

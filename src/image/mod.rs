@@ -4,6 +4,7 @@ mod buffer;
 mod gray;
 mod otsu_local;
 mod remap;
+mod remap_u16;
 mod sky_mask;
 
 pub use buffer::{AnyImage, ImageBuf};

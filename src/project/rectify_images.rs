@@ -65,8 +65,7 @@ impl PairRectifier {
     ///
     /// # Errors
     /// [`ProjectError::SizeMismatch`] when the image's size is not the camera's (or, for
-    /// rectified rigs, the rectified size); [`ProjectError::BadConfig`] for 16-bit images,
-    /// which the remap does not take.
+    /// rectified rigs, the rectified size).
     pub fn rectify(&self, image: &AnyImage, side: Side) -> Result<AnyImage, ProjectError> {
         let expected = match self.maps {
             Some(_) => self.raw_size(side),
@@ -103,9 +102,24 @@ impl PairRectifier {
         match image {
             AnyImage::Gray8(g) => Ok(AnyImage::Gray8(remap(g, mx, my)?)),
             AnyImage::Rgb8(c) => Ok(AnyImage::Rgb8(remap(c, mx, my)?)),
-            AnyImage::Gray16(_) | AnyImage::Rgb16(_) => Err(ProjectError::BadConfig {
-                reason: "16-bit images cannot be rectified (8-bit only)".into(),
-            }),
+            AnyImage::Gray16(g) => Ok(AnyImage::Gray16(remap(g, mx, my)?)),
+            AnyImage::Rgb16(c) => Ok(AnyImage::Rgb16(remap(c, mx, my)?)),
         }
+    }
+
+    /// Both images of a pair in the rectified frame, remapped in parallel.
+    ///
+    /// # Errors
+    /// As [`Self::rectify`], the left image's error first.
+    pub fn rectify_pair(
+        &self,
+        left: &AnyImage,
+        right: &AnyImage,
+    ) -> Result<(AnyImage, AnyImage), ProjectError> {
+        let (l, r) = rayon::join(
+            || self.rectify(left, Side::Left),
+            || self.rectify(right, Side::Right),
+        );
+        Ok((l?, r?))
     }
 }
