@@ -13,6 +13,7 @@ mod calib_stereo;
 mod capture_extract;
 mod cloud_filter;
 mod dataset;
+mod dataset_settings;
 mod eval_detect;
 mod eval_detect_load;
 mod eval_inputs;
