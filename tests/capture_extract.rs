@@ -729,3 +729,59 @@ fn extract_speed() {
         mb / s_read
     );
 }
+
+#[test]
+fn dataset_build_takes_a_recording_through_capture_extract() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("run.mcap");
+    std::fs::write(&input, write_mcap(&messages(false), 4096)).unwrap();
+    let out = dir.path().join("ds");
+    let rig = Path::new(env!("CARGO_MANIFEST_DIR")).join("calib/zed2i-mid70.json");
+    let args = [
+        "dataset",
+        "build",
+        "--rig",
+        rig.to_str().unwrap(),
+        "--captures",
+        input.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--left-topic",
+        TOPICS[0],
+        "--right-topic",
+        TOPICS[1],
+        "--cloud-topic",
+        TOPICS[2],
+        "--window-s",
+        "0.5",
+        "--quiet",
+    ];
+    let (code, stdout, stderr) = cli(&args);
+    // The recording's captures land beside the output, the same as `capture extract` writes.
+    let extracted = dir.path().join("ds-captures");
+    let mut names: Vec<String> = std::fs::read_dir(&extracted)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.ends_with(".json"))
+        .collect();
+    names.sort();
+    let direct = dir.path().join("direct");
+    let opts = ExtractOptions {
+        window_s: 0.5,
+        every_s: None,
+        ..options()
+    };
+    let report = capture_extract(&input, &direct, &opts).unwrap();
+    assert_eq!(names.len() as u64, report.captures, "{stdout}{stderr}");
+    for n in &names {
+        assert_eq!(
+            std::fs::read(extracted.join(n).join("left.png")).unwrap(),
+            std::fs::read(direct.join(n).join("left.png")).unwrap()
+        );
+    }
+    // The 4×3 test images do not match the 1280×720 rig: every capture is skipped by name.
+    assert!(stderr.contains("skipped capture"), "{code} {stdout}{stderr}");
+    // A second run reuses the extracted captures instead of extracting again.
+    let (_, _, stderr2) = cli(&args);
+    assert!(stderr2.contains("reusing the captures"), "{stderr2}");
+}

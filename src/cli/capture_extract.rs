@@ -1,7 +1,7 @@
 //! `lidarstereo capture extract`: a recording (MCAP, ROS 1 bag, Livox LVX) → a captures folder.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
@@ -111,23 +111,7 @@ pub fn run(args: &ExtractArgs) -> anyhow::Result<ExitCode> {
         force: args.force,
         command_line: std::env::args().collect(),
     };
-    let bar = progress_bar(args.quiet);
-    let mut on_progress = |p: &ExtractProgress| {
-        if let Some(b) = &bar {
-            b.set_length(p.file_len);
-            b.set_position(p.bytes_read);
-            b.set_message(if p.pass == 1 {
-                "planning".to_string()
-            } else {
-                format!("writing ({} captures)", p.captures_written)
-            });
-        }
-    };
-    let report = capture_extract_with_progress(&args.input, &args.out, &opts, &mut on_progress)
-        .context("capture extract")?;
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
+    let report = extract_with_progress_bar(&args.input, &args.out, &opts, args.quiet)?;
     if args.json {
         output::json(&report)?;
     } else {
@@ -140,4 +124,32 @@ pub fn run(args: &ExtractArgs) -> anyhow::Result<ExitCode> {
         ));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Runs the extraction with a progress bar on a terminal (shared with `dataset build
+/// --captures FILE`).
+pub(super) fn extract_with_progress_bar(
+    input: &Path,
+    out: &Path,
+    opts: &ExtractOptions,
+    quiet: bool,
+) -> anyhow::Result<ExtractReport> {
+    let bar = progress_bar(quiet);
+    let mut on_progress = |p: &ExtractProgress| {
+        if let Some(b) = &bar {
+            b.set_length(p.file_len);
+            b.set_position(p.bytes_read);
+            b.set_message(if p.pass == 1 {
+                "planning".to_string()
+            } else {
+                format!("writing ({} captures)", p.captures_written)
+            });
+        }
+    };
+    let report = capture_extract_with_progress(input, out, opts, &mut on_progress)
+        .context("capture extract")?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    Ok(report)
 }

@@ -8,10 +8,12 @@ use std::time::Instant;
 
 use clap::{Args, Subcommand};
 
+use super::capture_extract::extract_with_progress_bar;
 use super::dataset_settings::BuildSettings;
 use super::output;
 use crate::dataset::{self, BuildRequest, DatasetError, Manifest, Shard};
 use crate::io;
+use crate::io::capture_extract::ExtractOptions;
 
 /// `lidarstereo dataset …`
 #[derive(Debug, Subcommand)]
@@ -34,9 +36,13 @@ pub struct BuildArgs {
     #[arg(long, value_name = "RIG")]
     pub rig: PathBuf,
     /// The captures: DIR/<id>/left.png right.png cloud.{pcd,ply,bin} (a synth field folder
-    /// with captures/ inside works too).
-    #[arg(long, value_name = "DIR")]
+    /// with captures/ inside works too), or a recording (.mcap, ROS 1 .bag, Livox .lvx) that is
+    /// first extracted as `capture extract` does (topic flags below).
+    #[arg(long, value_name = "DIR|FILE")]
     pub captures: PathBuf,
+    /// How a recording given to --captures becomes captures.
+    #[command(flatten)]
+    pub recording: RecordingArgs,
     /// The output folder.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -61,6 +67,36 @@ pub struct BuildArgs {
     /// Print the manifest as JSON (schema lidarstereo/dataset/v1).
     #[arg(long)]
     pub json: bool,
+}
+
+/// `dataset build --captures FILE`: the flags of `capture extract`.
+#[derive(Debug, Args)]
+pub struct RecordingArgs {
+    /// Left image topic of the recording.
+    #[arg(long, value_name = "TOPIC")]
+    pub left_topic: Option<String>,
+    /// Right image topic of the recording.
+    #[arg(long, value_name = "TOPIC")]
+    pub right_topic: Option<String>,
+    /// Cloud topic of the recording (PointCloud2 or Livox CustomMsg).
+    #[arg(long, value_name = "TOPIC")]
+    pub cloud_topic: Option<String>,
+    /// Cloud accumulation window centred on each image stamp, seconds (001 integrated 3–5 s).
+    #[arg(long, default_value_t = 3.0, value_name = "S")]
+    pub window_s: f64,
+    /// Largest left/right stamp difference of a pair, milliseconds.
+    #[arg(long, default_value_t = 20.0, value_name = "MS")]
+    pub max_skew_ms: f64,
+    /// Keep one capture every this many seconds.
+    #[arg(long, value_name = "S")]
+    pub every_s: Option<f64>,
+    /// Keep the good messages of a recording with bad ones, counting them.
+    #[arg(long)]
+    pub skip_bad: bool,
+    /// Where the recording's captures are extracted (default: OUT-captures beside --out). An
+    /// existing non-empty folder is reused as is, unless --force extracts again.
+    #[arg(long, value_name = "DIR")]
+    pub captures_out: Option<PathBuf>,
 }
 
 /// Arguments of `dataset merge`.
@@ -106,10 +142,11 @@ fn run_build(a: &BuildArgs) -> anyhow::Result<ExitCode> {
     let rig = io::read_rig(&a.rig)?;
     let config = a.settings.over_file(a.config.as_deref())?.config()?;
     let args: Vec<String> = std::env::args().collect();
+    let captures = captures_folder(a, &args)?;
     let req = BuildRequest {
         rig: &rig,
         rig_path: &a.rig,
-        captures: &a.captures,
+        captures: &captures,
         out: &a.out,
         config: &config,
         shard: a.shard,
@@ -141,6 +178,51 @@ fn run_build(a: &BuildArgs) -> anyhow::Result<ExitCode> {
         ));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The captures folder of a build: --captures itself, or, for a recording, the folder it is
+/// extracted into (reused when it already holds captures and --force is not given).
+fn captures_folder(a: &BuildArgs, args: &[String]) -> anyhow::Result<PathBuf> {
+    if !a.captures.is_file() {
+        return Ok(a.captures.clone());
+    }
+    let r = &a.recording;
+    let out = r.captures_out.clone().unwrap_or_else(|| {
+        let mut name = a.out.file_name().unwrap_or_default().to_os_string();
+        name.push("-captures");
+        a.out.with_file_name(name)
+    });
+    let holds_captures = std::fs::read_dir(&out).is_ok_and(|mut d| d.next().is_some());
+    if holds_captures && !a.force {
+        output::warn(&format!(
+            "reusing the captures extracted earlier in {} (--force extracts {} again)",
+            out.display(),
+            a.captures.display()
+        ));
+        return Ok(out);
+    }
+    let opts = ExtractOptions {
+        left_topic: r.left_topic.clone(),
+        right_topic: r.right_topic.clone(),
+        cloud_topic: r.cloud_topic.clone(),
+        window_s: r.window_s,
+        max_skew_ms: r.max_skew_ms,
+        every_s: r.every_s,
+        cloud_only: false,
+        skip_bad: r.skip_bad,
+        force: a.force,
+        command_line: args.to_vec(),
+    };
+    let report = extract_with_progress_bar(&a.captures, &out, &opts, a.quiet)?;
+    if !a.quiet {
+        output::line(&format!(
+            "{}: {} captures extracted into {}",
+            a.captures.display(),
+            report.captures,
+            out.display()
+        ));
+    }
+    Ok(out)
 }
 
 fn run_merge(a: &MergeArgs) -> anyhow::Result<ExitCode> {
