@@ -8,6 +8,7 @@ use std::path::Path;
 use nalgebra::Point3;
 
 use super::calib_lidar::Capture;
+use super::pr_curve_svg::escape;
 use crate::calib::{ExtrinsicQuality, LidarCalibInput, LidarCalibration};
 use crate::camera::CameraModel;
 use crate::image::{AnyImage, ImageBuf, LumaWeights, gray8};
@@ -122,7 +123,7 @@ pub(crate) fn write_report(
             "<li>{}: {} — {}</li>",
             d.name,
             d.reason,
-            html_escape(&d.message)
+            escape(&d.message)
         );
     }
     html.push_str("</ul>\n<h2>Overlays</h2>\n");
@@ -141,10 +142,4 @@ pub(crate) fn write_report(
     html.push_str("</body></html>\n");
     io::write_atomic(&dir.join("index.html"), html.as_bytes())?;
     Ok(())
-}
-
-fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
 }

@@ -11,6 +11,7 @@ use nalgebra::Point2;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::calib_stereo_report::{ReportInput, write_report};
 use super::output;
 use crate::calib::{
     BoardSpec, CalibConfig, CalibError, CalibFixes, DetectConfig, GrayF32, MIN_VIEWS,
@@ -82,7 +83,8 @@ pub struct StereoArgs {
     /// image_height rms).
     #[arg(long, value_name = "YAML")]
     pub export_opencv: Option<PathBuf>,
-    /// Write an HTML report here (not implemented yet: refused).
+    /// Write an HTML report here: index.html (residual scatter, per-view RMS bars, corner
+    /// coverage, quality numbers) and rectified.png.
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
     /// Exit 1 when the stereo RMS exceeds this, px (the rig is still written).
@@ -210,9 +212,6 @@ fn explain(err: &crate::calib::StereoCalibError, used: &[(PathBuf, PathBuf)]) ->
 /// # Errors
 /// Unreadable files, too few views, a degenerate view set, no convergence.
 pub fn run(args: &StereoArgs) -> anyhow::Result<ExitCode> {
-    if args.report.is_some() {
-        bail!("--report is not implemented yet");
-    }
     let board = io::read_board(&args.board)?;
     let left = expand(&args.left, "--left")?;
     let right = expand(&args.right, "--right")?;
@@ -298,6 +297,18 @@ pub fn run(args: &StereoArgs) -> anyhow::Result<ExitCode> {
     io::write_rig(&args.out, &rig, Some(provenance))?;
     if let Some(yaml) = &args.export_opencv {
         io::write_opencv_stereo(yaml, &rig, calib.rms_px)?;
+    }
+    if let Some(dir) = &args.report {
+        write_report(
+            dir,
+            &ReportInput {
+                board: &board,
+                calib: &calib,
+                views_left: &views_l,
+                views_right: &views_r,
+                pairs: &used,
+            },
+        )?;
     }
     let gate_passed = args.max_rms_px.map(|x| calib.rms_px <= x);
     let report = CalibStereoReport {

@@ -10,6 +10,7 @@ mod calib_detect;
 mod calib_lidar;
 mod calib_lidar_report;
 mod calib_stereo;
+mod calib_stereo_report;
 mod capture_extract;
 mod cloud_filter;
 mod dataset;

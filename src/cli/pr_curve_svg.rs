@@ -21,10 +21,19 @@ const TOP: f64 = 40.0;
 const SIDE_W: f64 = 390.0;
 const SIDE_H: f64 = 300.0;
 
-fn escape(s: &str) -> String {
+/// `s` with `& < >` escaped, for SVG and HTML text.
+pub(crate) fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
+}
+
+/// The opening of an SVG document `w × h` on white, with `title` centred at `title_x`.
+pub(crate) fn svg_open(w: f64, h: f64, title_x: f64, title: &str) -> String {
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<text x=\"{title_x}\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">{}</text>\n",
+        escape(title)
+    )
 }
 
 /// The SVG document of `curves` under `title`.
@@ -32,11 +41,7 @@ fn escape(s: &str) -> String {
 pub fn pr_curves_svg(title: &str, curves: &[Curve]) -> String {
     let px = |r: f64| LEFT + r.clamp(0.0, 1.0) * SIDE_W;
     let py = |p: f64| TOP + (1.0 - p.clamp(0.0, 1.0)) * SIDE_H;
-    let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{W}\" height=\"{H}\" viewBox=\"0 0 {W} {H}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n<text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">{}</text>\n",
-        LEFT + SIDE_W / 2.0,
-        escape(title)
-    );
+    let mut s = svg_open(W, H, LEFT + SIDE_W / 2.0, title);
     for i in 0..=10 {
         let v = f64::from(i) / 10.0;
         let _ = writeln!(
