@@ -27,7 +27,7 @@ pub enum CameraArg {
 /// Arguments of `calib compare`.
 #[derive(Debug, Args)]
 pub struct CompareArgs {
-    /// First calibration (rig.json, OpenCV YAML/XML, ROS camera_info, KITTI).
+    /// First calibration (rig.json, OpenCV YAML/XML, ROS camera_info, KITTI, mrcal .cameramodel).
     pub a: PathBuf,
     /// Second calibration.
     pub b: PathBuf,

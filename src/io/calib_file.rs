@@ -9,6 +9,9 @@ use super::kitti_calib_object::{
     write_kitti_object_calib,
 };
 use super::kitti_calib_raw::parse_kitti_raw_calib;
+use super::mrcal_cameramodel::{
+    looks_like_mrcal_cameramodel, parse_mrcal_cameramodel, rig_from_mrcal,
+};
 use super::opencv_rig::{
     LengthUnit, OpenCvReadOptions, read_opencv_rig_split, rig_from_opencv_storage, write_opencv_rig,
 };
@@ -37,6 +40,8 @@ pub enum CalibFormat {
     Opencv,
     /// ROS `camera_info` YAML (one file per camera).
     Ros,
+    /// mrcal `.cameramodel` (one file per camera; OpenCV-family and pinhole models).
+    Mrcal,
 }
 
 impl CalibFormat {
@@ -49,6 +54,7 @@ impl CalibFormat {
             Self::KittiRaw => "kitti-raw",
             Self::Opencv => "opencv",
             Self::Ros => "ros",
+            Self::Mrcal => "mrcal",
         }
     }
 }
@@ -85,6 +91,9 @@ pub fn sniff_calib_format(bytes: &[u8]) -> Option<CalibFormat> {
     if head.trim_start().starts_with('{') && head.contains(RIG_SCHEMA) {
         return Some(CalibFormat::Rig);
     }
+    if looks_like_mrcal_cameramodel(&head) {
+        return Some(CalibFormat::Mrcal);
+    }
     if has_numeric_line(&head, "P_rect_02:") {
         return Some(CalibFormat::KittiRaw);
     }
@@ -113,7 +122,7 @@ pub fn read_calibration(
     let text = read_calibration_text(path, "calibration")?;
     let format = sniff_calib_format(text.as_bytes()).ok_or_else(|| IoError::UnknownFormat {
         reason: format!(
-            "not a calibration file this tool reads ({RIG_SCHEMA}, OpenCV FileStorage, ROS camera_info, KITTI calib)"
+            "not a calibration file this tool reads ({RIG_SCHEMA}, OpenCV FileStorage, ROS camera_info, KITTI calib, mrcal cameramodel)"
         ),
         path: path.to_path_buf(),
     })?;
@@ -157,6 +166,17 @@ pub fn read_calibration(
                 None => rig_from_ros_single(&left)?,
             }
         }
+        CalibFormat::Mrcal => {
+            let left = parse_mrcal_cameramodel(&text, path)?;
+            let right = match &options.second_file {
+                Some(p) => Some(parse_mrcal_cameramodel(
+                    &read_calibration_text(p, "mrcal cameramodel")?,
+                    p,
+                )?),
+                None => None,
+            };
+            rig_from_mrcal(&left, right.as_ref())
+        }
     };
     Ok((rig, format))
 }
@@ -189,6 +209,11 @@ pub fn write_calibration(
             write_ros_camera_info(&path.join("right.yaml"), rig, Side::Right)
         }
         CalibFormat::Ros => write_ros_camera_info(path, rig, Side::Left),
+        CalibFormat::Mrcal => Err(IoError::Unrepresentable {
+            format: "mrcal cameramodel",
+            reason: "writing .cameramodel is not supported".into(),
+            path: path.to_path_buf(),
+        }),
         CalibFormat::KittiRaw => Err(IoError::Unrepresentable {
             format: "KITTI raw calibration",
             reason: "writing KITTI raw calibration is not supported; write the object format (--to kitti)".into(),

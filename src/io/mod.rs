@@ -33,6 +33,7 @@ pub mod lvx;
 pub mod lvx_packets;
 mod lzf;
 pub mod mcap_read;
+mod mrcal_cameramodel;
 mod opencv_rig;
 mod opencv_stereo_export;
 mod opencv_storage;
@@ -91,6 +92,7 @@ pub use labels_yolo::read_class_names;
 pub use labels_yolo::{
     YoloLabel, parse_yolo_labels, read_yolo_labels, write_yolo_labels, yolo_labels_text,
 };
+pub use mrcal_cameramodel::{MrcalCamera, parse_mrcal_cameramodel, rig_from_mrcal};
 pub use opencv_rig::{
     LengthUnit, MAX_BASELINE_M, OpenCvReadOptions, opencv_storage_from_rig, opencv_yaml_from_rig,
     read_opencv_rig, read_opencv_rig_split, rig_from_opencv_storage, write_opencv_rig,
