@@ -54,7 +54,7 @@ fn report_holds_the_plots_and_the_per_view_rms() {
     for s in &svgs {
         roxmltree::Document::parse(&format!("<svg{s}")).unwrap();
     }
-    // 9 views × every corner × 2 cameras dots (no outliers in clean renders).
+    // One mark per corner of every view in both cameras: dots, or red crosses for the outliers.
     let dots = svgs[0].matches("<circle").count() + svgs[0].matches("stroke=\"red\"").count();
     assert_eq!(dots, 9 * corners * 2);
     // The heat maps count every corner of every view once: 9 × corners per camera.
