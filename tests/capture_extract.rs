@@ -780,7 +780,10 @@ fn dataset_build_takes_a_recording_through_capture_extract() {
         );
     }
     // The 4×3 test images do not match the 1280×720 rig: every capture is skipped by name.
-    assert!(stderr.contains("skipped capture"), "{code} {stdout}{stderr}");
+    assert!(
+        stderr.contains("skipped capture"),
+        "{code} {stdout}{stderr}"
+    );
     // A second run reuses the extracted captures instead of extracting again.
     let (_, _, stderr2) = cli(&args);
     assert!(stderr2.contains("reusing the captures"), "{stderr2}");
