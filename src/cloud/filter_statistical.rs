@@ -223,7 +223,7 @@ fn one_pass(
 }
 
 /// PCL: `d` over the k neighbours after the point itself, as `f32`; `d ≤ μ + α·σ` kept.
-fn pcl_pass(knn: &Knn<'_>, params: &SorParams) -> (Vec<bool>, f64, f64) {
+fn pcl_pass(knn: &Knn, params: &SorParams) -> (Vec<bool>, f64, f64) {
     let k_search = params.k.saturating_add(1);
     let d: Vec<f32> = knn.map_neighbours::<Dist2F32, f32>(k_search, |s| {
         // s[0] is the query itself (or an exact duplicate of it: the same 0).
@@ -254,7 +254,7 @@ fn pcl_pass(knn: &Knn<'_>, params: &SorParams) -> (Vec<bool>, f64, f64) {
 }
 
 /// Open3D: `d` over the k nearest including the point; `0 < d < μ + α·σ` kept.
-fn open3d_pass(knn: &Knn<'_>, params: &SorParams) -> (Vec<bool>, f64, f64) {
+fn open3d_pass(knn: &Knn, params: &SorParams) -> (Vec<bool>, f64, f64) {
     let d: Vec<f64> = knn.map_neighbours::<Dist2F64, f64>(params.k, |s| {
         let sum = s.iter().fold(0.0_f64, |acc, &v| acc + v.sqrt());
         #[allow(clippy::cast_precision_loss)]

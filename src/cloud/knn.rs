@@ -4,7 +4,7 @@
 
 use std::num::NonZero;
 
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use kiddo::{Eytzinger, KdTree, SquaredEuclidean, VecOfArenas};
 use rayon::prelude::*;
 
 /// The k-d tree could not be built.
@@ -18,35 +18,90 @@ pub struct KnnError {
 }
 
 /// A k-d tree over `xyz_m[subset[..]]`; neighbours are reported as positions in `subset`.
-pub(crate) struct Knn<'a> {
-    xyz_m: &'a [[f32; 3]],
-    subset: &'a [usize],
-    tree: ImmutableKdTree<f64, 3>,
+///
+/// The points are stored and queried in Morton (Z-curve) order: consecutive queries then walk
+/// the same tree nodes and the neighbours' coordinates lie close in memory, which is most of
+/// the query time on clouds of 10⁵–10⁶ points. Results are written back by index, so nothing
+/// observable depends on that order.
+pub(crate) struct Knn {
+    /// The subset's points, in Morton order.
+    sorted_xyz_m: Vec<[f32; 3]>,
+    /// `order[i]`: the subset position of `sorted_xyz_m[i]`.
+    order: Vec<usize>,
+    tree: Tree,
 }
 
-impl<'a> Knn<'a> {
+/// kiddo's immutable tree with leaves of `LEAF` points.
+type Tree = KdTree<f64, u32, Eytzinger, VecOfArenas<f64, u32, 3, LEAF>, 3, LEAF>;
+const LEAF: usize = 64;
+
+/// Spreads the low 21 bits of `v` to every third bit (bit `i` → bit `3i`).
+fn spread_bits_3(v: u64) -> u64 {
+    let mut x = v & 0x1f_ffff;
+    x = (x | (x << 32)) & 0x001f_0000_0000_ffff;
+    x = (x | (x << 16)) & 0x001f_0000_ff00_00ff;
+    x = (x | (x << 8)) & 0x100f_00f0_0f00_f00f;
+    x = (x | (x << 4)) & 0x10c3_0c30_c30c_30c3;
+    (x | (x << 2)) & 0x1249_2492_4924_9249
+}
+
+/// Subset positions sorted by the Morton code of their points over the points' bounding box.
+fn morton_order(points: &[[f32; 3]]) -> Vec<usize> {
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for p in points {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    let scale: [f64; 3] = std::array::from_fn(|a| {
+        let span = f64::from(hi[a]) - f64::from(lo[a]);
+        if span > 0.0 { 2_097_151.0 / span } else { 0.0 }
+    });
+    let code = |p: &[f32; 3]| {
+        (0..3).fold(0u64, |acc, a| {
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let q = ((f64::from(p[a]) - f64::from(lo[a])) * scale[a]) as u64;
+            acc | (spread_bits_3(q) << a)
+        })
+    };
+    let mut keyed: Vec<(u64, usize)> = points
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| (code(p), i))
+        .collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
+}
+
+impl Knn {
     /// Builds the tree. Every index in `subset` must be in range (the callers pass indices
-    /// produced from `xyz_m` itself); an index out of range yields an empty tree.
-    pub(crate) fn new(xyz_m: &'a [[f32; 3]], subset: &'a [usize]) -> Result<Self, KnnError> {
-        let points: Vec<[f64; 3]> = subset
+    /// produced from `xyz_m` itself); an index out of range is left out of the tree.
+    pub(crate) fn new(xyz_m: &[[f32; 3]], subset: &[usize]) -> Result<Self, KnnError> {
+        let points: Vec<[f32; 3]> = subset
             .iter()
-            .filter_map(|&i| xyz_m.get(i))
-            .map(|p| p.map(f64::from))
+            .filter_map(|&i| xyz_m.get(i).copied())
             .collect();
-        let tree = ImmutableKdTree::new_from_slice(&points).map_err(|e| KnnError {
-            points: points.len(),
+        let order = morton_order(&points);
+        let sorted_xyz_m: Vec<[f32; 3]> = order
+            .iter()
+            .filter_map(|&i| points.get(i).copied())
+            .collect();
+        let sorted_f64: Vec<[f64; 3]> = sorted_xyz_m.iter().map(|p| p.map(f64::from)).collect();
+        let tree = Tree::new_from_slice_parallel(&sorted_f64).map_err(|e| KnnError {
+            points: sorted_f64.len(),
             reason: e.to_string(),
         })?;
         Ok(Self {
-            xyz_m,
-            subset,
+            sorted_xyz_m,
+            order,
             tree,
         })
     }
 
     /// The number of points in the tree.
     pub(crate) fn len(&self) -> usize {
-        self.subset.len()
+        self.sorted_xyz_m.len()
     }
 
     /// For every point of the subset (in subset order), `f` of the squared distances to its
@@ -56,29 +111,49 @@ impl<'a> Knn<'a> {
     pub(crate) fn map_neighbours<D, R>(&self, k: usize, f: impl Fn(&[D::Out]) -> R + Sync) -> Vec<R>
     where
         D: Dist2,
-        R: Send,
+        R: Send + Sync + Copy,
     {
         let Some(k) = NonZero::new(k.min(self.len())) else {
             return Vec::new();
         };
-        self.subset
+        let pts = &self.sorted_xyz_m;
+        let sorted: Vec<R> = pts
             .par_iter()
-            .map_init(Vec::new, |buf, &i| {
-                let p = self.xyz_m.get(i).copied().unwrap_or_default();
-                let q = p.map(f64::from);
-                let found = self
-                    .tree
-                    .query(&q)
-                    .nearest_n::<SquaredEuclidean<f64>>(k)
-                    .execute();
-                buf.clear();
-                buf.extend(found.iter().filter_map(|n| {
-                    let j = *self.subset.get(n.item as usize)?;
-                    Some(D::dist2(&p, self.xyz_m.get(j)?))
-                }));
-                buf.sort_unstable_by(D::cmp);
-                f(buf)
-            })
+            .map_init(
+                || {
+                    (
+                        Vec::new(),
+                        self.tree.create_scratch::<SquaredEuclidean<f64>>(),
+                    )
+                },
+                |(buf, scratch), p| {
+                    let q = p.map(f64::from);
+                    let found = self
+                        .tree
+                        .query(&q)
+                        .nearest_n::<SquaredEuclidean<f64>>(k)
+                        .with_scratch(scratch)
+                        .execute();
+                    buf.clear();
+                    buf.extend(
+                        found
+                            .iter()
+                            .filter_map(|n| Some(D::dist2(p, pts.get(n.item as usize)?))),
+                    );
+                    buf.sort_unstable_by(D::cmp);
+                    f(buf)
+                },
+            )
+            .collect();
+        // Back to subset order.
+        let mut rank = vec![0usize; sorted.len()];
+        for (i, &pos) in self.order.iter().enumerate() {
+            if let Some(r) = rank.get_mut(pos) {
+                *r = i;
+            }
+        }
+        rank.iter()
+            .filter_map(|&i| sorted.get(i).copied())
             .collect()
     }
 }

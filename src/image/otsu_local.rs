@@ -138,22 +138,47 @@ impl SlidingHistogram {
 
     /// Scores the occupied bins of chunk `c` exactly as skimage does, starting from `q1`
     /// values summing to `mu1` below the chunk; `false` once the lower class holds everything.
+    ///
+    /// A bin whose `t² < max_σ·q1·(pop − q1)` by a margin far above rounding cannot reach the
+    /// maximum (not even tie it), so only the running sums advance; the others go through
+    /// [`OtsuScan::add`], whose division and tie rule decide. This skips the division, the
+    /// scan's bottleneck, for nearly every bin.
     #[inline]
     fn scan_chunk(&self, scan: &mut OtsuScan, c: usize, q1: u64, mu1: u64) -> bool {
-        scan.resume(q1, mu1);
         let word = self.occupied[c / 4] >> ((c % 4) * 16);
         let mut bits = word & 0xffff;
+        let (mut q1, mut mu1) = (q1, mu1);
         if c == 0 {
             // Bin 0 starts the lower class and is never scored (skimage's loop starts at 1).
-            scan.resume(u64::from(self.counts[0]), 0);
+            q1 = u64::from(self.counts[0]);
+            mu1 = 0;
             bits &= !1;
         }
+        #[allow(clippy::cast_precision_loss, clippy::cast_possible_wrap)]
+        let (pop_f, mu) = (self.pop as f64, self.sum as i64);
         while bits != 0 {
             let i = c * 16 + bits.trailing_zeros() as usize;
             bits &= bits - 1;
-            if !scan.add(i, u64::from(self.counts[i])) {
+            let p = u64::from(self.counts.get(i).copied().unwrap_or(0));
+            let (q1_next, mu1_next) = (q1 + p, mu1 + i as u64 * p);
+            if q1_next == self.pop {
                 return false;
             }
+            // The same f64 operations as OtsuScan::add, up to the division.
+            #[allow(clippy::cast_precision_loss, clippy::cast_possible_wrap)]
+            let (q1_f, mu1_f, mu2q1) = (
+                q1_next as f64,
+                mu1_next as f64,
+                ((mu - mu1_next as i64) * q1_next as i64) as f64,
+            );
+            let t = (pop_f - q1_f) * mu1_f - mu2q1;
+            let d = q1_f * (pop_f - q1_f);
+            if t * t >= scan.max_sigma() * d * (1.0 - 1e-9) {
+                scan.resume(q1, mu1);
+                // q1_next < pop was checked, so this scores the bin.
+                let _ = scan.add(i, p);
+            }
+            (q1, mu1) = (q1_next, mu1_next);
         }
         true
     }
