@@ -1,20 +1,15 @@
 //! The board's pose in the left camera from its detected corners, with the calibrated
-//! (distorted) camera model: a closed-form start (corners undistorted to normalised
-//! coordinates, homography, Zhang's pose decomposition), then Levenberg–Marquardt on the
-//! reprojection error through the full lens model — no undistort-then-pinhole shortcut.
+//! (distorted) camera model (through [`refine_view_pose`]: no undistort-then-pinhole shortcut),
+//! and the corner residual with its pose Jacobian that the extrinsic's joint fit uses.
 
 use nalgebra::{DVector, Point2, Point3, Vector3};
 
 use super::board::BoardSpec;
-use super::homography::homography_from_plane;
 use super::lidar_error::LidarCalibError;
-use super::zhang::{ZhangIntrinsics, zhang_pose};
+use super::view_pose::refine_view_pose;
 use crate::camera::{CameraModel, d_point_d_pose};
 use crate::geom::rotation::rodrigues_from_rotation;
 use crate::geom::{Board, Left, Transform};
-use crate::solve::{
-    LeastSquares, LmConfig, NormalEquations, RobustLoss, SolveError, levenberg_marquardt,
-};
 
 /// A board pose from one image.
 #[derive(Clone, Debug, PartialEq)]
@@ -70,36 +65,9 @@ pub(crate) fn pose_from_params<A: crate::geom::Frame, B: crate::geom::Frame>(
     )
 }
 
-struct PoseProblem<'a> {
-    camera: &'a CameraModel,
-    board_points: &'a [Point3<f64>],
-    corners_px: &'a [Point2<f64>],
-}
-
-impl LeastSquares for PoseProblem<'_> {
-    fn param_count(&self) -> usize {
-        6
-    }
-
-    fn normal_equations(&self, params: &DVector<f64>) -> Result<NormalEquations, SolveError> {
-        let rvec = Vector3::new(params[0], params[1], params[2]);
-        let t = Vector3::new(params[3], params[4], params[5]);
-        let mut ne = NormalEquations::new(6);
-        let cols = [0, 1, 2, 3, 4, 5];
-        for (x, uv) in self.board_points.iter().zip(self.corners_px) {
-            if let Some((r, j)) = corner_residual(self.camera, &rvec, &t, x, uv) {
-                ne.add_block(&r, &cols, &j, RobustLoss::None)?;
-            } else {
-                // A corner behind the camera: a large constant cost keeps LM from going there.
-                ne.add_block(&[1e6], &[], &[], RobustLoss::None)?;
-            }
-        }
-        Ok(ne)
-    }
-}
-
 /// The board pose from its detected corners (index `r * cols + c`, as the detector orders them)
-/// with the camera's full model.
+/// with the camera's full model: [`refine_view_pose`] (the stereo calibration's single-view
+/// fit), plus the per-corner residuals the extrinsic's report lists.
 ///
 /// # Errors
 /// [`LidarCalibError::ViewPose`] when the corner count does not match the board, a corner
@@ -110,38 +78,10 @@ pub fn board_pose_from_corners(
     corners_px: &[Point2<f64>],
 ) -> Result<BoardViewPose, LidarCalibError> {
     let fail = |reason: String| LidarCalibError::ViewPose { reason };
-    let board_points = board.corners_board_m();
-    if corners_px.len() != board_points.len() {
-        return Err(fail(format!(
-            "{} corners given, the board has {}",
-            corners_px.len(),
-            board_points.len()
-        )));
-    }
-    let normalised = corners_px
-        .iter()
-        .map(|uv| camera.undistort_normalized(uv))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| fail(format!("undistorting a corner: {e}")))?;
-    let plane: Vec<Point2<f64>> = board_points.iter().map(|p| Point2::new(p.x, p.y)).collect();
-    let h = homography_from_plane(&plane, &normalised).map_err(|e| fail(e.to_string()))?;
-    let unit = ZhangIntrinsics {
-        fx_px: 1.0,
-        fy_px: 1.0,
-        cx_px: 0.0,
-        cy_px: 0.0,
-    };
-    let start = zhang_pose(&h, &unit).map_err(|e| fail(e.to_string()))?;
-    let problem = PoseProblem {
-        camera,
-        board_points: &board_points,
-        corners_px,
-    };
-    let x0 = DVector::from_row_slice(&pose_params(&start));
-    let sol = levenberg_marquardt(&problem, x0, &LmConfig::default())
-        .map_err(|e| fail(format!("refinement: {e}")))?;
-    let left_from_board: Transform<Left, Board> = pose_from_params(&sol.params, 0);
-    let residuals_px: Vec<f64> = board_points
+    let view = refine_view_pose(camera, board, corners_px).map_err(|e| fail(e.to_string()))?;
+    let left_from_board = view.camera_from_board;
+    let residuals_px: Vec<f64> = board
+        .corners_board_m()
         .iter()
         .zip(corners_px)
         .map(|(x, uv)| {
@@ -150,13 +90,12 @@ pub fn board_pose_from_corners(
                 .map_or(f64::INFINITY, |p| (p - uv).norm())
         })
         .collect();
-    let rms_px = crate::stats::rms(&residuals_px).unwrap_or(f64::INFINITY);
-    if !rms_px.is_finite() {
+    if residuals_px.iter().any(|r| !r.is_finite()) {
         return Err(fail("a corner projects behind the camera".into()));
     }
     Ok(BoardViewPose {
         left_from_board,
-        rms_px,
+        rms_px: view.rms_px,
         residuals_px,
     })
 }
