@@ -107,7 +107,7 @@ pub(crate) fn write_report(
         let _ = writeln!(
             html,
             "<tr><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{:.3}</td><td>{:.2}</td><td>{:.2}</td></tr>",
-            p.name,
+            escape(&p.name),
             p.plane_rms_mm,
             p.plane_mean_mm,
             p.edge_rms_mm,
@@ -121,7 +121,7 @@ pub(crate) fn write_report(
         let _ = writeln!(
             html,
             "<li>{}: {} — {}</li>",
-            d.name,
+            escape(&d.name),
             d.reason,
             escape(&d.message)
         );
