@@ -16,7 +16,7 @@
 //! per-point distances are independent of each other and computed in parallel. "found" is
 //! `min(k (+1 for PCL), n)`. Squared distances are recomputed from the coordinates as
 //! `(dx² + dy²) + dz²`, in `f64` for Open3D (nanoflann on doubles) and in `f32` for PCL (FLANN on
-//! floats; √ then taken in `f64`). The neighbour sets come from kiddo's `f64` tree; they can
+//! floats; √ then taken in `f64`). The neighbour sets are exact (`cloud::knn`); they can
 //! differ from the libraries' only between candidates at equal distance, which leaves `d`
 //! unchanged.
 //!
