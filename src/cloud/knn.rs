@@ -275,26 +275,33 @@ impl Knn {
                 ((dk + d) * (1.0 + 1e-5), dk * 1.05)
             });
             let radius = safe.min(tight);
-            let lim = ((radius + e) / reach) * (1.0 + 1e-9);
-            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-            let last_shell = ((lim * lim * lim * SHELLS as f64) as usize).min(SHELLS - 1);
-            let n = start.get(last_shell + 1).copied().unwrap_or(s.cand.len());
-            let (xs, ys, zs) = (
-                s.xs.get(..n).unwrap_or(&[]),
-                s.ys.get(..n).unwrap_or(&[]),
-                s.zs.get(..n).unwrap_or(&[]),
-            );
+            // The candidates that can lie within r of q: the shells up to r + e.
+            let prefix = |r: f64| {
+                let lim = ((r + e) / reach) * (1.0 + 1e-9);
+                #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                let last_shell = ((lim * lim * lim * SHELLS as f64) as usize).min(SHELLS - 1);
+                start.get(last_shell + 1).copied().unwrap_or(0)
+            };
             s.all.clear();
-            s.all.extend(
-                xs.iter()
-                    .zip(ys)
-                    .zip(zs)
-                    .map(|((&x, &y), &z)| D::dist2(p, &[x, y, z])),
-            );
             let mut found = false;
             for r in [first.min(radius), radius] {
                 if r <= 0.0 {
                     continue;
+                }
+                // Distances are computed only as far as this radius needs.
+                let (have, n) = (s.all.len(), prefix(r));
+                if n > have {
+                    let (xs, ys, zs) = (
+                        s.xs.get(have..n).unwrap_or(&[]),
+                        s.ys.get(have..n).unwrap_or(&[]),
+                        s.zs.get(have..n).unwrap_or(&[]),
+                    );
+                    s.all.extend(
+                        xs.iter()
+                            .zip(ys)
+                            .zip(zs)
+                            .map(|((&x, &y), &z)| D::dist2(p, &[x, y, z])),
+                    );
                 }
                 let t = D::below(r * r);
                 // Branch-free compaction: passing is data-dependent and unpredictable.
@@ -316,7 +323,7 @@ impl Knn {
                     s.near.select_nth_unstable_by(k.get() - 1, D::cmp);
                     s.near.truncate(k.get());
                 }
-                s.near.sort_unstable_by(D::cmp);
+                D::sort(&mut s.near);
                 s.near.truncate(k.get());
                 found = true;
                 break;
@@ -432,6 +439,9 @@ pub(crate) trait Dist2: Sync {
     fn to_f64(v: Self::Out) -> f64;
     /// Total order for sorting.
     fn cmp(a: &Self::Out, b: &Self::Out) -> std::cmp::Ordering;
+    /// Sorts squared distances (non-negative, not NaN) ascending: by their bits, whose
+    /// integer order is the values' order there and sorts faster than a float comparison.
+    fn sort(v: &mut [Self::Out]);
 }
 
 /// Squared distances in `f64` (Open3D converts points to doubles).
@@ -449,6 +459,9 @@ impl Dist2 for Dist2F64 {
     }
     fn to_f64(v: f64) -> f64 {
         v
+    }
+    fn sort(v: &mut [f64]) {
+        v.sort_unstable_by_key(|d| d.to_bits());
     }
     fn cmp(a: &f64, b: &f64) -> std::cmp::Ordering {
         a.total_cmp(b)
@@ -472,6 +485,9 @@ impl Dist2 for Dist2F32 {
     }
     fn to_f64(v: f32) -> f64 {
         f64::from(v)
+    }
+    fn sort(v: &mut [f32]) {
+        v.sort_unstable_by_key(|d| d.to_bits());
     }
     fn cmp(a: &f32, b: &f32) -> std::cmp::Ordering {
         a.total_cmp(b)
