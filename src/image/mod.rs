@@ -3,6 +3,7 @@
 mod buffer;
 mod gray;
 mod otsu_local;
+mod otsu_local_hist;
 mod remap;
 mod remap_u16;
 mod sky_mask;

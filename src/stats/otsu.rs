@@ -13,10 +13,16 @@
 /// An empty histogram gives 0.
 #[must_use]
 pub fn otsu_bin(hist: &[u64]) -> usize {
+    otsu_scan(hist).max_i
+}
+
+/// [`otsu_bin`]'s finished scan (the bin is its `max_i`; it also gives the class gap).
+#[must_use]
+pub fn otsu_scan(hist: &[u64]) -> OtsuScan {
     let pop: u64 = hist.iter().sum();
     let mu: u64 = hist.iter().enumerate().map(|(i, &h)| i as u64 * h).sum();
     let Some((&h0, rest)) = hist.split_first() else {
-        return 0;
+        return OtsuScan::new(0, 0, 0);
     };
     let mut state = OtsuScan::new(pop, mu, h0);
     for (i, &p) in rest.iter().enumerate() {
@@ -24,7 +30,7 @@ pub fn otsu_bin(hist: &[u64]) -> usize {
             break;
         }
     }
-    state.max_i
+    state
 }
 
 /// The running state of the Otsu scan over bins in increasing order (shared with the sliding
@@ -101,6 +107,13 @@ impl OtsuScan {
         {
             self.mu1 = mu1 as i64;
         }
+    }
+
+    /// Starts the running maximum at `sigma`, the exact `σ` of some scored bin not yet added
+    /// (so bins below it are not taken; the bin itself still is, when added).
+    pub fn seed_max(&mut self, sigma: f64) {
+        self.max_sigma = sigma;
+        self.max_i = usize::MAX;
     }
 
     /// The best between-class variance so far (skimage's `max_sigma_b`).

@@ -1,0 +1,288 @@
+//! The sliding 256-bin histogram of the local Otsu filter and its pruned, exact Otsu scan.
+//!
+//! Bins are grouped in 16 chunks of 16 bins; each chunk keeps its count and the sum of its
+//! values (relative to the chunk's first bin) packed in one `u64`, so an update is two
+//! read-modify-writes and no branch. The Otsu scan (skimage's `_kernel_otsu`, see
+//! [`crate::stats::otsu_bin`]) starts its running maximum at the exact `σ` of the previous
+//! pixel's threshold (thresholds are spatially coherent, so this is nearly the maximum), then
+//! skips every chunk, and inside the others every bin, whose upper bound on the between-class
+//! variance is below the running maximum by a margin far above rounding. Only the survivors
+//! go through [`OtsuScan::add`], whose `f64` arithmetic and tie rule are skimage's.
+
+use crate::stats::OtsuScan;
+
+/// Chunks of 16 bins.
+const CHUNKS: usize = 16;
+/// A chunk's count sits above this bit, the sum of its values' offsets in the chunk below.
+const COUNT_SHIFT: u32 = 32;
+/// Windows must hold fewer values than this: counts then fit the packing, and every `t` of
+/// the scan and of its bounds (at most 2·255·2^44) is an exact integer in an `f64`.
+pub(super) const MAX_POP: u64 = 1 << 22;
+/// Relative margin of every pruning test: a skipped bin's exact `σ` is below the running
+/// maximum by far more than the few ulps of rounding in the bounds and in skimage's `σ`.
+const MARGIN: f64 = 1.0 - 1e-9;
+
+/// A 256-bin histogram with per-chunk counts and sums, for windows of < [`MAX_POP`] values.
+pub(super) struct SlidingHistogram {
+    counts: [u32; 256],
+    /// `count << 32 | Σ (v − 16·chunk)` of each chunk.
+    chunks: [u64; CHUNKS],
+}
+
+/// Prefix state before a run of bins: how many values lie below it and their sum.
+#[derive(Clone, Copy, Debug)]
+struct Prefix {
+    q: u64,
+    m: u64,
+}
+
+impl SlidingHistogram {
+    pub(super) fn new() -> Self {
+        Self {
+            counts: [0; 256],
+            chunks: [0; CHUNKS],
+        }
+    }
+
+    #[inline]
+    fn packed(v: u8) -> u64 {
+        (1 << COUNT_SHIFT) | u64::from(v & 15)
+    }
+
+    #[inline]
+    pub(super) fn add(&mut self, v: u8) {
+        let c = &mut self.counts[usize::from(v)];
+        *c = c.wrapping_add(1);
+        let k = &mut self.chunks[usize::from(v >> 4)];
+        *k = k.wrapping_add(Self::packed(v));
+    }
+
+    /// Removes a value added before (so nothing wraps).
+    #[inline]
+    pub(super) fn remove(&mut self, v: u8) {
+        let c = &mut self.counts[usize::from(v)];
+        *c = c.wrapping_sub(1);
+        let k = &mut self.chunks[usize::from(v >> 4)];
+        *k = k.wrapping_sub(Self::packed(v));
+    }
+
+    /// skimage's `_kernel_otsu` threshold of the window and the gap between its two class
+    /// means (gray levels, rounded down). `seed` (any bin; the previous pixel's threshold)
+    /// gives the first running maximum: the `σ` of the last occupied bin at or below it.
+    #[inline]
+    pub(super) fn otsu(&self, seed: u8) -> (u8, u8) {
+        let mut pre = [Prefix { q: 0, m: 0 }; CHUNKS + 1];
+        for (c, &k) in self.chunks.iter().enumerate() {
+            let n = k >> COUNT_SHIFT;
+            let rel = k & ((1 << COUNT_SHIFT) - 1);
+            pre[c + 1] = Prefix {
+                q: pre[c].q + n,
+                m: pre[c].m + rel + 16 * c as u64 * n,
+            };
+        }
+        let Prefix { q: pop, m: mu } = pre[CHUNKS];
+        if pop == 0 {
+            return (0, 0);
+        }
+        let ctx = Ctx::new(pop, mu);
+        let mut scan = OtsuScan::new(pop, mu, u64::from(self.counts[0]));
+        let sc = usize::from(seed >> 4);
+        let at_seed = self.advance(pre[sc], sc * 16, usize::from(seed & 15) + 1);
+        // Its state is that of the last occupied bin ≤ seed, a scored bin when that bin is
+        // above 0 (m > 0) and not the last (q < pop).
+        if at_seed.m > 0 && at_seed.q < pop {
+            scan.seed_max(ctx.sigma(at_seed));
+        }
+        for c in 0..CHUNKS {
+            let (lo, hi) = (pre[c], pre[c + 1]);
+            if hi.q != lo.q && ctx.may_reach(lo, hi, c * 16, c * 16 + 15, scan.max_sigma()) {
+                self.scan_bins(&ctx, &mut scan, c * 16, 16, lo);
+            }
+        }
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let gap = scan.class_gap().clamp(0.0, 255.0) as u8;
+        (u8::try_from(scan.max_i).unwrap_or(u8::MAX), gap)
+    }
+
+    /// The prefix `p` before bin `a` moved past `len` bins.
+    #[inline]
+    fn advance(&self, p: Prefix, a: usize, len: usize) -> Prefix {
+        let mut p = p;
+        for (i, &n) in self.counts.iter().enumerate().skip(a).take(len) {
+            p.q += u64::from(n);
+            p.m += i as u64 * u64::from(n);
+        }
+        p
+    }
+
+    /// Scores bins `a..a + len` (prefix `p` before `a`): each scored bin (occupied, above 0,
+    /// not the last) whose `t²` reaches the running maximum's `σ·q1·(pop − q1)` goes through
+    /// [`OtsuScan::add`]; the others are below the maximum by more than rounding.
+    #[inline]
+    fn scan_bins(&self, ctx: &Ctx, scan: &mut OtsuScan, a: usize, len: usize, p: Prefix) {
+        let mut p = p;
+        for (i, &n) in self.counts.iter().enumerate().skip(a).take(len) {
+            let before = p;
+            p.q += u64::from(n);
+            p.m += i as u64 * u64::from(n);
+            if n == 0 || i == 0 || p.q >= ctx.pop {
+                continue;
+            }
+            if ctx.t(p).powi(2) >= scan.max_sigma() * ctx.d(p.q) * MARGIN {
+                scan.resume(before.q, before.m);
+                let _ = scan.add(i, u64::from(n));
+            }
+        }
+    }
+}
+
+/// The window's population and sum, as integers and floats.
+struct Ctx {
+    pop: u64,
+    pop_i: i64,
+    mu_i: i64,
+    pop_f: f64,
+}
+
+impl Ctx {
+    fn new(pop: u64, mu: u64) -> Self {
+        #[allow(clippy::cast_possible_wrap, clippy::cast_precision_loss)]
+        Self {
+            pop,
+            pop_i: pop as i64,
+            mu_i: mu as i64,
+            pop_f: pop as f64,
+        }
+    }
+
+    /// skimage's `t = (pop − q1)·mu1 − mu2·q1 = pop·mu1 − mu·q1` (≤ 0), exactly.
+    #[inline]
+    fn t_exact(&self, p: Prefix) -> i64 {
+        #[allow(clippy::cast_possible_wrap)]
+        let (q, m) = (p.q as i64, p.m as i64);
+        self.pop_i * m - self.mu_i * q
+    }
+
+    #[inline]
+    fn t(&self, p: Prefix) -> f64 {
+        #[allow(clippy::cast_precision_loss)]
+        let t = self.t_exact(p) as f64;
+        t
+    }
+
+    #[inline]
+    fn d(&self, q: u64) -> f64 {
+        #[allow(clippy::cast_precision_loss)]
+        let q = q as f64;
+        q * (self.pop_f - q)
+    }
+
+    /// Whether an upper bound on `σ = t²/(q1·(pop − q1))` over the scored bins of
+    /// `a..=last`, which hold `hi − lo` values, reaches `sigma` (less the margin).
+    ///
+    /// Through a bin `i` holding `n`, `−t` grows by `n·(mu − pop·i)`, so at a bin of the run
+    /// whose prefix holds `q` values, `−t ≤ u(q) = −t(lo) + (q − lo.q)·(mu − pop·a)` and
+    /// `−t ≤ v(q) = −t(hi) + (hi.q − q)·(pop·last − mu)`. Over `q ∈ [lo.q + 1,
+    /// min(hi.q, pop − 1)]`, `u⁺²/(q·(pop − q))` and `v⁺²/(q·(pop − q))` are quasi-convex
+    /// (a nonnegative convex function over a concave positive one), so each is largest at
+    /// an end; the bound is the smaller of the two maxima.
+    #[inline]
+    fn may_reach(&self, lo: Prefix, hi: Prefix, a: usize, last: usize, sigma: f64) -> bool {
+        let q_lo = lo.q + 1;
+        let q_hi = hi.q.min(self.pop - 1);
+        #[allow(clippy::cast_possible_wrap)]
+        let (a, last, lo_q, hi_q) = (a as i64, last as i64, lo.q as i64, hi.q as i64);
+        #[allow(clippy::cast_possible_wrap)]
+        let (q_lo_i, q_hi_i) = (q_lo as i64, q_hi as i64);
+        let (u0, us) = (-self.t_exact(lo), self.mu_i - self.pop_i * a);
+        let (v0, vs) = (-self.t_exact(hi), self.pop_i * last - self.mu_i);
+        let (s_lo, s_hi) = (sigma * self.d(q_lo) * MARGIN, sigma * self.d(q_hi) * MARGIN);
+        #[allow(clippy::cast_precision_loss)]
+        let reach = |t: i64, s: f64| {
+            let t = t.max(0) as f64;
+            t * t >= s
+        };
+        q_lo <= q_hi
+            && (reach(u0 + (q_lo_i - lo_q) * us, s_lo) | reach(u0 + (q_hi_i - lo_q) * us, s_hi))
+            && (reach(v0 + (hi_q - q_lo_i) * vs, s_lo) | reach(v0 + (hi_q - q_hi_i) * vs, s_hi))
+    }
+
+    /// skimage's `σ` at a prefix state (`0 < q < pop`): [`OtsuScan::add`]'s `f64` operations
+    /// on the same exact `t`.
+    #[inline]
+    fn sigma(&self, p: Prefix) -> f64 {
+        let t = self.t(p);
+        t * t / self.d(p.q)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stats::otsu_scan;
+
+    /// The pruned scan from every seed equals the full scan of the same histogram.
+    fn check(hist: &SlidingHistogram, what: &str) {
+        let full: Vec<u64> = hist.counts.iter().map(|&c| u64::from(c)).collect();
+        let scan = otsu_scan(&full);
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let want = (
+            u8::try_from(scan.max_i).unwrap(),
+            scan.class_gap().clamp(0.0, 255.0) as u8,
+        );
+        for seed in 0..=255u8 {
+            assert_eq!(hist.otsu(seed), want, "{what}, seed {seed}");
+        }
+    }
+
+    fn of(values: &[u8]) -> SlidingHistogram {
+        let mut h = SlidingHistogram::new();
+        for &v in values {
+            h.add(v);
+        }
+        h
+    }
+
+    #[test]
+    fn pruned_scan_equals_full_scan_from_every_seed() {
+        // Exact ties (symmetric histograms: σ at 1 and at 5 are equal; the first wins).
+        check(&of(&[1, 1, 5, 5, 9, 9]), "tie 1/5");
+        check(&of(&[0, 0, 100, 100, 200, 200]), "tie 0/100");
+        check(&of(&[10, 20, 30, 40, 50, 60, 70, 80]), "ramp");
+        // Two levels, extremes, bin 0 and 255, one value, nothing.
+        check(&of(&[0, 255]), "0/255");
+        check(&of(&[0, 0, 0, 255]), "0/255 unbalanced");
+        check(&of(&[0, 9, 9, 9]), "0/9");
+        check(&of(&[77; 5]), "uniform");
+        check(&of(&[]), "empty");
+        check(&of(&[15, 16]), "chunk edge");
+        check(&of(&[255, 254]), "top");
+        // Sparse and dense pseudo-random histograms, bimodal and unimodal.
+        let mut s = 7u32;
+        let mut next = |m: u32| {
+            s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
+            (s >> 8) % m
+        };
+        for case in 0..300 {
+            let n = 1 + next(700);
+            let (spread, modes) = (1 + next(80), 1 + next(3));
+            let centres: Vec<u32> = (0..modes).map(|_| next(256)).collect();
+            let mut h = SlidingHistogram::new();
+            for k in 0..n {
+                let c = centres[k as usize % centres.len()];
+                let v = (c + next(spread)).saturating_sub(spread / 2).min(255);
+                h.add(u8::try_from(v).unwrap());
+            }
+            check(&h, &format!("random {case}"));
+        }
+        // Removal undoes addition exactly.
+        let mut h = of(&[3, 3, 200, 17, 17, 17, 90]);
+        h.add(250);
+        h.add(3);
+        h.remove(250);
+        h.remove(3);
+        h.remove(200);
+        check(&h, "after removals");
+        assert_eq!(h.otsu(0), of(&[3, 3, 17, 17, 17, 90]).otsu(0));
+    }
+}
