@@ -94,9 +94,11 @@ impl SlidingHistogram {
             scan.seed_max(ctx.sigma(at_seed));
         }
         for c in 0..CHUNKS {
-            let (lo, hi) = (pre[c], pre[c + 1]);
+            let (Some(&lo), Some(&hi)) = (pre.get(c), pre.get(c + 1)) else {
+                continue;
+            };
             if hi.q != lo.q && ctx.may_reach(lo, hi, c * 16, c * 16 + 15, scan.max_sigma()) {
-                self.scan_bins(&ctx, &mut scan, c * 16, 16, lo);
+                self.scan_chunk(&ctx, &mut scan, c, lo);
             }
         }
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
@@ -115,13 +117,13 @@ impl SlidingHistogram {
         p
     }
 
-    /// Scores bins `a..a + len` (prefix `p` before `a`): each scored bin (occupied, above 0,
-    /// not the last) whose `t²` reaches the running maximum's `σ·q1·(pop − q1)` goes through
+    /// Scores chunk `c` (prefix `p` before it): each scored bin (occupied, above 0, not the
+    /// last) whose `t²` reaches the running maximum's `σ·q1·(pop − q1)` goes through
     /// [`OtsuScan::add`]; the others are below the maximum by more than rounding.
     #[inline]
-    fn scan_bins(&self, ctx: &Ctx, scan: &mut OtsuScan, a: usize, len: usize, p: Prefix) {
+    fn scan_chunk(&self, ctx: &Ctx, scan: &mut OtsuScan, c: usize, p: Prefix) {
         let mut p = p;
-        for (i, &n) in self.counts.iter().enumerate().skip(a).take(len) {
+        for (i, &n) in self.counts.iter().enumerate().skip(c * 16).take(16) {
             let before = p;
             p.q += u64::from(n);
             p.m += i as u64 * u64::from(n);
@@ -182,29 +184,46 @@ impl Ctx {
     ///
     /// Through a bin `i` holding `n`, `−t` grows by `n·(mu − pop·i)`, so at a bin of the run
     /// whose prefix holds `q` values, `−t ≤ u(q) = −t(lo) + (q − lo.q)·(mu − pop·a)` and
-    /// `−t ≤ v(q) = −t(hi) + (hi.q − q)·(pop·last − mu)`. Over `q ∈ [lo.q + 1,
+    /// `−t ≤ v(q) = −t(hi) + (hi.q − q)·(pop·last − mu)`. Over real `q ∈ [lo.q + 1,
     /// min(hi.q, pop − 1)]`, `u⁺²/(q·(pop − q))` and `v⁺²/(q·(pop − q))` are quasi-convex
-    /// (a nonnegative convex function over a concave positive one), so each is largest at
-    /// an end; the bound is the smaller of the two maxima.
+    /// (a nonnegative convex function over a concave positive one), so the bound
+    /// `min(u, v)⁺²/(q·(pop − q))` is largest at an end or where the lines `u` and `v` cross
+    /// (on either side of it, it is one of the two).
     #[inline]
     fn may_reach(&self, lo: Prefix, hi: Prefix, a: usize, last: usize, sigma: f64) -> bool {
         let q_lo = lo.q + 1;
         let q_hi = hi.q.min(self.pop - 1);
+        if q_lo > q_hi {
+            return false;
+        }
         #[allow(clippy::cast_possible_wrap)]
         let (a, last, lo_q, hi_q) = (a as i64, last as i64, lo.q as i64, hi.q as i64);
         #[allow(clippy::cast_possible_wrap)]
         let (q_lo_i, q_hi_i) = (q_lo as i64, q_hi as i64);
         let (u0, us) = (-self.t_exact(lo), self.mu_i - self.pop_i * a);
         let (v0, vs) = (-self.t_exact(hi), self.pop_i * last - self.mu_i);
-        let (s_lo, s_hi) = (sigma * self.d(q_lo) * MARGIN, sigma * self.d(q_hi) * MARGIN);
+        let bound = |q: i64| (u0 + (q - lo_q) * us).min(v0 + (hi_q - q) * vs).max(0);
         #[allow(clippy::cast_precision_loss)]
-        let reach = |t: i64, s: f64| {
-            let t = t.max(0) as f64;
-            t * t >= s
+        let reach = |t: i64, q: u64| {
+            let t = t as f64;
+            t * t >= sigma * self.d(q) * MARGIN
         };
-        q_lo <= q_hi
-            && (reach(u0 + (q_lo_i - lo_q) * us, s_lo) | reach(u0 + (q_hi_i - lo_q) * us, s_hi))
-            && (reach(v0 + (hi_q - q_lo_i) * vs, s_lo) | reach(v0 + (hi_q - q_hi_i) * vs, s_hi))
+        if reach(bound(q_lo_i), q_lo) || reach(bound(q_hi_i), q_hi) {
+            return true;
+        }
+        // u = v at q·(us + vs) = v0 + hi.q·vs − u0 + lo.q·us, with us + vs = pop·(last − a).
+        // In f64 the crossing and the bound there are off by far less than the 1 added.
+        #[allow(clippy::cast_precision_loss)]
+        let (num, den) = ((v0 + hi_q * vs - u0 + lo_q * us) as f64, (us + vs) as f64);
+        #[allow(clippy::cast_precision_loss)]
+        let (q_lo_f, q_hi_f, lo_f, us_f, u0_f) =
+            (q_lo as f64, q_hi as f64, lo.q as f64, us as f64, u0 as f64);
+        let q = num / den;
+        if den <= 0.0 || !(q > q_lo_f && q < q_hi_f) {
+            return false;
+        }
+        let t = (u0_f + (q - lo_f) * us_f).max(0.0) + 1.0;
+        t * t >= sigma * (q * (self.pop_f - q)) * MARGIN
     }
 
     /// skimage's `σ` at a prefix state (`0 < q < pop`): [`OtsuScan::add`]'s `f64` operations
