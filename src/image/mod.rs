@@ -1,5 +1,7 @@
 //! Image buffers and image algorithms.
 
+mod binary_components;
+mod binary_morphology;
 mod buffer;
 mod gray;
 mod otsu_local;

@@ -17,7 +17,7 @@ use super::otsu_local_hist::{MAX_POP, SlidingHistogram};
 
 /// The half-widths of `disk(r)`'s rows: for `dy = −r..=r`, the largest `w` with
 /// `w² + dy² ≤ r²`.
-fn disk_half_widths(radius: u32) -> Vec<usize> {
+pub(super) fn disk_half_widths(radius: u32) -> Vec<usize> {
     let r = u64::from(radius);
     (0..=2 * r)
         .map(|i| {

@@ -1,11 +1,14 @@
 //! TSPFA stage 2's sky mask (paper 001, §2.2.2): local Otsu on the left gray image, sky where
 //! the gray level reaches the local threshold, then a morphological clean-up.
 
+#[cfg(test)]
 use image::{GrayImage, Luma};
-use imageproc::distance_transform::Norm;
+#[cfg(test)]
 use imageproc::region_labelling::{Connectivity, connected_components};
 
 use super::ImageBuf;
+use super::binary_components::drop_small_components;
+use super::binary_morphology::{dilate_disk, erode_disk};
 use super::otsu_local::local_otsu_with_gap;
 
 /// Sky mask settings.
@@ -64,6 +67,7 @@ pub struct SkyMask {
     pub sky_px: u64,
 }
 
+#[cfg(test)]
 fn to_gray(mask: &ImageBuf<bool>) -> GrayImage {
     let data = mask
         .as_slice()
@@ -74,14 +78,17 @@ fn to_gray(mask: &ImageBuf<bool>) -> GrayImage {
         .unwrap_or_else(|| GrayImage::new(mask.width(), mask.height()))
 }
 
+#[cfg(test)]
 fn from_gray(img: &GrayImage) -> ImageBuf<bool> {
     let data = img.as_raw().iter().map(|&v| v > 0).collect();
     ImageBuf::from_vec(img.width(), img.height(), data)
         .unwrap_or_else(|| ImageBuf::filled(img.width(), img.height(), false))
 }
 
-/// Sets to `false` the `true` components (8-connected) smaller than `min_px`.
-fn drop_small_components(mask: &ImageBuf<bool>, min_px: u32) -> ImageBuf<bool> {
+/// Sets to `false` the `true` components (8-connected) smaller than `min_px`: imageproc's
+/// labelling, the reference for [`drop_small_components`].
+#[cfg(test)]
+fn drop_small_components_imageproc(mask: &ImageBuf<bool>, min_px: u32) -> ImageBuf<bool> {
     if min_px <= 1 {
         return mask.clone();
     }
@@ -139,14 +146,21 @@ pub fn sky_mask(gray: &ImageBuf<u8>, params: &SkyMaskParams) -> SkyMask {
     let raw = ImageBuf::from_vec(gray.width(), gray.height(), data)
         .unwrap_or_else(|| ImageBuf::filled(gray.width(), gray.height(), false));
     let raw_sky_px = count(&raw);
-    let mut img = to_gray(&raw);
+    // imageproc's open_mut / close_mut with Norm::L2, without its distance transforms.
+    let mut sky = raw;
     if params.open_radius_px > 0 {
-        imageproc::morphology::open_mut(&mut img, Norm::L2, params.open_radius_px);
+        sky = dilate_disk(
+            &erode_disk(&sky, params.open_radius_px),
+            params.open_radius_px,
+        );
     }
     if params.close_radius_px > 0 {
-        imageproc::morphology::close_mut(&mut img, Norm::L2, params.close_radius_px);
+        sky = erode_disk(
+            &dilate_disk(&sky, params.close_radius_px),
+            params.close_radius_px,
+        );
     }
-    let mut sky = drop_small_components(&from_gray(&img), params.min_sky_component_px);
+    let mut sky = drop_small_components(&sky, params.min_sky_component_px);
     if params.min_canopy_component_px > 1 {
         let canopy = drop_small_components(&sky.map(|s| !s), params.min_canopy_component_px);
         sky = canopy.map(|c| !c);
@@ -163,6 +177,7 @@ pub fn sky_mask(gray: &ImageBuf<u8>, params: &SkyMaskParams) -> SkyMask {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use imageproc::distance_transform::Norm;
 
     #[test]
     fn bright_sky_above_dark_canopy_with_specks_and_a_wire() {
@@ -215,6 +230,29 @@ mod tests {
         let out = drop_small_components(&mask, 10);
         assert_eq!(count(&out), 64);
         assert_eq!(out.get(2, 2), Some(false));
+        assert_eq!(out, drop_small_components_imageproc(&mask, 10));
+        // Run-based labelling equals imageproc's on random masks (diagonal contacts, borders,
+        // one row, one column), sizes around every threshold.
+        let mut s = 11u32;
+        for (w, h, density) in [
+            (50, 40, 45),
+            (50, 40, 60),
+            (50, 40, 20),
+            (1, 30, 60),
+            (30, 1, 60),
+        ] {
+            let m = ImageBuf::from_fn(w, h, |_, _| {
+                s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
+                (s >> 16) % 100 < density
+            });
+            for min_px in [0, 1, 2, 3, 5, 9, 30, 200, 5000] {
+                assert_eq!(
+                    drop_small_components(&m, min_px),
+                    drop_small_components_imageproc(&m, min_px),
+                    "{w}x{h} density {density} min {min_px}"
+                );
+            }
+        }
         // imageproc's opening with an L2 disk of radius 1 removes the 3-pixel blob too.
         let mut g = to_gray(&mask);
         imageproc::morphology::open_mut(&mut g, Norm::L2, 1);
