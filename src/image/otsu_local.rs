@@ -13,7 +13,7 @@
 use rayon::prelude::*;
 
 use super::ImageBuf;
-use super::otsu_local_hist::{MAX_POP, SlidingHistogram};
+use super::otsu_local_hist::{MAX_POP, SlidingHistogram, gap};
 
 /// The half-widths of `disk(r)`'s rows: for `dy = −r..=r`, the largest `w` with
 /// `w² + dy² ≤ r²`.
@@ -36,8 +36,9 @@ pub(super) fn disk_half_widths(radius: u32) -> Vec<usize> {
 trait Window {
     fn add(&mut self, v: u8);
     fn remove(&mut self, v: u8);
-    /// Threshold and class gap; `seed`, the previous pixel's threshold, only guides the search.
-    fn otsu(&self, seed: u8) -> (u8, u8);
+    /// Threshold and class gap (0 unless `GAP`); `seed`, the previous pixel's threshold,
+    /// only guides the search.
+    fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8);
 }
 
 impl Window for SlidingHistogram {
@@ -50,8 +51,8 @@ impl Window for SlidingHistogram {
         SlidingHistogram::remove(self, v);
     }
     #[inline]
-    fn otsu(&self, seed: u8) -> (u8, u8) {
-        SlidingHistogram::otsu(self, seed)
+    fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8) {
+        SlidingHistogram::otsu::<GAP>(self, seed)
     }
 }
 
@@ -66,11 +67,12 @@ impl Window for WideHistogram {
         let c = &mut self.0[usize::from(v)];
         *c = c.saturating_sub(1);
     }
-    fn otsu(&self, _seed: u8) -> (u8, u8) {
+    fn otsu<const GAP: bool>(&self, _seed: u8) -> (u8, u8) {
         let scan = crate::stats::otsu_scan(&self.0);
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let gap = scan.class_gap().clamp(0.0, 255.0) as u8;
-        (u8::try_from(scan.max_i).unwrap_or(u8::MAX), gap)
+        (
+            u8::try_from(scan.max_i).unwrap_or(u8::MAX),
+            gap::<GAP>(&scan),
+        )
     }
 }
 
@@ -78,7 +80,7 @@ impl Window for WideHistogram {
 /// `filters.rank.otsu(gray, disk(radius_px))`.
 #[must_use]
 pub fn local_otsu(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<u8> {
-    local_otsu_with_gap(gray, radius_px).map(|(t, _)| t)
+    otsu_image::<false>(gray, radius_px).map(|(t, _)| t)
 }
 
 /// [`local_otsu`]'s thresholds, each with the gap between its window's two class means (gray
@@ -86,6 +88,11 @@ pub fn local_otsu(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<u8> {
 /// Otsu splits through its noise.
 #[must_use]
 pub fn local_otsu_with_gap(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<(u8, u8)> {
+    otsu_image::<true>(gray, radius_px)
+}
+
+/// Thresholds, with class gaps when `GAP`.
+fn otsu_image<const GAP: bool>(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<(u8, u8)> {
     let (w, h) = (gray.width() as usize, gray.height() as usize);
     if w == 0 || h == 0 {
         return ImageBuf::filled(gray.width(), gray.height(), (0, 0));
@@ -97,9 +104,9 @@ pub fn local_otsu_with_gap(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<(u8,
     let mut out = vec![(0u8, 0u8); w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(y, row_out)| {
         if wide {
-            otsu_row(&mut WideHistogram([0; 256]), gray, y, &half, row_out);
+            otsu_row::<_, GAP>(&mut WideHistogram([0; 256]), gray, y, &half, row_out);
         } else {
-            otsu_row(&mut SlidingHistogram::new(), gray, y, &half, row_out);
+            otsu_row::<_, GAP>(&mut SlidingHistogram::new(), gray, y, &half, row_out);
         }
     });
     ImageBuf::from_vec(gray.width(), gray.height(), out)
@@ -107,7 +114,7 @@ pub fn local_otsu_with_gap(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<(u8,
 }
 
 /// Row `y` of the thresholds: the histogram starts at `x = 0` and slides right.
-fn otsu_row<H: Window>(
+fn otsu_row<H: Window, const GAP: bool>(
     hist: &mut H,
     gray: &ImageBuf<u8>,
     y: usize,
@@ -148,7 +155,7 @@ fn otsu_row<H: Window>(
                 }
             }
         }
-        *o = hist.otsu(seed);
+        *o = hist.otsu::<GAP>(seed);
         seed = o.0;
     }
 }
@@ -270,7 +277,7 @@ mod tests {
             let (w, h) = (img.width() as usize, img.height() as usize);
             let mut wide = vec![(0u8, 0u8); w * h];
             for (y, row) in wide.chunks_mut(w).enumerate() {
-                otsu_row(&mut WideHistogram([0; 256]), &img, y, &half, row);
+                otsu_row::<_, true>(&mut WideHistogram([0; 256]), &img, y, &half, row);
             }
             assert_eq!(wide, local_otsu_with_gap(&img, r).as_slice(), "radius {r}");
         }

@@ -1,6 +1,7 @@
 //! The sliding 256-bin histogram of the local Otsu filter and its pruned, exact Otsu scan.
 //!
-//! Bins are grouped in 16 chunks of 16 bins; each chunk keeps its count and the sum of its
+//! Bins are grouped in 16 chunks of 16 bins ([`BINS`]: fewer, larger chunks lengthen the
+//! store-to-load chains of the updates, more of them multiply the bound tests); each chunk keeps its count and the sum of its
 //! values (relative to the chunk's first bin) packed in one `u64`, so an update is two
 //! read-modify-writes and no branch. The Otsu scan (skimage's `_kernel_otsu`, see
 //! [`crate::stats::otsu_bin`]) starts its running maximum at the exact `σ` of the previous
@@ -11,8 +12,12 @@
 
 use crate::stats::OtsuScan;
 
-/// Chunks of 16 bins.
-const CHUNKS: usize = 16;
+/// log2 of the bins per chunk.
+const CHUNK_BITS: u32 = 4;
+/// Bins per chunk.
+const BINS: usize = 1 << CHUNK_BITS;
+/// Chunks of [`BINS`] bins.
+const CHUNKS: usize = 256 / BINS;
 /// A chunk's count sits above this bit, the sum of its values' offsets in the chunk below.
 const COUNT_SHIFT: u32 = 32;
 /// Windows must hold fewer values than this: counts then fit the packing, and every `t` of
@@ -25,8 +30,20 @@ const MARGIN: f64 = 1.0 - 1e-9;
 /// A 256-bin histogram with per-chunk counts and sums, for windows of < [`MAX_POP`] values.
 pub(super) struct SlidingHistogram {
     counts: [u32; 256],
-    /// `count << 32 | Σ (v − 16·chunk)` of each chunk.
+    /// `count << 32 | Σ (v − first bin)` of each chunk.
     chunks: [u64; CHUNKS],
+}
+
+/// The class gap of a finished scan in gray levels (rounded down), when `GAP`; else 0 (its
+/// two divisions are a few percent of the filter).
+#[inline]
+pub(super) fn gap<const GAP: bool>(scan: &OtsuScan) -> u8 {
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    if GAP {
+        scan.class_gap().clamp(0.0, 255.0) as u8
+    } else {
+        0
+    }
 }
 
 /// Prefix state before a run of bins: how many values lie below it and their sum.
@@ -46,14 +63,14 @@ impl SlidingHistogram {
 
     #[inline]
     fn packed(v: u8) -> u64 {
-        (1 << COUNT_SHIFT) | u64::from(v & 15)
+        (1 << COUNT_SHIFT) | u64::from(v & (BINS as u8 - 1))
     }
 
     #[inline]
     pub(super) fn add(&mut self, v: u8) {
         let c = &mut self.counts[usize::from(v)];
         *c = c.wrapping_add(1);
-        let k = &mut self.chunks[usize::from(v >> 4)];
+        let k = &mut self.chunks[usize::from(v >> CHUNK_BITS)];
         *k = k.wrapping_add(Self::packed(v));
     }
 
@@ -62,7 +79,7 @@ impl SlidingHistogram {
     pub(super) fn remove(&mut self, v: u8) {
         let c = &mut self.counts[usize::from(v)];
         *c = c.wrapping_sub(1);
-        let k = &mut self.chunks[usize::from(v >> 4)];
+        let k = &mut self.chunks[usize::from(v >> CHUNK_BITS)];
         *k = k.wrapping_sub(Self::packed(v));
     }
 
@@ -70,14 +87,14 @@ impl SlidingHistogram {
     /// means (gray levels, rounded down). `seed` (any bin; the previous pixel's threshold)
     /// gives the first running maximum: the `σ` of the last occupied bin at or below it.
     #[inline]
-    pub(super) fn otsu(&self, seed: u8) -> (u8, u8) {
+    pub(super) fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8) {
         let mut pre = [Prefix { q: 0, m: 0 }; CHUNKS + 1];
         for (c, &k) in self.chunks.iter().enumerate() {
             let n = k >> COUNT_SHIFT;
             let rel = k & ((1 << COUNT_SHIFT) - 1);
             pre[c + 1] = Prefix {
                 q: pre[c].q + n,
-                m: pre[c].m + rel + 16 * c as u64 * n,
+                m: pre[c].m + rel + (c * BINS) as u64 * n,
             };
         }
         let Prefix { q: pop, m: mu } = pre[CHUNKS];
@@ -86,8 +103,8 @@ impl SlidingHistogram {
         }
         let ctx = Ctx::new(pop, mu);
         let mut scan = OtsuScan::new(pop, mu, u64::from(self.counts[0]));
-        let sc = usize::from(seed >> 4);
-        let at_seed = self.advance(pre[sc], sc * 16, usize::from(seed & 15) + 1);
+        let sc = usize::from(seed >> CHUNK_BITS);
+        let at_seed = self.advance(pre[sc], sc * BINS, usize::from(seed) % BINS + 1);
         // Its state is that of the last occupied bin ≤ seed, a scored bin when that bin is
         // above 0 (m > 0) and not the last (q < pop).
         if at_seed.m > 0 && at_seed.q < pop {
@@ -97,13 +114,16 @@ impl SlidingHistogram {
             let (Some(&lo), Some(&hi)) = (pre.get(c), pre.get(c + 1)) else {
                 continue;
             };
-            if hi.q != lo.q && ctx.may_reach(lo, hi, c * 16, c * 16 + 15, scan.max_sigma()) {
+            if hi.q != lo.q
+                && ctx.may_reach(lo, hi, c * BINS, c * BINS + BINS - 1, scan.max_sigma())
+            {
                 self.scan_chunk(&ctx, &mut scan, c, lo);
             }
         }
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let gap = scan.class_gap().clamp(0.0, 255.0) as u8;
-        (u8::try_from(scan.max_i).unwrap_or(u8::MAX), gap)
+        (
+            u8::try_from(scan.max_i).unwrap_or(u8::MAX),
+            gap::<GAP>(&scan),
+        )
     }
 
     /// The prefix `p` before bin `a` moved past `len` bins.
@@ -123,7 +143,7 @@ impl SlidingHistogram {
     #[inline]
     fn scan_chunk(&self, ctx: &Ctx, scan: &mut OtsuScan, c: usize, p: Prefix) {
         let mut p = p;
-        for (i, &n) in self.counts.iter().enumerate().skip(c * 16).take(16) {
+        for (i, &n) in self.counts.iter().enumerate().skip(c * BINS).take(BINS) {
             let before = p;
             p.q += u64::from(n);
             p.m += i as u64 * u64::from(n);
@@ -250,7 +270,7 @@ mod tests {
             scan.class_gap().clamp(0.0, 255.0) as u8,
         );
         for seed in 0..=255u8 {
-            assert_eq!(hist.otsu(seed), want, "{what}, seed {seed}");
+            assert_eq!(hist.otsu::<true>(seed), want, "{what}, seed {seed}");
         }
     }
 
@@ -302,6 +322,9 @@ mod tests {
         h.remove(3);
         h.remove(200);
         check(&h, "after removals");
-        assert_eq!(h.otsu(0), of(&[3, 3, 17, 17, 17, 90]).otsu(0));
+        assert_eq!(
+            h.otsu::<true>(0),
+            of(&[3, 3, 17, 17, 17, 90]).otsu::<true>(0)
+        );
     }
 }
