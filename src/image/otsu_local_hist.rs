@@ -110,14 +110,32 @@ impl SlidingHistogram {
         if at_seed.m > 0 && at_seed.q < pop {
             scan.seed_max(ctx.sigma(at_seed));
         }
-        for c in 0..CHUNKS {
-            let (Some(&lo), Some(&hi)) = (pre.get(c), pre.get(c + 1)) else {
+        // The chunks beyond the seed's neighbours are first tested as one run each side
+        // (mostly sparse tails, pruned together); in increasing order throughout.
+        let (near_lo, near_hi) = (sc.saturating_sub(1), (sc + 2).min(CHUNKS));
+        for (lo, hi, whole) in [
+            (0, near_lo, true),
+            (near_lo, near_hi, false),
+            (near_hi, CHUNKS, true),
+        ] {
+            let (Some(&p_lo), Some(&p_hi)) = (pre.get(lo), pre.get(hi)) else {
                 continue;
             };
-            if hi.q != lo.q
-                && ctx.may_reach(lo, hi, c * BINS, c * BINS + BINS - 1, scan.max_sigma())
+            if lo >= hi
+                || p_lo.q == p_hi.q
+                || (whole && !ctx.may_reach(p_lo, p_hi, lo * BINS, hi * BINS - 1, scan.max_sigma()))
             {
-                self.scan_chunk(&ctx, &mut scan, c, lo);
+                continue;
+            }
+            for c in lo..hi {
+                let (Some(&lo), Some(&hi)) = (pre.get(c), pre.get(c + 1)) else {
+                    continue;
+                };
+                if hi.q != lo.q
+                    && ctx.may_reach(lo, hi, c * BINS, c * BINS + BINS - 1, scan.max_sigma())
+                {
+                    self.scan_chunk(&ctx, &mut scan, c, lo);
+                }
             }
         }
         (
