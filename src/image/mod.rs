@@ -1,8 +1,11 @@
 //! Image buffers and image algorithms.
 
+mod binary_components;
+mod binary_morphology;
 mod buffer;
 mod gray;
 mod otsu_local;
+mod otsu_local_hist;
 mod remap;
 mod remap_u16;
 mod sky_mask;
