@@ -1,0 +1,110 @@
+//! Calibration: checkerboard detection on one synthetic 1280×720 calibration view (the
+//! 8×5 80 mm board of `calib/boards`, rendered as `lidarstereo synth calib` renders view 0),
+//! and the stereo calibration solve on 10 views of exact projected corners with seeded
+//! 0.1 px Gaussian noise (zero-distortion Brown–Conrady, the paper's rig).
+//! Run: `cargo bench --bench calib` (add `-- --quick` for a fast look).
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+mod common;
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
+use lidarstereo::calib::{
+    BoardSpec, CalibConfig, DetectConfig, calibrate_stereo, detect_checkerboard,
+};
+use lidarstereo::image::{AnyImage, LumaWeights, gray8};
+use lidarstereo::synth::calib_scene::{CalibOptions, board_pose, calib_scene, room_from_left};
+use lidarstereo::synth::hash::{hash_keys, normal_f64};
+use lidarstereo::synth::render_camera::{Exposure, render_image};
+use nalgebra::Point2;
+
+fn board() -> BoardSpec {
+    lidarstereo::io::read_board(&common::repo("calib/boards/checker-8x5-80mm.json")).unwrap()
+}
+
+fn detect(c: &mut Criterion) {
+    let rig = common::rig();
+    let board = board();
+    let opts = CalibOptions::default();
+    let left_from_board = board_pose(rig, &board, &opts, 0).unwrap();
+    let room_from_left = room_from_left();
+    let scene = calib_scene(&board, &(room_from_left * left_from_board), opts.seed).unwrap();
+    let exposure = Exposure {
+        gain: 1.0,
+        noise_sigma_dn: opts.render.noise_sigma_dn as f32,
+        noise_seed: 1,
+        supersample: opts.render.supersample,
+        blur_px: opts.render.blur_px as f32,
+    };
+    let rgb = render_image(&scene, &rig.left, &room_from_left, &exposure);
+    let gray = gray8(&AnyImage::Rgb8(rgb), &LumaWeights::default());
+    let cfg = DetectConfig::default();
+    let found = detect_checkerboard(&gray, &board, &cfg).unwrap();
+    assert_eq!(found.corners_px.len(), board.corner_count());
+    let mut g = c.benchmark_group("calib");
+    g.throughput(Throughput::Elements(
+        u64::from(gray.width()) * u64::from(gray.height()),
+    ));
+    g.bench_function("detect_checkerboard_8x5_1280x720", |b| {
+        b.iter(|| detect_checkerboard(black_box(&gray), &board, &cfg).unwrap());
+    });
+    g.finish();
+}
+
+fn stereo(c: &mut Criterion) {
+    let rig = common::rig();
+    let board = board();
+    let opts = CalibOptions::default();
+    let right = rig.right.as_ref().unwrap();
+    let right_from_left = *rig.right_from_left.unwrap().isometry();
+    let noise = |k: u32, i: usize, axis: u64| {
+        0.1 * normal_f64(hash_keys(42, &[u64::from(k), i as u64, axis]))
+    };
+    let (mut left_px, mut right_px) = (Vec::new(), Vec::new());
+    for k in 0..10 {
+        let left_from_board = board_pose(rig, &board, &opts, k).unwrap();
+        let mut l = Vec::new();
+        let mut r = Vec::new();
+        for (i, p) in board.corners_board_m().iter().enumerate() {
+            let pl = left_from_board * p;
+            let a = rig.left.project(&pl).unwrap();
+            let b = right.project(&(right_from_left * pl)).unwrap();
+            l.push(Point2::new(a.x + noise(k, i, 0), a.y + noise(k, i, 1)));
+            r.push(Point2::new(b.x + noise(k, i, 2), b.y + noise(k, i, 3)));
+        }
+        left_px.push(l);
+        right_px.push(r);
+    }
+    let size_l = (rig.left.width, rig.left.height);
+    let size_r = (right.width, right.height);
+    let cfg = CalibConfig::default();
+    let mut g = c.benchmark_group("calib");
+    g.sampling_mode(SamplingMode::Flat);
+    g.throughput(Throughput::Elements(10));
+    g.bench_function("stereo_solve_10_views_8x5", |b| {
+        b.iter(|| {
+            calibrate_stereo(
+                &board,
+                size_l,
+                size_r,
+                black_box(&left_px),
+                black_box(&right_px),
+                &cfg,
+            )
+            .unwrap()
+        });
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    targets = detect, stereo
+}
+criterion_main!(benches);

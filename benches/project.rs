@@ -1,0 +1,57 @@
+//! LiDAR → disparity projection of the synthetic capture's 300k-point scan into the rectified
+//! 1280×720 left camera with the default settings (z-buffer, occlusion test, edge and smoothing
+//! stages), and stage 3's census photometric check on the rectified pair.
+//! Run: `cargo bench --bench project` (add `-- --quick` for a fast look).
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+mod common;
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
+use lidarstereo::project::{
+    PhotometricConfig, PhotometricPair, ProjectionConfig, RectifiedGeometry,
+    apply_photometric_check, project_disparity,
+};
+
+fn project(c: &mut Criterion) {
+    let xyz = common::cloud_xyz_m();
+    let geometry = RectifiedGeometry::new(common::rig(), &common::rectification()).unwrap();
+    let cfg = ProjectionConfig::default();
+    let mut g = c.benchmark_group("project");
+    g.throughput(Throughput::Elements(xyz.len() as u64));
+    g.bench_function("disparity_300k_pts_1280x720", |b| {
+        b.iter(|| project_disparity(black_box(xyz), &geometry, &cfg).unwrap());
+    });
+    g.finish();
+
+    let (left, right) = common::rectified_gray_pair();
+    let pcfg = PhotometricConfig::default();
+    let disparity = project_disparity(xyz, &geometry, &cfg).unwrap();
+    let px = u64::from(left.width()) * u64::from(left.height());
+    let mut g = c.benchmark_group("project/photometric");
+    g.throughput(Throughput::Elements(px));
+    g.bench_function("census_pair_r3_1280x720", |b| {
+        b.iter(|| PhotometricPair::new(black_box(left), black_box(right), &pcfg).unwrap());
+    });
+    let pair = PhotometricPair::new(left, right, &pcfg).unwrap();
+    g.bench_function("check_1280x720", |b| {
+        b.iter_batched_ref(
+            || disparity.clone(),
+            |d| apply_photometric_check(d, &pair).unwrap(),
+            BatchSize::LargeInput,
+        );
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    targets = project
+}
+criterion_main!(benches);
