@@ -1,7 +1,10 @@
 //! Calibration: checkerboard detection on one synthetic 1280×720 calibration view (the
 //! 8×5 80 mm board of `calib/boards`, rendered as `lidarstereo synth calib` renders view 0),
 //! and the stereo calibration solve on 10 views of exact projected corners with seeded
-//! 0.1 px Gaussian noise (zero-distortion Brown–Conrady, the paper's rig).
+//! 0.1 px Gaussian noise (zero-distortion Brown–Conrady, the paper's rig), and the LiDAR–camera
+//! extrinsic (`calibrate_lidar`: board segmentation, plane and edge fits, the joint solve with
+//! cross-validation) on the same 10 views with 1 s rosette scans of the board scene (2 cm
+//! range noise, tailing), as tests/calib_lidar.rs builds them.
 //! Run: `cargo bench --bench calib` (add `-- --quick` for a fast look).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
@@ -12,12 +15,15 @@ use std::time::Duration;
 
 use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
 use lidarstereo::calib::{
-    BoardSpec, CalibConfig, DetectConfig, calibrate_stereo, detect_checkerboard,
+    BoardSpec, CalibConfig, DetectConfig, ExtrinsicOptions, LidarCalibInput, calibrate_lidar,
+    calibrate_stereo, detect_checkerboard,
 };
 use lidarstereo::image::{AnyImage, LumaWeights, gray8};
 use lidarstereo::synth::calib_scene::{CalibOptions, board_pose, calib_scene, room_from_left};
 use lidarstereo::synth::hash::{hash_keys, normal_f64};
+use lidarstereo::synth::lidar_effects::scan;
 use lidarstereo::synth::render_camera::{Exposure, render_image};
+use lidarstereo::synth::{Effects, LidarConfig};
 use nalgebra::Point2;
 
 fn board() -> BoardSpec {
@@ -99,12 +105,68 @@ fn stereo(c: &mut Criterion) {
     g.finish();
 }
 
+fn lidar_extrinsic(c: &mut Criterion) {
+    let rig = common::rig();
+    let board = board();
+    let opts = CalibOptions::default();
+    let room_from_left = room_from_left();
+    let scene_from_lidar = room_from_left * rig.left_from_lidar.unwrap().isometry();
+    let lidar = LidarConfig {
+        window_s: 1.0,
+        ..LidarConfig::default()
+    };
+    let effects = Effects {
+        noise: true,
+        tailing: true,
+        wind: false,
+    };
+    let inputs: Vec<LidarCalibInput> = (0..10u32)
+        .map(|k| {
+            let left_from_board = board_pose(rig, &board, &opts, k).unwrap();
+            let scene =
+                calib_scene(&board, &(room_from_left * left_from_board), opts.seed).unwrap();
+            let cloud = scan(
+                &scene,
+                &scene_from_lidar,
+                &lidar,
+                &effects,
+                hash_keys(9, &[u64::from(k)]),
+            )
+            .unwrap();
+            let corners_px = board
+                .corners_board_m()
+                .iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    let uv = rig.left.project(&(left_from_board * p)).unwrap();
+                    let n = |a: u64| 0.1 * normal_f64(hash_keys(9, &[u64::from(k), i as u64, a]));
+                    Point2::new(uv.x + n(0), uv.y + n(1))
+                })
+                .collect();
+            LidarCalibInput {
+                name: format!("{k:06}"),
+                corners_px: Ok(corners_px),
+                cloud,
+            }
+        })
+        .collect();
+    let points: usize = inputs.iter().map(|i| i.cloud.len()).sum();
+    let eopts = ExtrinsicOptions::default();
+    let mut g = c.benchmark_group("calib");
+    g.sampling_mode(SamplingMode::Flat);
+    g.throughput(Throughput::Elements(points as u64));
+    g.bench_function("lidar_extrinsic_10_views_rosette_1s", |b| {
+        b.iter(|| calibrate_lidar(&rig.left, &board, black_box(&inputs), None, &eopts).unwrap());
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default()
         .sample_size(10)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(3));
-    targets = detect, stereo
+    targets = detect, stereo, lidar_extrinsic
 }
 criterion_main!(benches);

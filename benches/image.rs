@@ -17,6 +17,7 @@ fn otsu_and_sky(c: &mut Criterion) {
     let (gray, _) = common::rectified_gray_pair();
     let px = u64::from(gray.width()) * u64::from(gray.height());
     let mut g = c.benchmark_group("image");
+    g.sample_size(10);
     g.throughput(Throughput::Elements(px));
     g.bench_function("local_otsu_r15_1280x720", |b| {
         b.iter(|| local_otsu(black_box(gray), 15));
