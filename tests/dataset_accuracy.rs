@@ -1,6 +1,6 @@
 //! `dataset build` on `synth field` captures (noise, tailing and wind on) against their exact
-//! truth: variant ks's accuracy and density with `configs/dataset-ks-beyond-paper.toml`
-//! (issue 4's targets), Table 4's order (nf, ff, sf worse than ks) at paper 001's settings,
+//! truth: variant ks's accuracy and density with the default `recommended` preset (issue 4's
+//! targets), Table 4's order (nf, ff, sf worse than ks) at paper 001's settings,
 //! and the contract that `disp_occ_0/NNNNNN_10.png` is aligned with
 //! `truth/NNNNNN/disparity.pfm`.
 
@@ -111,13 +111,13 @@ fn ks_is_accurate_dense_aligned_and_best_of_table_4() {
             "--variant",
             "all",
         ])
+        .args(["--config", "configs/dataset-ks-paper.toml"])
         .assert()
         .success();
     let tuned = tmp.path().join("tuned");
     bin()
         .args(["dataset", "build", "--rig", &s(&field.join("rig.json"))])
         .args(["--captures", &s(&field), "--out", &s(&tuned.join("ks"))])
-        .args(["--config", "configs/dataset-ks-beyond-paper.toml"])
         .assert()
         .success();
     let truth = field.join("truth");
@@ -136,21 +136,21 @@ fn ks_is_accurate_dense_aligned_and_best_of_table_4() {
     }
     let ks = table[3].1;
     let nf = table[0].1;
-    // Issue 4's targets, on the beyond-paper settings: EPE ≤ 0.3 px and bad-3 ≤ 1 % on the
+    // Issue 4's targets, on the default (`recommended`) settings: EPE ≤ 0.3 px and bad-3 ≤ 1 % on the
     // kept pixels (a kept pixel on the truth's sky counts as bad), keeping ≥ 80 % of the
     // canopy pixels the LiDAR hit. Denominator: the pixels where the unfiltered projection
-    // (variant nf) lands on the truth's canopy. Measured: 0.169 px, 0.78 %, 0.90.
+    // (variant nf) lands on the truth's canopy. Measured: 0.169 px, 0.95 %, 0.895.
     let best = figures(&tuned, &truth, "ks", 2, (0, 0));
     let hit = best.kept_on_canopy as f64 / nf.kept_on_canopy as f64;
     eprintln!(
-        "ks beyond paper: EPE {:.3} px  bad-3 {:.2} %  canopy kept {hit:.3}",
+        "ks recommended: EPE {:.3} px  bad-3 {:.2} %  canopy kept {hit:.3}",
         best.epe(),
         100.0 * best.bad3()
     );
     assert!(best.epe() <= 0.3, "ks EPE {}", best.epe());
     assert!(best.bad3() <= 0.01, "ks bad-3 {}", best.bad3());
     assert!(hit >= 0.8, "ks keeps {hit:.3} of the canopy pixels hit");
-    // At the paper's settings (measured 0.227 px, 1.22 %, 0.73: its five SOR passes remove
+    // At the paper's settings (measured 0.227 px, 1.32 %, 0.73: its five SOR passes remove
     // 43 % of the points) these bounds guard against regressions.
     assert!(ks.epe() <= 0.25, "paper ks EPE {}", ks.epe());
     assert!(ks.bad3() <= 0.0135, "paper ks bad-3 {}", ks.bad3());

@@ -302,7 +302,11 @@ fn settings_come_from_flags_over_the_config_file_and_land_in_the_manifest() {
     let c = &manifest(&out)["settings"]["config"];
     assert_eq!(c["tspfa"]["centre"]["passes"], 1, "from the file");
     assert_eq!(c["tspfa"]["edge"]["k"], 7, "the flag wins");
-    assert_eq!(c["tspfa"]["edge"]["passes"], 2, "the paper's default");
+    assert_eq!(c["tspfa"]["edge"]["passes"], 1, "the recommended preset's");
+    assert_eq!(
+        c["projection"]["edge_radius_mrad"], 0.0,
+        "an edge radius in pixels replaces the preset's angle"
+    );
     assert_eq!(c["tspfa"]["partition"], "range");
     assert_eq!(c["projection"]["edge_radius_px"], 3);
     assert_eq!(c["projection"]["surface_fit"], "plane");

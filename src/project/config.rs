@@ -72,6 +72,11 @@ pub struct ProjectionConfig {
     /// Foreground-edge test: a kept pixel with a point farther by more than `edge_margin`
     /// within this half-size is dropped; 0 turns it off. Default 0.
     pub edge_radius_px: u32,
+    /// Foreground-edge test half-size as an angle, milliradians: `round(fx·angle)` pixels
+    /// (at most 16), so one setting fits every image size; 0 uses `edge_radius_px`. Default 0.
+    /// 6 mrad (the `recommended` dataset preset) is the Mid-70's 4.9 mrad beam divergence
+    /// and a little leaf sway: 2 px at 640 px width (rectified fx ≈ 339), 4 px at 1280.
+    pub edge_radius_mrad: f64,
     /// Relative depth step of the foreground-edge test. Default 0.05, as the occlusion margin.
     pub edge_margin: f64,
 }
@@ -96,12 +101,28 @@ impl Default for ProjectionConfig {
             consistency_sigmas: 0.0,
             consistency_min_px: 0.5,
             edge_radius_px: 0,
+            edge_radius_mrad: 0.0,
             edge_margin: 0.05,
         }
     }
 }
 
 impl ProjectionConfig {
+    /// The foreground-edge test's half-size in pixels for a rectified focal length `fx_px`:
+    /// from `edge_radius_mrad` when it is set, else `edge_radius_px`.
+    #[must_use]
+    pub fn edge_radius_at(&self, fx_px: f64) -> u32 {
+        if self.edge_radius_mrad > 0.0 && fx_px.is_finite() && fx_px > 0.0 {
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let r = (fx_px * self.edge_radius_mrad * 1e-3)
+                .round()
+                .clamp(1.0, 16.0) as u32;
+            r
+        } else {
+            self.edge_radius_px
+        }
+    }
+
     /// Checks the settings.
     ///
     /// # Errors
@@ -128,6 +149,7 @@ impl ProjectionConfig {
             ("consistency_sigmas", self.consistency_sigmas),
             ("consistency_min_px", self.consistency_min_px),
             ("edge_margin", self.edge_margin),
+            ("edge_radius_mrad", self.edge_radius_mrad),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(&format!("{what} must be finite and ≥ 0; it"), v));

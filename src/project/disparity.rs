@@ -36,7 +36,8 @@ pub fn project_disparity(
     let pp = project_points(xyz_m, &valid.indices, geometry, config);
     let occ = occlusion_test(&pp, config);
     let mut keep = occ.keep;
-    let edge_px = drop_foreground_edges(&pp, &mut keep, config);
+    let edge_radius_px = config.edge_radius_at(geometry.fx_px);
+    let edge_px = drop_foreground_edges(&pp, &mut keep, config, edge_radius_px);
     let (mut disparity, verdicts) =
         averaged_disparity(&pp, &keep, &occ.spacing_px, geometry.fx_b_px_m, config);
     let (mut too_large, mut unsupported, mut inconsistent) = (0, 0, 0);

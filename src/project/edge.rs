@@ -2,7 +2,7 @@
 //! them (the beam footprint straddles the edge, and a leaf that sways during the scan leaves
 //! returns where the camera saw what lies behind it), and the z-buffer keeps those near
 //! returns over the background. A kept pixel is dropped when a hit pixel within
-//! `edge_radius_px` holds a point farther than it by more than `edge_margin`: it lies on a
+//! the edge radius (`edge_radius_px`, or `edge_radius_mrad` scaled by the focal length) holds a point farther than it by more than `edge_margin`: it lies on a
 //! foreground edge, where the LiDAR's and the camera's silhouettes disagree.
 
 use rayon::prelude::*;
@@ -16,12 +16,13 @@ pub(crate) fn drop_foreground_edges(
     pp: &PixelPoints,
     keep: &mut [bool],
     cfg: &ProjectionConfig,
+    radius_px: u32,
 ) -> usize {
-    if cfg.edge_radius_px == 0 {
+    if radius_px == 0 {
         return 0;
     }
     let (w, h) = (pp.width as usize, pp.height as usize);
-    let r = cfg.edge_radius_px as usize;
+    let r = radius_px as usize;
     let edge: Vec<bool> = (0..w * h)
         .into_par_iter()
         .with_min_len(1024)
@@ -85,7 +86,7 @@ mod tests {
             ..ProjectionConfig::default()
         };
         let mut keep = vec![true; n];
-        let dropped = drop_foreground_edges(&pp, &mut keep, &cfg);
+        let dropped = drop_foreground_edges(&pp, &mut keep, &cfg, cfg.edge_radius_px);
         // The patch's 2-px rim: 100 − 6 × 6 pixels; the wall is never dropped.
         assert_eq!(dropped, 100 - 36);
         assert!(keep[10 * 20 + 10] && keep[0] && keep[5 * 20 + 3]);
