@@ -11,7 +11,6 @@
 mod common;
 
 use std::hint::black_box;
-use std::time::Duration;
 
 use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
 use lidarstereo::calib::{
@@ -163,10 +162,7 @@ fn lidar_extrinsic(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default()
-        .sample_size(10)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(3));
+    config = common::criterion(10);
     targets = detect, stereo, lidar_extrinsic
 }
 criterion_main!(benches);

@@ -52,10 +52,7 @@ fn tspfa(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default()
-        .sample_size(10)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(4));
+    config = common::criterion(10).measurement_time(Duration::from_secs(4));
     targets = sor, tspfa
 }
 criterion_main!(benches);

@@ -7,7 +7,6 @@
 mod common;
 
 use std::hint::black_box;
-use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use lidarstereo::image::{SkyMaskParams, local_otsu, sky_mask};
@@ -52,10 +51,7 @@ fn rectify(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default()
-        .sample_size(20)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(3));
+    config = common::criterion(20);
     targets = otsu_and_sky, rectify
 }
 criterion_main!(benches);

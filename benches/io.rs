@@ -17,7 +17,6 @@ use std::collections::BTreeMap;
 use std::hint::black_box;
 use std::io::Cursor;
 use std::path::Path;
-use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use lidarstereo::io::lvx::LvxReader;
@@ -199,10 +198,7 @@ fn recordings(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default()
-        .sample_size(20)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(3));
+    config = common::criterion(20);
     targets = pcd, disparity, recordings
 }
 criterion_main!(benches);

@@ -6,6 +6,9 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+use std::time::Duration;
+
+use criterion::Criterion;
 
 use lidarstereo::camera::{Rectification, Rig};
 use lidarstereo::image::{AnyImage, ImageBuf, LumaWeights, gray8};
@@ -67,4 +70,13 @@ pub fn rectified_gray_pair() -> &'static (ImageBuf<u8>, ImageBuf<u8>) {
 /// The capture's LiDAR points (LiDAR frame, metres; no-returns included as zeros).
 pub fn cloud_xyz_m() -> &'static [[f32; 3]] {
     capture().cloud.xyz_m()
+}
+
+/// The criterion settings of every bench: `samples` samples, 0.5 s warm-up, 3 s measurement
+/// (small on purpose: the whole `cargo bench` runs in a few minutes on 2 cores).
+pub fn criterion(samples: usize) -> Criterion {
+    Criterion::default()
+        .sample_size(samples)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3))
 }
