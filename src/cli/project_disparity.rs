@@ -36,15 +36,31 @@ pub struct ProjectArgs {
     /// sky mask is deleted (TSPFA stage 2).
     #[arg(long, value_name = "LEFT")]
     pub image: Option<PathBuf>,
-    /// Occlusion test margin, a fraction of the depth.
-    #[arg(long, default_value_t = ProjectionConfig::default().occlusion_margin)]
-    pub occlusion_margin: f64,
-    /// Surface averaging half-size, pixels (0: each pixel's own points only).
-    #[arg(long, default_value_t = ProjectionConfig::default().smooth_radius_px)]
-    pub smooth_radius_px: u32,
-    /// Points a kept pixel needs in its averaging window (1: no such check).
-    #[arg(long, default_value_t = ProjectionConfig::default().min_support_points)]
-    pub min_support_points: u32,
+    /// Projection settings as TOML: the keys of the `projection` block that `dataset build`
+    /// records in its manifest (`edge_radius_mrad = 6`, `smooth_radius_spacings = 2`, …);
+    /// keys left out keep their defaults, and the flags below win over the file.
+    #[arg(long, value_name = "TOML")]
+    pub config: Option<PathBuf>,
+    /// Occlusion test margin, a fraction of the depth [default: 0.05].
+    #[arg(long)]
+    pub occlusion_margin: Option<f64>,
+    /// Surface averaging half-size, pixels (0: each pixel's own points only) [default: 2].
+    #[arg(long)]
+    pub smooth_radius_px: Option<u32>,
+    /// Averaging half-size in local point spacings where points are sparser (0: off)
+    /// [default: 0].
+    #[arg(long)]
+    pub smooth_radius_spacings: Option<f64>,
+    /// Points a kept pixel needs in its averaging window (1: no such check) [default: 2].
+    #[arg(long)]
+    pub min_support_points: Option<u32>,
+    /// Foreground-edge test half-size, pixels (0: off) [default: 0].
+    #[arg(long)]
+    pub edge_radius_px: Option<u32>,
+    /// Foreground-edge test half-size as an angle, milliradians (round(fx·angle) px; 0: use
+    /// --edge-radius-px) [default: 0; `dataset build`'s recommended preset uses 6].
+    #[arg(long)]
+    pub edge_radius_mrad: Option<f64>,
     /// Print the report as JSON (schema lidarstereo/project-disparity/v1).
     #[arg(long)]
     pub json: bool,
@@ -92,12 +108,37 @@ pub fn run(args: &ProjectArgs) -> anyhow::Result<ExitCode> {
     let geometry =
         RectifiedGeometry::new(&rig, &rect).with_context(|| args.rig.display().to_string())?;
     let (cloud, _) = io::read_cloud(&args.cloud)?;
-    let config = ProjectionConfig {
-        occlusion_margin: args.occlusion_margin,
-        smooth_radius_px: args.smooth_radius_px,
-        min_support_points: args.min_support_points,
-        ..ProjectionConfig::default()
+    let mut config = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| io::IoError::os("read", path, e))
+                .context("config")?;
+            toml::from_str::<ProjectionConfig>(&text)
+                .with_context(|| format!("config {}", path.display()))?
+        }
+        None => ProjectionConfig::default(),
     };
+    for (dst, src) in [
+        (&mut config.occlusion_margin, args.occlusion_margin),
+        (
+            &mut config.smooth_radius_spacings,
+            args.smooth_radius_spacings,
+        ),
+        (&mut config.edge_radius_mrad, args.edge_radius_mrad),
+    ] {
+        if let Some(v) = src {
+            *dst = v;
+        }
+    }
+    for (dst, src) in [
+        (&mut config.smooth_radius_px, args.smooth_radius_px),
+        (&mut config.min_support_points, args.min_support_points),
+        (&mut config.edge_radius_px, args.edge_radius_px),
+    ] {
+        if let Some(v) = src {
+            *dst = v;
+        }
+    }
     let mut disparity = project_disparity(cloud.xyz_m(), &geometry, &config)?;
     if let Some(path) = &args.image {
         let image = io::read_image(path)?;
