@@ -66,6 +66,16 @@ fn project_disparity_default_config_file_and_refusals() {
     assert_eq!(report["config"]["min_support_points"], 2, "the flag wins");
     assert_eq!(report["config"]["occlusion_margin"], 0.05, "a default");
     assert!(report["report"]["edge_px"].as_u64().unwrap() > 1000);
+    // A radius in pixels given as a flag replaces the file's angle (which would otherwise win).
+    let px = run(
+        &tmp.path().join("px.pfm"),
+        &["--config", &s(&cfg), "--edge-radius-px", "3"],
+    )
+    .assert()
+    .success();
+    let px: serde_json::Value = serde_json::from_slice(&px.get_output().stdout).unwrap();
+    assert_eq!(px["config"]["edge_radius_px"], 3);
+    assert_eq!(px["config"]["edge_radius_mrad"], 0.0);
     // Against the exact truth (measured: default 0.358 px on 43k px, with the file 0.149 px on
     // 30k px): the edge test removes the rims the beam and the wind paint too wide.
     let (e0, n0) = epe(&plain, &truth);

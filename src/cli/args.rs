@@ -1,6 +1,6 @@
 //! Flag value types shared by several subcommands.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use clap::{Args, ValueEnum};
@@ -85,6 +85,18 @@ impl CalibInputArgs {
             },
         }
     }
+}
+
+/// Reads a `--config` settings file (TOML) into `T`; the error names the file and the bad key.
+///
+/// # Errors
+/// When the file cannot be read or does not parse as `T`.
+pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> anyhow::Result<T> {
+    use anyhow::Context;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| crate::io::IoError::os("read", path, e))
+        .context("config")?;
+    toml::from_str(&text).with_context(|| format!("config {}", path.display()))
 }
 
 #[cfg(test)]

@@ -262,10 +262,7 @@ impl FilterSettings {
 
 /// Reads a settings file (TOML, the flags' names as keys).
 fn read_settings(path: &Path) -> anyhow::Result<FilterSettings> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| io::IoError::os("read", path, e))
-        .context("config")?;
-    toml::from_str(&text).with_context(|| format!("config {}", path.display()))
+    super::args::read_toml(path)
 }
 
 fn print_passes(name: &str, passes: &[crate::cloud::SorPass]) {

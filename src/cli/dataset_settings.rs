@@ -13,7 +13,6 @@ use serde_json::Value;
 
 use crate::cloud::{Axis, PartitionMode, SorSemantics};
 use crate::dataset::{BuildConfig, Layout, SplitRatio, Variant};
-use crate::io;
 use crate::project::{PhotometricConfig, SurfaceFit};
 
 /// A clap parser for an enum through its serde names (`boresight`, `open3d`, `plane`).
@@ -268,12 +267,6 @@ pub struct BuildSettings {
 }
 
 /// Sets `$dst` from `$src` where given.
-macro_rules! set {
-    ($($dst:expr => $src:expr),* $(,)?) => {
-        $(if let Some(v) = $src { $dst = v; })*
-    };
-}
-
 impl BuildSettings {
     /// The flags over the `--config` file (TOML, the flags' names as keys).
     ///
@@ -283,11 +276,7 @@ impl BuildSettings {
         let Some(path) = config else {
             return Ok(self.clone());
         };
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| io::IoError::os("read", path, e))
-            .context("config")?;
-        let mut merged: Value =
-            toml::from_str(&text).with_context(|| format!("config {}", path.display()))?;
+        let mut merged: Value = super::args::read_toml(path)?;
         // Checked against the keys before the flags go over it.
         let _: Self = serde_json::from_value(merged.clone())
             .with_context(|| format!("config {}", path.display()))?;
@@ -359,8 +348,6 @@ impl BuildSettings {
             p.robust_sigmas => self.robust_sigmas,
             p.consistency_sigmas => self.consistency_sigmas,
             p.consistency_min_px => self.consistency_min_px,
-            p.edge_radius_px => self.edge_radius_px,
-            p.edge_radius_mrad => self.edge_radius_mrad,
             p.edge_margin => self.edge_margin,
             s.radius_px => self.sky_radius_px,
             s.min_class_gap => self.sky_min_class_gap,
@@ -369,10 +356,7 @@ impl BuildSettings {
             s.min_sky_component_px => self.min_sky_component_px,
             s.min_canopy_component_px => self.min_canopy_component_px,
         }
-        if self.edge_radius_px.is_some() && self.edge_radius_mrad.is_none() {
-            // A radius given in pixels replaces the preset's angle, which would override it.
-            p.edge_radius_mrad = 0.0;
-        }
+        p.set_edge_radius(self.edge_radius_px, self.edge_radius_mrad);
         let stage3 = [
             self.census_radius_px.is_some(),
             self.photometric_search_px.is_some(),

@@ -3,6 +3,14 @@
 //! Exit codes: 0 ok, 1 a quality gate failed, 2 bad input or any other error (the message names
 //! the file and what is wrong).
 
+/// `set! { dst => opt, … }`: each `dst` takes the value of its `Option` where it is `Some` (a
+/// flag or config key that was given).
+macro_rules! set {
+    ($($dst:expr => $src:expr),* $(,)?) => {
+        $(if let Some(v) = $src { $dst = v; })*
+    };
+}
+
 mod args;
 mod calib_compare;
 mod calib_convert;

@@ -108,37 +108,17 @@ pub fn run(args: &ProjectArgs) -> anyhow::Result<ExitCode> {
     let geometry =
         RectifiedGeometry::new(&rig, &rect).with_context(|| args.rig.display().to_string())?;
     let (cloud, _) = io::read_cloud(&args.cloud)?;
-    let mut config = match &args.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| io::IoError::os("read", path, e))
-                .context("config")?;
-            toml::from_str::<ProjectionConfig>(&text)
-                .with_context(|| format!("config {}", path.display()))?
-        }
+    let mut config: ProjectionConfig = match &args.config {
+        Some(path) => super::args::read_toml(path)?,
         None => ProjectionConfig::default(),
     };
-    for (dst, src) in [
-        (&mut config.occlusion_margin, args.occlusion_margin),
-        (
-            &mut config.smooth_radius_spacings,
-            args.smooth_radius_spacings,
-        ),
-        (&mut config.edge_radius_mrad, args.edge_radius_mrad),
-    ] {
-        if let Some(v) = src {
-            *dst = v;
-        }
+    set! {
+        config.occlusion_margin => args.occlusion_margin,
+        config.smooth_radius_spacings => args.smooth_radius_spacings,
+        config.smooth_radius_px => args.smooth_radius_px,
+        config.min_support_points => args.min_support_points,
     }
-    for (dst, src) in [
-        (&mut config.smooth_radius_px, args.smooth_radius_px),
-        (&mut config.min_support_points, args.min_support_points),
-        (&mut config.edge_radius_px, args.edge_radius_px),
-    ] {
-        if let Some(v) = src {
-            *dst = v;
-        }
-    }
+    config.set_edge_radius(args.edge_radius_px, args.edge_radius_mrad);
     let mut disparity = project_disparity(cloud.xyz_m(), &geometry, &config)?;
     if let Some(path) = &args.image {
         let image = io::read_image(path)?;

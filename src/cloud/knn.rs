@@ -4,8 +4,8 @@
 //! Points are searched by groups of Morton-consecutive points sharing one candidate list
 //! (gathered from a box hierarchy over the same runs), each member selecting its k nearest by
 //! brute force over contiguous coordinates; a member whose list cannot be proved complete is
-//! answered by kiddo's k-d tree. On a 300k-point cloud with k = 50 this is about 2.3× faster
-//! than one kiddo query per point.
+//! answered by kiddo's k-d tree. On a 300k-point cloud with k = 50 this is about 2.9× faster
+//! than one kiddo query per point (single thread, 2.76 s against 0.95 s).
 
 use std::num::NonZero;
 
@@ -220,7 +220,8 @@ impl Knn {
                 let ga = self.group::<D, R>(a, k, f, Some(guess), s, out);
                 return self.group::<D, R>(b, k, f, ga.or(Some(guess)), s, out);
             }
-            let (r, d2) = self.one_point::<D, R>(group.first().unwrap_or(&[0.0; 3]), k, f, s);
+            let [p] = group else { return Some(guess) };
+            let (r, d2) = self.one_point::<D, R>(p, k, f, s);
             out.push(r);
             return Some(d2.sqrt() * 1.05);
         }
@@ -374,7 +375,7 @@ impl Knn {
             .iter()
             .filter_map(|n| Some(D::dist2(p, pts.get(n.item as usize)?)))
             .collect();
-        out.sort_unstable_by(D::cmp);
+        D::sort(&mut out);
         (f(&out), dk2)
     }
 }

@@ -108,6 +108,21 @@ impl Default for ProjectionConfig {
 }
 
 impl ProjectionConfig {
+    /// Sets the foreground-edge radius from the values given (`None`: not given). An angle
+    /// takes precedence over a radius in pixels when both are set, so a radius in pixels given
+    /// alone clears the angle: otherwise a preset's or a file's angle would silently override it.
+    pub fn set_edge_radius(&mut self, px: Option<u32>, mrad: Option<f64>) {
+        if let Some(px) = px {
+            self.edge_radius_px = px;
+            if mrad.is_none() {
+                self.edge_radius_mrad = 0.0;
+            }
+        }
+        if let Some(mrad) = mrad {
+            self.edge_radius_mrad = mrad;
+        }
+    }
+
     /// The foreground-edge test's half-size in pixels for a rectified focal length `fx_px`:
     /// from `edge_radius_mrad` when it is set, else `edge_radius_px`.
     #[must_use]

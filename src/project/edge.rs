@@ -59,28 +59,14 @@ mod tests {
         // A 10 × 10 patch at 1 m on a wall at 2 m, every pixel hit.
         let (w, h) = (20u32, 20u32);
         let n = (w * h) as usize;
-        let z_min_m: Vec<f32> = (0..n)
-            .map(|p| {
-                let (x, y) = (p % 20, p / 20);
-                if (5..15).contains(&x) && (5..15).contains(&y) {
-                    1.0
-                } else {
-                    2.0
-                }
+        let depths: Vec<(u32, u32, f32)> = (0..w)
+            .flat_map(|x| (0..h).map(move |y| (x, y)))
+            .map(|(x, y)| {
+                let patch = (5..15).contains(&x) && (5..15).contains(&y);
+                (x, y, if patch { 1.0 } else { 2.0 })
             })
             .collect();
-        let pp = PixelPoints {
-            width: w,
-            height: h,
-            starts: vec![0; n + 1],
-            z_m: vec![],
-            u_px: vec![],
-            v_px: vec![],
-            z_min_m,
-            right_only: vec![],
-            behind_camera: 0,
-            outside_image: 0,
-        };
+        let pp = PixelPoints::with_depths(w, h, &depths);
         let cfg = ProjectionConfig {
             edge_radius_px: 2,
             ..ProjectionConfig::default()

@@ -149,26 +149,6 @@ pub(crate) fn occlusion_test(pp: &PixelPoints, cfg: &ProjectionConfig) -> Occlus
 mod tests {
     use super::*;
 
-    fn pixels(w: u32, h: u32, z: &[(u32, u32, f32)]) -> PixelPoints {
-        let n = (w * h) as usize;
-        let mut z_min_m = vec![f32::INFINITY; n];
-        for &(x, y, d) in z {
-            z_min_m[(y * w + x) as usize] = d;
-        }
-        PixelPoints {
-            width: w,
-            height: h,
-            starts: vec![0; n + 1],
-            z_m: vec![],
-            u_px: vec![],
-            v_px: vec![],
-            z_min_m,
-            right_only: vec![],
-            behind_camera: 0,
-            outside_image: 0,
-        }
-    }
-
     #[test]
     fn background_between_sparse_foreground_points_is_dropped() {
         // Foreground at 1 m every 3 px; background at 2 m in the gaps.
@@ -181,7 +161,7 @@ mod tests {
         }
         // Make the background sparse too: keep only a few of its pixels.
         pts.retain(|&(x, y, z)| z < 1.5 || (x % 3 == 1 && y % 3 == 1));
-        let pp = pixels(12, 12, &pts);
+        let pp = PixelPoints::with_depths(12, 12, &pts);
         let cfg = ProjectionConfig::default();
         let r = occlusion_test(&pp, &cfg);
         for &(x, y, z) in &pts {
@@ -197,7 +177,7 @@ mod tests {
         let pts: Vec<_> = (0..20)
             .flat_map(|y| (0..20).map(move |x| (x, y, 1.0 + 0.01 * x as f32)))
             .collect();
-        let pp = pixels(20, 20, &pts);
+        let pp = PixelPoints::with_depths(20, 20, &pts);
         let r = occlusion_test(&pp, &ProjectionConfig::default());
         assert_eq!(r.occluded_px, 0);
         assert!(

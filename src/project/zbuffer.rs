@@ -158,3 +158,27 @@ pub(crate) fn project_points(
         outside_image: outside,
     }
 }
+
+#[cfg(test)]
+impl PixelPoints {
+    /// For tests: a `w × h` z-buffer whose only hits are the `(x, y, z_m)` given (no points).
+    pub(crate) fn with_depths(w: u32, h: u32, z: &[(u32, u32, f32)]) -> Self {
+        let n = (w * h) as usize;
+        let mut z_min_m = vec![f32::INFINITY; n];
+        for &(x, y, d) in z {
+            z_min_m[(y * w + x) as usize] = d;
+        }
+        Self {
+            width: w,
+            height: h,
+            starts: vec![0; n + 1],
+            z_m: vec![],
+            u_px: vec![],
+            v_px: vec![],
+            z_min_m,
+            right_only: vec![],
+            behind_camera: 0,
+            outside_image: 0,
+        }
+    }
+}
