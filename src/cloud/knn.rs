@@ -212,8 +212,13 @@ impl Knn {
             }
         };
         let reach = guess + h;
-        self.boxes.gather(pts, c32, reach, &mut s.cand);
-        if s.cand.len() > MAX_CANDIDATES.max(32 * k.get()) {
+        if !self.boxes.gather(
+            pts,
+            c32,
+            reach,
+            MAX_CANDIDATES.max(32 * k.get()),
+            &mut s.cand,
+        ) {
             // Too spread for one list: halves have smaller boxes and so smaller reaches.
             if group.len() > 1 {
                 let (a, b) = group.split_at(group.len() / 2);
@@ -390,8 +395,9 @@ const SHELLS: usize = 16;
 /// Groups per parallel task (each group's guess comes from the one before it).
 const RUN: usize = 32;
 
-/// Above this many candidates (or 32·k) a group is split in halves.
-const MAX_CANDIDATES: usize = 4096;
+/// Above this many candidates (or 32·k) a group is split in halves: 1024 measured faster than
+/// 2048 and 4096 at k = 50 (a typical group of 32 gathers about 900).
+const MAX_CANDIDATES: usize = 1024;
 
 fn norm(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
@@ -549,7 +555,17 @@ impl GroupBoxes {
 
     /// Appends to `out` (cleared first) every point within `reach` of `c`, and possibly a few
     /// just beyond it (the f32 test carries a margin above its rounding), in Morton order.
-    fn gather(&self, pts: &[[f32; 3]], c: [f32; 3], reach: f64, out: &mut Vec<u32>) {
+    /// Stops and returns false as soon as more than `cap` are found (a group too spread for
+    /// one list is split; gathering its whole list first cost most of the time on clouds with
+    /// scattered outliers, whose Morton runs span metres).
+    fn gather(
+        &self,
+        pts: &[[f32; 3]],
+        c: [f32; 3],
+        reach: f64,
+        cap: usize,
+        out: &mut Vec<u32>,
+    ) -> bool {
         out.clear();
         #[allow(clippy::cast_possible_truncation)]
         let r2 = (reach * reach * (1.0 + 1e-5)) as f32;
@@ -584,7 +600,11 @@ impl GroupBoxes {
                 len += usize::from((dx * dx + dy * dy) + dz * dz <= r2);
             }
             out.truncate(len);
+            if len > cap {
+                return false;
+            }
         }
+        true
     }
 }
 
