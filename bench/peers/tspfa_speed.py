@@ -5,6 +5,8 @@ outputs checked, in one run.
 Rerun (from the repository root):
     pip install open3d==0.20.0 scikit-image==0.26.0 numpy pillow
     python3 bench/peers/tspfa_speed.py [--points 1000000] [--k 50] [--threads 2]
+    python3 bench/peers/tspfa_speed.py --cloud CLOUD.pcd   # a given scan instead, e.g. a
+        # `synth field` capture's cloud.pcd (Livox-like rosette: the harder case for us)
 
 The Python peers are installed with pip if missing. lidarstereo runs as
 `cargo run --release --example tspfa_speed` with RAYON_NUM_THREADS=--threads; Open3D is limited
@@ -37,6 +39,8 @@ import numpy as np  # noqa: E402
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--points", type=int, default=1_000_000)
+ap.add_argument("--cloud", help="time SOR on this PCD instead of the generated cloud "
+                "(no-return (0, 0, 0) and non-finite points are dropped for Open3D, as lidarstereo does)")
 ap.add_argument("--k", type=int, default=50)
 ap.add_argument("--std-mul", type=float, default=0.5)
 ap.add_argument("--radius", type=int, default=15)
@@ -62,6 +66,11 @@ cloud = tmp / "cloud.pcd"
 header = (f"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH {n}\nHEIGHT 1\n"
           f"VIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA binary\n")
 cloud.write_bytes(header.encode() + xyz.astype("<f4").tobytes())
+if args.cloud:
+    cloud = pathlib.Path(args.cloud).resolve()
+    xyz = np.asarray(o3d.io.read_point_cloud(str(cloud)).points)
+    xyz = xyz[np.isfinite(xyz).all(axis=1) & (np.abs(xyz).sum(axis=1) > 0)].astype(np.float32)
+    n = len(xyz)
 y, x = np.mgrid[0:720, 0:1280]
 img = np.where(y + 40 * np.sin(x / 90.0) < 300, 205, 70) + 25 * np.sin(x / 7.0) * np.cos(y / 11.0)
 img = (img + rng.normal(0, 10, img.shape)).clip(0, 255).astype(np.uint8)

@@ -165,11 +165,11 @@ impl Knn {
     /// bounding box, `S = guess + h` with `h` the box's half-diagonal. Every point within
     /// `S − |q − c|` of a member `q` is then a candidate, so when at least k candidates lie
     /// that close to `q`, its k nearest are among them, exactly. Each member first tries a
-    /// radius 5 % above the previous member's k-th distance, then the largest radius it can
+    /// few radii 2–40 % above the previous member's k-th distance, then the largest radius it can
     /// prove (tightened by the triangle inequality from the previous member), and selects its
     /// k nearest by brute force over contiguous coordinates in `D`'s arithmetic (so PCL's
     /// neighbours are chosen by `f32` distances, as FLANN chooses them). A member that fails
-    /// both is answered by the k-d tree; a group whose list would be too long is split. The
+    /// them all is answered by the k-d tree; a group whose list would be too long is split. The
     /// result never depends on the guess, only the time does.
     fn group<D, R>(
         &self,
@@ -273,12 +273,13 @@ impl Knn {
             let e = norm(std::array::from_fn(|a| q[a] - c[a]));
             // Every point within `safe` of q is a candidate (margin far above the rounding).
             let safe = (reach - e) * (1.0 - 1e-9);
-            // The triangle inequality from the previous member, and a first try 10 % above the
-            // previous member's k-th distance: either radius is only as good as the count it
-            // yields, which is checked.
+            // The triangle inequality from the previous member, and first tries 2 %, 15 % and
+            // 40 % above the previous member's k-th distance: each radius is only as good as the
+            // count it yields, which is checked (a failed try costs one vectorised count, so
+            // close tries keep the distances computed and the list sorted short).
             let (tight, first) = prev.map_or((f64::INFINITY, safe), |(pq, dk)| {
                 let d = norm(std::array::from_fn(|a| q[a] - pq[a]));
-                ((dk + d) * (1.0 + 1e-5), dk * 1.05)
+                ((dk + d) * (1.0 + 1e-5), dk)
             });
             let radius = safe.min(tight);
             // The candidates that can lie within r of q: the shells up to r + e.
@@ -290,41 +291,46 @@ impl Knn {
             };
             s.all.clear();
             let mut found = false;
-            for r in [first.min(radius), radius] {
-                if r <= 0.0 {
+            let mut tried = 0.0;
+            for r in [first * 1.02, first * 1.15, first * 1.4, radius].map(|r| r.min(radius)) {
+                if r <= tried {
                     continue;
                 }
-                // Distances are computed only as far as this radius needs.
+                tried = r;
+                // Distances are computed only as far as this radius needs, in a plain loop over
+                // contiguous coordinates that the compiler vectorises.
                 let (have, n) = (s.all.len(), prefix(r));
                 if n > have {
-                    let (xs, ys, zs) = (
-                        s.xs.get(have..n).unwrap_or(&[]),
-                        s.ys.get(have..n).unwrap_or(&[]),
-                        s.zs.get(have..n).unwrap_or(&[]),
-                    );
-                    s.all.extend(
-                        xs.iter()
-                            .zip(ys)
-                            .zip(zs)
-                            .map(|((&x, &y), &z)| D::dist2(p, &[x, y, z])),
-                    );
+                    s.all.resize(n, D::ZERO);
+                    if let (Some(out), Some(xs), Some(ys), Some(zs)) = (
+                        s.all.get_mut(have..n),
+                        s.xs.get(have..n),
+                        s.ys.get(have..n),
+                        s.zs.get(have..n),
+                    ) {
+                        for (((o, &x), &y), &z) in out.iter_mut().zip(xs).zip(ys).zip(zs) {
+                            *o = D::dist2(p, &[x, y, z]);
+                        }
+                    }
                 }
                 let t = D::below(r * r);
+                // Counted first (a vectorised count): a radius that holds fewer than k costs no
+                // compaction.
+                let len = s.all.iter().filter(|&&v| v <= t).count();
+                if len < k.get() {
+                    continue;
+                }
                 // Branch-free compaction: passing is data-dependent and unpredictable.
                 s.near.clear();
-                s.near.extend_from_slice(&s.all);
+                s.near.resize(s.all.len(), D::ZERO);
                 let mut len = 0usize;
-                for j in 0..s.near.len() {
-                    let Some(&v) = s.near.get(j) else { break };
+                for &v in &s.all {
                     if let Some(slot) = s.near.get_mut(len) {
                         *slot = v;
                     }
                     len += usize::from(v <= t);
                 }
                 s.near.truncate(len);
-                if len < k.get() {
-                    continue;
-                }
                 if len > 2 * k.get() {
                     s.near.select_nth_unstable_by(k.get() - 1, D::cmp);
                     s.near.truncate(k.get());
@@ -437,6 +443,8 @@ impl<O: Copy> Scratch<O> {
 pub(crate) trait Dist2: Sync {
     /// The distance type.
     type Out: Copy + Send + PartialOrd;
+    /// Zero, to fill buffers.
+    const ZERO: Self::Out;
     /// The squared distance between two points.
     fn dist2(a: &[f32; 3], b: &[f32; 3]) -> Self::Out;
     /// A threshold at or below the squared distance `v` (f64) whatever this type's rounding:
@@ -456,6 +464,7 @@ pub(crate) struct Dist2F64;
 
 impl Dist2 for Dist2F64 {
     type Out = f64;
+    const ZERO: f64 = 0.0;
     fn dist2(a: &[f32; 3], b: &[f32; 3]) -> f64 {
         let d = |k: usize| f64::from(a[k]) - f64::from(b[k]);
         let (x, y, z) = (d(0), d(1), d(2));
@@ -480,6 +489,7 @@ pub(crate) struct Dist2F32;
 
 impl Dist2 for Dist2F32 {
     type Out = f32;
+    const ZERO: f32 = 0.0;
     fn dist2(a: &[f32; 3], b: &[f32; 3]) -> f32 {
         let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
         (x * x + y * y) + z * z
