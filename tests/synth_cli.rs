@@ -112,3 +112,78 @@ fn calib_writes_corners_and_poses() {
     assert!(out.join("truth/000000/corners_right.csv").is_file());
     assert!(out.join("captures/000000/cloud.pcd").is_file());
 }
+
+#[test]
+fn defaults_are_built_in_so_synth_runs_from_any_directory() {
+    // The default rig and board used to be paths relative to the repository root, so
+    // `synth` failed anywhere else. Run from an empty directory, the built-in defaults must
+    // give the same bytes as the repository's files named explicitly.
+    let tmp = tempfile::tempdir().unwrap();
+    let small = ["--window-s", "0.05", "--seed", "2"];
+    let run = |cwd: &std::path::Path, what: &str, out: &str, extra: &[&str]| {
+        Command::cargo_bin("lidarstereo")
+            .unwrap()
+            .current_dir(cwd)
+            .args(["synth", what, "--out", out])
+            .args(small)
+            .args(extra)
+            .assert()
+            .success();
+    };
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let p = |name: &str| tmp.path().join(name).to_str().unwrap().to_owned();
+    run(
+        tmp.path(),
+        "field",
+        &p("f_default"),
+        &["--captures", "1", "--width-px", "160", "--height-px", "90"],
+    );
+    run(
+        repo,
+        "field",
+        &p("f_file"),
+        &[
+            "--captures",
+            "1",
+            "--width-px",
+            "160",
+            "--height-px",
+            "90",
+            "--rig",
+            "calib/zed2i-mid70.json",
+        ],
+    );
+    run(
+        tmp.path(),
+        "calib",
+        &p("c_default"),
+        &["--views", "1", "--width-px", "320", "--height-px", "180"],
+    );
+    run(
+        repo,
+        "calib",
+        &p("c_file"),
+        &[
+            "--views",
+            "1",
+            "--width-px",
+            "320",
+            "--height-px",
+            "180",
+            "--board",
+            "calib/boards/checker-8x5-80mm.json",
+        ],
+    );
+    for (a, b, f) in [
+        ("f_default", "f_file", "captures/000000/left.png"),
+        ("f_default", "f_file", "captures/000000/cloud.pcd"),
+        ("c_default", "c_file", "captures/000000/left.png"),
+        ("c_default", "c_file", "truth/000000/corners_left.csv"),
+    ] {
+        let read = |d: &str| std::fs::read(tmp.path().join(d).join(f)).unwrap();
+        assert!(
+            read(a) == read(b),
+            "{f}: built-in default differs from the file"
+        );
+    }
+}

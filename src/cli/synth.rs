@@ -1,7 +1,7 @@
 //! `lidarstereo synth field|calib`: synthetic captures with exact truth (layout in
 //! [`crate::synth::writer`]).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -9,6 +9,7 @@ use anyhow::Context;
 use clap::{Args, Subcommand};
 
 use super::output;
+use crate::camera::Rig;
 use crate::io::{self, PcdEncoding, Provenance};
 use crate::synth::calib_scene::{CalibOptions, write_calib_view};
 use crate::synth::rig_size::rig_for_render;
@@ -40,9 +41,10 @@ pub struct CommonArgs {
     /// Seed: the same seed gives byte-identical files.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// The rig to render with (the true rig, written to OUT/rig.json).
-    #[arg(long, default_value = "calib/zed2i-mid70.json")]
-    pub rig: PathBuf,
+    /// The rig to render with (the true rig, written to OUT/rig.json) [default: the built-in
+    /// ZED 2i + Mid-70 rig, the repository's calib/zed2i-mid70.json].
+    #[arg(long)]
+    pub rig: Option<PathBuf>,
     /// Image width; the rig's intrinsics are scaled (with --height-px).
     #[arg(long, requires = "height_px")]
     pub width_px: Option<u32>,
@@ -162,9 +164,10 @@ pub struct CalibArgs {
     /// Number of board poses.
     #[arg(long, default_value_t = 12)]
     pub views: u32,
-    /// The board.
-    #[arg(long, default_value = "calib/boards/checker-8x5-80mm.json")]
-    pub board: PathBuf,
+    /// The board [default: the built-in 8×5-square, 80 mm checkerboard, the repository's
+    /// calib/boards/checker-8x5-80mm.json].
+    #[arg(long)]
+    pub board: Option<PathBuf>,
 }
 
 /// Runs `synth field` or `synth calib`.
@@ -175,6 +178,29 @@ pub fn run(cmd: &SynthCommand) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// The defaults, built in so that `synth` runs from any directory.
+const DEFAULT_RIG: (&str, &str) = (
+    "calib/zed2i-mid70.json (built in)",
+    include_str!("../../calib/zed2i-mid70.json"),
+);
+const DEFAULT_BOARD: (&str, &str) = (
+    "calib/boards/checker-8x5-80mm.json (built in)",
+    include_str!("../../calib/boards/checker-8x5-80mm.json"),
+);
+
+/// `--rig`, or the built-in rig.
+fn load_rig(c: &CommonArgs) -> anyhow::Result<Rig> {
+    Ok(match &c.rig {
+        Some(p) => io::read_rig(p)?,
+        None => io::rig_from_json(DEFAULT_RIG.1.as_bytes(), Path::new(DEFAULT_RIG.0))?.0,
+    })
+}
+
+/// The input files given (the built-in defaults are not files).
+fn inputs<'a>(given: &[&'a Option<PathBuf>]) -> Vec<&'a Path> {
+    given.iter().filter_map(|p| p.as_deref()).collect()
+}
+
 fn size(c: &CommonArgs) -> Option<(u32, u32)> {
     c.width_px.zip(c.height_px)
 }
@@ -182,8 +208,7 @@ fn size(c: &CommonArgs) -> Option<(u32, u32)> {
 fn run_field(a: &FieldArgs) -> anyhow::Result<ExitCode> {
     let c = &a.common;
     let start = Instant::now();
-    let rig = io::read_rig(&c.rig)?;
-    let rig = rig_for_render(&rig, size(c)).context("preparing the rig")?;
+    let rig = rig_for_render(&load_rig(c)?, size(c)).context("preparing the rig")?;
     let mut opts = FieldOptions {
         seed: c.seed,
         effects: c.effects(),
@@ -192,7 +217,7 @@ fn run_field(a: &FieldArgs) -> anyhow::Result<ExitCode> {
     opts.lidar.window_s = c.window_s;
     c.apply_render(&mut opts.render)?;
     prepare_out_dir(&c.out, c.force)?;
-    let provenance = Provenance::for_run(std::env::args().collect(), &[c.rig.as_path()])?;
+    let provenance = Provenance::for_run(std::env::args().collect(), &inputs(&[&c.rig]))?;
     write_rig_file(&c.out, &rig, &provenance)?;
     let orchard = build_orchard(&opts.scene, opts.seed, a.captures, opts.effects.wind)?;
     for k in 0..a.captures {
@@ -213,9 +238,11 @@ fn run_field(a: &FieldArgs) -> anyhow::Result<ExitCode> {
 fn run_calib(a: &CalibArgs) -> anyhow::Result<ExitCode> {
     let c = &a.common;
     let start = Instant::now();
-    let rig = io::read_rig(&c.rig)?;
-    let rig = rig_for_render(&rig, size(c)).context("preparing the rig")?;
-    let board = io::read_board(&a.board)?;
+    let rig = rig_for_render(&load_rig(c)?, size(c)).context("preparing the rig")?;
+    let board = match &a.board {
+        Some(p) => io::read_board(p)?,
+        None => io::board_from_json(DEFAULT_BOARD.1.as_bytes(), Path::new(DEFAULT_BOARD.0))?,
+    };
     let mut opts = CalibOptions {
         seed: c.seed,
         effects: c.effects(),
@@ -224,10 +251,7 @@ fn run_calib(a: &CalibArgs) -> anyhow::Result<ExitCode> {
     opts.lidar.window_s = c.window_s;
     c.apply_render(&mut opts.render)?;
     prepare_out_dir(&c.out, c.force)?;
-    let provenance = Provenance::for_run(
-        std::env::args().collect(),
-        &[c.rig.as_path(), a.board.as_path()],
-    )?;
+    let provenance = Provenance::for_run(std::env::args().collect(), &inputs(&[&c.rig, &a.board]))?;
     write_rig_file(&c.out, &rig, &provenance)?;
     for k in 0..a.views {
         write_calib_view(&c.out, &rig, &board, &opts, &provenance, k, &c.files())?;
@@ -258,7 +282,7 @@ mod tests {
         let mut c = CommonArgs {
             out: PathBuf::from("x"),
             seed: 0,
-            rig: PathBuf::from("r"),
+            rig: Some(PathBuf::from("r")),
             width_px: None,
             height_px: None,
             no_noise: false,

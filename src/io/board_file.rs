@@ -12,7 +12,15 @@ use crate::calib::{BOARD_SCHEMA, BoardSpec};
 /// [`BoardSpec::validate`].
 pub fn read_board(path: &Path) -> Result<BoardSpec, IoError> {
     let bytes = std::fs::read(path).map_err(|e| IoError::os("read", path, e))?;
-    let board: BoardSpec = serde_json::from_slice(&bytes).map_err(|e| {
+    board_from_json(&bytes, path)
+}
+
+/// Parses and checks a board file's bytes (`path` names it in errors).
+///
+/// # Errors
+/// As [`read_board`], less the read.
+pub fn board_from_json(bytes: &[u8], path: &Path) -> Result<BoardSpec, IoError> {
+    let board: BoardSpec = serde_json::from_slice(bytes).map_err(|e| {
         IoError::format(
             "board",
             path,

@@ -56,7 +56,7 @@ mod ros_rig;
 pub mod rosbag_read;
 
 pub use atomic::write_atomic;
-pub use board_file::read_board;
+pub use board_file::{board_from_json, read_board};
 pub use calib_file::{CalibFormat, read_calibration, write_calibration};
 pub use capture_extract::{ExtractOptions, ExtractReport, capture_extract};
 pub use cloud_file::{
@@ -113,7 +113,7 @@ pub use pfm::{
 pub use ply_read::{PlyEncoding, decode_ply, read_ply};
 pub use ply_write::{encode_ply, write_ply};
 pub use provenance::Provenance;
-pub use rig_file::{read_rig, write_rig};
+pub use rig_file::{read_rig, rig_from_json, write_rig};
 pub use ros_camera_info::{
     RosCameraInfo, looks_like_ros_camera_info, parse_ros_camera_info, read_ros_camera_info,
     ros_camera_info_yaml,
