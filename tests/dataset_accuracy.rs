@@ -139,7 +139,7 @@ fn ks_is_accurate_dense_aligned_and_best_of_table_4() {
     // Issue 4's targets, on the default (`recommended`) settings: EPE ≤ 0.3 px and bad-3 ≤ 1 % on the
     // kept pixels (a kept pixel on the truth's sky counts as bad), keeping ≥ 80 % of the
     // canopy pixels the LiDAR hit. Denominator: the pixels where the unfiltered projection
-    // (variant nf) lands on the truth's canopy. Measured: 0.169 px, 0.95 %, 0.895.
+    // (variant nf) lands on the truth's canopy. Measured: 0.157 px, 0.81 %, 0.881.
     let best = figures(&tuned, &truth, "ks", 2, (0, 0));
     let hit = best.kept_on_canopy as f64 / nf.kept_on_canopy as f64;
     eprintln!(

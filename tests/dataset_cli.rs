@@ -320,7 +320,10 @@ fn settings_come_from_flags_over_the_config_file_and_land_in_the_manifest() {
     for (text, says) in [
         ("centre-passe = 1\n", "centre-passe"),
         ("smooth-radius-px = 99\n", "smooth"),
-        ("census-radius-px = 2\n", "photometric-check"),
+        (
+            "census-radius-px = 2\nphotometric-check = false\n",
+            "photometric-check",
+        ),
     ] {
         std::fs::write(&cfg, text).unwrap();
         build(&caps, &tmp.path().join("bad"), &["--config", &s(&cfg)])

@@ -57,7 +57,7 @@ fn stage_3_drops_a_corrupted_region_and_spares_the_rest() {
             .success();
     };
     let (plain, checked) = (tmp.path().join("plain"), tmp.path().join("checked"));
-    build(&plain, &[]);
+    build(&plain, &["--photometric-check", "false"]);
     build(&checked, &["--photometric-check"]);
     let name = "training/disp_occ_0/000000_10.png";
     let a = read_disparity(&plain.join(name)).unwrap();

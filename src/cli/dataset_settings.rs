@@ -64,9 +64,10 @@ pub enum LayoutArg {
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct BuildSettings {
     /// The defaults the other settings start from: `recommended` goes beyond paper 001 (one SOR
-    /// pass per part, a foreground-edge test, spacing-scaled averaging: on synth captures,
-    /// EPE 0.17 px and bad-3 0.95 % where `paper` gives 0.23 px and 1.3 %, keeping 89 % of the
-    /// canopy the LiDAR hit instead of 73 %); `paper` reproduces 001 exactly [default:
+    /// pass per part, a foreground-edge test, plane fits over four point spacings, stage 3's
+    /// photometric check: on synth captures at 640×360 EPE 0.16 px and bad-3 0.81 % where
+    /// `paper` gives 0.23 px and 1.3 %, keeping 88 % of the canopy the LiDAR hit instead of
+    /// 73 %; at 1280×720 0.29–0.31 px and 0.65 %); `paper` reproduces 001 exactly [default:
     /// recommended].
     #[arg(long, value_enum)]
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -174,15 +175,18 @@ pub struct BuildSettings {
     #[arg(long)]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub min_support_points: Option<u32>,
-    /// Projection: averaging half-size in local point spacings (0: fixed) [default: 0].
+    /// Projection: averaging half-size in local point spacings (0: fixed) [default: 4 with
+    /// --preset recommended, else 0].
     #[arg(long)]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub smooth_radius_spacings: Option<f64>,
-    /// Projection: largest averaging half-size, pixels [default: 6].
+    /// Projection: largest averaging half-size, pixels [default: 12 with --preset recommended,
+    /// else 6].
     #[arg(long)]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub smooth_max_radius_px: Option<u32>,
-    /// Projection: the estimator, mean or plane [default: mean].
+    /// Projection: the estimator, mean or plane [default: plane with --preset recommended, else
+    /// mean].
     #[arg(long, value_parser = serde_enum::<SurfaceFit>)]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub surface_fit: Option<SurfaceFit>,
@@ -239,7 +243,8 @@ pub struct BuildSettings {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub min_canopy_component_px: Option<u32>,
 
-    /// Stage 3: drop ground truth the right image contradicts (census cost), every variant.
+    /// Stage 3: drop ground truth the right image contradicts (census cost), every variant
+    /// [default: true with --preset recommended, else false].
     #[arg(long, num_args = 0..=1, default_missing_value = "true")]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub photometric_check: Option<bool>,
@@ -311,12 +316,15 @@ impl BuildSettings {
             c.split = s.parse::<SplitRatio>().map_err(anyhow::Error::msg)?;
         }
         let (t, p, s) = (&mut c.tspfa, &mut c.projection, &mut c.sky);
-        if self.preset.unwrap_or(PresetArg::Recommended) == PresetArg::Recommended {
+        let recommended = self.preset.unwrap_or(PresetArg::Recommended) == PresetArg::Recommended;
+        if recommended {
             // configs/dataset-ks-paper.toml's comments say why each differs from the paper.
             t.centre.passes = 1;
             t.edge.passes = 1;
             p.edge_radius_mrad = 6.0;
-            p.smooth_radius_spacings = 2.0;
+            p.smooth_radius_spacings = 4.0;
+            p.smooth_max_radius_px = 12;
+            p.surface_fit = SurfaceFit::Plane;
         }
         set! {
             c.seed => self.seed,
@@ -364,7 +372,7 @@ impl BuildSettings {
             self.photometric_aggregate_radius_px.is_some(),
             self.photometric_margin_bits.is_some(),
         ];
-        if self.photometric_check == Some(true) {
+        if self.photometric_check.unwrap_or(recommended) {
             let mut ph = PhotometricConfig::default();
             set! {
                 ph.census_radius_px => self.census_radius_px,
