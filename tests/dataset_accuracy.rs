@@ -8,15 +8,12 @@
 
 use std::path::Path;
 
-use assert_cmd::Command;
 use lidarstereo::image::ImageBuf;
 use lidarstereo::io::read_disparity;
 
-fn bin() -> Command {
-    let mut c = Command::cargo_bin("lidarstereo").unwrap();
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
+#[path = "support/field_cli.rs"]
+mod field_cli;
+use field_cli::bin;
 
 /// Figures of one variant over all frames: EPE and bad-3 on the kept pixels (a kept pixel on
 /// the truth's sky counts as bad), kept pixels, kept canopy pixels.
@@ -81,6 +78,25 @@ fn figures(ds: &Path, truth: &Path, variant: &str, frames: u32, shift: (i32, i32
     f
 }
 
+/// Issue 4's targets for the recommended ks build `best`: EPE ≤ 0.3 px and bad-3 ≤ 1 % on the
+/// kept pixels, keeping ≥ 80 % of the canopy pixels that the paper's unfiltered projection `nf`
+/// hits.
+#[allow(clippy::print_stderr)]
+fn assert_targets(size: &str, best: &Figures, nf: &Figures) {
+    let hit = best.kept_on_canopy as f64 / nf.kept_on_canopy as f64;
+    eprintln!(
+        "ks recommended at {size}: EPE {:.3} px  bad-3 {:.2} %  canopy kept {hit:.3}",
+        best.epe(),
+        100.0 * best.bad3()
+    );
+    assert!(best.epe() <= 0.3, "{size}: ks EPE {}", best.epe());
+    assert!(best.bad3() <= 0.01, "{size}: ks bad-3 {}", best.bad3());
+    assert!(
+        hit >= 0.8,
+        "{size}: ks keeps {hit:.3} of the canopy pixels hit"
+    );
+}
+
 #[test]
 fn ks_is_accurate_dense_aligned_and_best_of_table_4() {
     let tmp = tempfile::tempdir().unwrap();
@@ -140,16 +156,7 @@ fn ks_is_accurate_dense_aligned_and_best_of_table_4() {
     // kept pixels (a kept pixel on the truth's sky counts as bad), keeping ≥ 80 % of the
     // canopy pixels the LiDAR hit. Denominator: the pixels where the unfiltered projection
     // (variant nf) lands on the truth's canopy. Measured: 0.157 px, 0.81 %, 0.881.
-    let best = figures(&tuned, &truth, "ks", 2, (0, 0));
-    let hit = best.kept_on_canopy as f64 / nf.kept_on_canopy as f64;
-    eprintln!(
-        "ks recommended: EPE {:.3} px  bad-3 {:.2} %  canopy kept {hit:.3}",
-        best.epe(),
-        100.0 * best.bad3()
-    );
-    assert!(best.epe() <= 0.3, "ks EPE {}", best.epe());
-    assert!(best.bad3() <= 0.01, "ks bad-3 {}", best.bad3());
-    assert!(hit >= 0.8, "ks keeps {hit:.3} of the canopy pixels hit");
+    assert_targets("640x360", &figures(&tuned, &truth, "ks", 2, (0, 0)), &nf);
     // At the paper's settings (measured 0.227 px, 1.32 %, 0.73: its five SOR passes remove
     // 43 % of the points) these bounds guard against regressions.
     assert!(ks.epe() <= 0.25, "paper ks EPE {}", ks.epe());
@@ -196,33 +203,12 @@ fn ks_meets_the_targets_at_full_size() {
     // (`--photometric-margin-bits 2` gives 0.267 and 0.296 px but keeps 77 % of the canopy).
     let tmp = tempfile::tempdir().unwrap();
     let field = tmp.path().join("field");
-    let s = |p: &Path| p.to_str().unwrap().to_owned();
-    bin()
-        .args(["synth", "field", "--out", &s(&field), "--captures", "2"])
-        .args(["--seed", "1"])
-        .assert()
-        .success();
-    let build = |out: &Path, extra: &[&str]| {
-        bin()
-            .args(["dataset", "build", "--rig", &s(&field.join("rig.json"))])
-            .args(["--captures", &s(&field), "--out", &s(out), "--quiet"])
-            .args(extra)
-            .assert()
-            .success();
-    };
+    field_cli::synth_field(&field, &["--captures", "2", "--seed", "1"]);
     let (plain, ks) = (tmp.path().join("nf"), tmp.path().join("ks"));
-    build(&plain.join("nf"), &["--preset", "paper", "--variant", "nf"]);
-    build(&ks.join("ks"), &[]);
+    let paper_nf = ["--preset", "paper", "--variant", "nf"];
+    field_cli::dataset_build(&field, &plain.join("nf"), &paper_nf);
+    field_cli::dataset_build(&field, &ks.join("ks"), &[]);
     let truth = field.join("truth");
     let nf = figures(&plain, &truth, "nf", 2, (0, 0));
-    let best = figures(&ks, &truth, "ks", 2, (0, 0));
-    let hit = best.kept_on_canopy as f64 / nf.kept_on_canopy as f64;
-    eprintln!(
-        "ks recommended at 1280x720: EPE {:.3} px  bad-3 {:.2} %  canopy kept {hit:.3}",
-        best.epe(),
-        100.0 * best.bad3()
-    );
-    assert!(best.epe() <= 0.3, "ks EPE {}", best.epe());
-    assert!(best.bad3() <= 0.01, "ks bad-3 {}", best.bad3());
-    assert!(hit >= 0.8, "ks keeps {hit:.3} of the canopy pixels hit");
+    assert_targets("1280x720", &figures(&ks, &truth, "ks", 2, (0, 0)), &nf);
 }

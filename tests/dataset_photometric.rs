@@ -9,27 +9,28 @@
 
 use std::path::Path;
 
-use assert_cmd::Command;
 use lidarstereo::cloud::PointCloud;
 use lidarstereo::dataset::read_manifest;
 use lidarstereo::io::{CloudWriteOptions, read_cloud, read_disparity, write_cloud};
 
-fn bin() -> Command {
-    let mut c = Command::cargo_bin("lidarstereo").unwrap();
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
+#[path = "support/field_cli.rs"]
+mod field_cli;
 
 #[test]
 fn stage_3_drops_a_corrupted_region_and_spares_the_rest() {
     let tmp = tempfile::tempdir().unwrap();
     let field = tmp.path().join("field");
-    let s = |p: &Path| p.to_str().unwrap().to_owned();
-    bin()
-        .args(["synth", "field", "--out", &s(&field), "--captures", "1"])
-        .args(["--seed", "3", "--width-px", "640", "--height-px", "360"])
-        .assert()
-        .success();
+    let small = [
+        "--captures",
+        "1",
+        "--seed",
+        "3",
+        "--width-px",
+        "640",
+        "--height-px",
+        "360",
+    ];
+    field_cli::synth_field(&field, &small);
     let cloud_path = field.join("captures/000000/cloud.pcd");
     let (cloud, _) = read_cloud(&cloud_path).unwrap();
     let mut corrupted = 0;
@@ -48,14 +49,7 @@ fn stage_3_drops_a_corrupted_region_and_spares_the_rest() {
     assert!(corrupted > 5000, "{corrupted} points corrupted");
     let bad_cloud = PointCloud::from_xyz(xyz).unwrap();
     write_cloud(&cloud_path, &bad_cloud, &CloudWriteOptions::default()).unwrap();
-    let build = |out: &Path, extra: &[&str]| {
-        bin()
-            .args(["dataset", "build", "--rig", &s(&field.join("rig.json"))])
-            .args(["--captures", &s(&field), "--out", &s(out), "--quiet"])
-            .args(extra)
-            .assert()
-            .success();
-    };
+    let build = |out: &Path, extra: &[&str]| field_cli::dataset_build(&field, out, extra);
     let (plain, checked) = (tmp.path().join("plain"), tmp.path().join("checked"));
     build(&plain, &["--photometric-check", "false"]);
     build(&checked, &["--photometric-check"]);

@@ -119,61 +119,40 @@ fn defaults_are_built_in_so_synth_runs_from_any_directory() {
     // `synth` failed anywhere else. Run from an empty directory, the built-in defaults must
     // give the same bytes as the repository's files named explicitly.
     let tmp = tempfile::tempdir().unwrap();
-    let small = ["--window-s", "0.05", "--seed", "2"];
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let run = |cwd: &std::path::Path, what: &str, out: &str, extra: &[&str]| {
+        let (count, size) = match what {
+            "field" => (
+                ["--captures", "1"],
+                ["--width-px", "160", "--height-px", "90"],
+            ),
+            _ => (
+                ["--views", "1"],
+                ["--width-px", "320", "--height-px", "180"],
+            ),
+        };
+        let out = tmp.path().join(out);
         Command::cargo_bin("lidarstereo")
             .unwrap()
             .current_dir(cwd)
-            .args(["synth", what, "--out", out])
-            .args(small)
+            .args(["synth", what, "--out", out.to_str().unwrap()])
+            .args(["--window-s", "0.05", "--seed", "2"])
+            .args(count)
+            .args(size)
             .args(extra)
             .assert()
             .success();
     };
-    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let p = |name: &str| tmp.path().join(name).to_str().unwrap().to_owned();
-    run(
-        tmp.path(),
-        "field",
-        &p("f_default"),
-        &["--captures", "1", "--width-px", "160", "--height-px", "90"],
-    );
+    run(tmp.path(), "field", "f_default", &[]);
     run(
         repo,
         "field",
-        &p("f_file"),
-        &[
-            "--captures",
-            "1",
-            "--width-px",
-            "160",
-            "--height-px",
-            "90",
-            "--rig",
-            "calib/zed2i-mid70.json",
-        ],
+        "f_file",
+        &["--rig", "calib/zed2i-mid70.json"],
     );
-    run(
-        tmp.path(),
-        "calib",
-        &p("c_default"),
-        &["--views", "1", "--width-px", "320", "--height-px", "180"],
-    );
-    run(
-        repo,
-        "calib",
-        &p("c_file"),
-        &[
-            "--views",
-            "1",
-            "--width-px",
-            "320",
-            "--height-px",
-            "180",
-            "--board",
-            "calib/boards/checker-8x5-80mm.json",
-        ],
-    );
+    run(tmp.path(), "calib", "c_default", &[]);
+    let board = "calib/boards/checker-8x5-80mm.json";
+    run(repo, "calib", "c_file", &["--board", board]);
     for (a, b, f) in [
         ("f_default", "f_file", "captures/000000/left.png"),
         ("f_default", "f_file", "captures/000000/cloud.pcd"),
