@@ -20,17 +20,7 @@ mod field_cli;
 fn stage_3_drops_a_corrupted_region_and_spares_the_rest() {
     let tmp = tempfile::tempdir().unwrap();
     let field = tmp.path().join("field");
-    let small = [
-        "--captures",
-        "1",
-        "--seed",
-        "3",
-        "--width-px",
-        "640",
-        "--height-px",
-        "360",
-    ];
-    field_cli::synth_field(&field, &small);
+    field_cli::synth_one_small(&field, 3);
     let cloud_path = field.join("captures/000000/cloud.pcd");
     let (cloud, _) = read_cloud(&cloud_path).unwrap();
     let mut corrupted = 0;

@@ -6,11 +6,9 @@
 
 use std::path::Path;
 
-use assert_cmd::Command;
-
-fn bin() -> Command {
-    Command::cargo_bin("lidarstereo").unwrap()
-}
+#[path = "support/field_cli.rs"]
+mod field_cli;
+use field_cli::bin;
 
 fn s(p: &Path) -> String {
     p.to_str().unwrap().to_owned()
@@ -34,11 +32,7 @@ fn epe(gt: &Path, truth: &Path) -> (f64, usize) {
 fn project_disparity_default_config_file_and_refusals() {
     let tmp = tempfile::tempdir().unwrap();
     let field = tmp.path().join("field");
-    bin()
-        .args(["synth", "field", "--out", &s(&field), "--captures", "1"])
-        .args(["--seed", "2", "--width-px", "640", "--height-px", "360"])
-        .assert()
-        .success();
+    field_cli::synth_one_small(&field, 2);
     let cap = field.join("captures/000000");
     let truth = field.join("truth/000000/disparity.pfm");
     let run = |out: &Path, extra: &[&str]| {

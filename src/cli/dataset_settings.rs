@@ -44,8 +44,8 @@ pub enum PresetArg {
     /// no foreground-edge test; fixed 5 × 5 averaging.
     Paper,
     /// Beyond the paper, the tested settings that meet issue 4's accuracy targets: one SOR
-    /// pass per part, a foreground-edge test of 6 mrad, averaging over two local point
-    /// spacings.
+    /// pass per part, a foreground-edge test of 6 mrad, plane fits over four local point
+    /// spacings (at most 12 px), stage 3's photometric check.
     Recommended,
 }
 
@@ -271,7 +271,6 @@ pub struct BuildSettings {
     pub photometric_margin_bits: Option<f64>,
 }
 
-/// Sets `$dst` from `$src` where given.
 impl BuildSettings {
     /// The flags over the `--config` file (TOML, the flags' names as keys).
     ///

@@ -4,8 +4,9 @@
 //! Points are searched by groups of Morton-consecutive points sharing one candidate list
 //! (gathered from a box hierarchy over the same runs), each member selecting its k nearest by
 //! brute force over contiguous coordinates; a member whose list cannot be proved complete is
-//! answered by kiddo's k-d tree. On a 300k-point cloud with k = 50 this is about 2.9× faster
-//! than one kiddo query per point (single thread, 2.76 s against 0.95 s).
+//! answered by kiddo's k-d tree. SOR with k = 50 on 2 threads (`bench/peers/tspfa_speed.py`)
+//! runs 3.6× faster than Open3D's on 100k generated points and 2.3× on a 152k-point rosette
+//! scan.
 
 use std::num::NonZero;
 
@@ -165,12 +166,12 @@ impl Knn {
     /// bounding box, `S = guess + h` with `h` the box's half-diagonal. Every point within
     /// `S − |q − c|` of a member `q` is then a candidate, so when at least k candidates lie
     /// that close to `q`, its k nearest are among them, exactly. Each member first tries a
-    /// few radii 2–40 % above the previous member's k-th distance, then the largest radius it can
-    /// prove (tightened by the triangle inequality from the previous member), and selects its
-    /// k nearest by brute force over contiguous coordinates in `D`'s arithmetic (so PCL's
+    /// few radii 2–40 % above the previous member's k-th distance, then the largest radius it
+    /// can prove (tightened by the triangle inequality from the previous member), and selects
+    /// its k nearest by brute force over contiguous coordinates in `D`'s arithmetic (so PCL's
     /// neighbours are chosen by `f32` distances, as FLANN chooses them). A member that fails
-    /// them all is answered by the k-d tree; a group whose list would be too long is split. The
-    /// result never depends on the guess, only the time does.
+    /// them all is answered by the k-d tree; a group whose list would be too long is split.
+    /// The result never depends on the guess, only the time does.
     fn group<D, R>(
         &self,
         group: &[[f32; 3]],

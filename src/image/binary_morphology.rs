@@ -69,6 +69,7 @@ pub fn dilate_disk(mask: &ImageBuf<bool>, k: u8) -> ImageBuf<bool> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_rng::Lcg;
     use super::*;
     use image::{GrayImage, Luma};
     use imageproc::distance_transform::Norm;
@@ -81,25 +82,14 @@ mod tests {
 
     #[test]
     fn equals_imageproc_l2_erode_and_dilate() {
-        let mut s = 3u32;
+        let mut rng = Lcg(3);
         let mut masks = vec![
             ImageBuf::filled(9, 7, true),
             ImageBuf::filled(9, 7, false),
             ImageBuf::filled(1, 1, true),
             ImageBuf::filled(0, 4, true),
         ];
-        for (w, h, density) in [
-            (40, 30, 50),
-            (40, 30, 90),
-            (40, 30, 10),
-            (1, 25, 70),
-            (33, 1, 70),
-        ] {
-            masks.push(ImageBuf::from_fn(w, h, |_, _| {
-                s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
-                (s >> 16) % 100 < density
-            }));
-        }
+        masks.extend(rng.shaped_masks());
         for mask in &masks {
             for k in [0u8, 1, 2, 3, 5, 12, 255] {
                 let mut e = to_gray(mask);

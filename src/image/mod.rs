@@ -9,6 +9,8 @@ mod otsu_local_hist;
 mod remap;
 mod remap_u16;
 mod sky_mask;
+#[cfg(test)]
+mod test_rng;
 
 pub use buffer::{AnyImage, ImageBuf};
 pub use gray::{LumaWeights, gray8};

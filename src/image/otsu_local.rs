@@ -13,7 +13,7 @@
 use rayon::prelude::*;
 
 use super::ImageBuf;
-use super::otsu_local_hist::{MAX_POP, SlidingHistogram, gap};
+use super::otsu_local_hist::{MAX_POP, SlidingHistogram, Window, finish};
 
 /// The half-widths of `disk(r)`'s rows: for `dy = −r..=r`, the largest `w` with
 /// `w² + dy² ≤ r²`.
@@ -32,30 +32,6 @@ pub(super) fn disk_half_widths(radius: u32) -> Vec<usize> {
         .collect()
 }
 
-/// A window histogram that slides and gives skimage's threshold and class gap.
-trait Window {
-    fn add(&mut self, v: u8);
-    fn remove(&mut self, v: u8);
-    /// Threshold and class gap (0 unless `GAP`); `seed`, the previous pixel's threshold,
-    /// only guides the search.
-    fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8);
-}
-
-impl Window for SlidingHistogram {
-    #[inline]
-    fn add(&mut self, v: u8) {
-        SlidingHistogram::add(self, v);
-    }
-    #[inline]
-    fn remove(&mut self, v: u8) {
-        SlidingHistogram::remove(self, v);
-    }
-    #[inline]
-    fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8) {
-        SlidingHistogram::otsu::<GAP>(self, seed)
-    }
-}
-
 /// Plain 64-bit counts and a full scan, for windows of [`MAX_POP`] values or more.
 struct WideHistogram([u64; 256]);
 
@@ -68,11 +44,7 @@ impl Window for WideHistogram {
         *c = c.saturating_sub(1);
     }
     fn otsu<const GAP: bool>(&self, _seed: u8) -> (u8, u8) {
-        let scan = crate::stats::otsu_scan(&self.0);
-        (
-            u8::try_from(scan.max_i).unwrap_or(u8::MAX),
-            gap::<GAP>(&scan),
-        )
+        finish::<GAP>(&crate::stats::otsu_scan(&self.0))
     }
 }
 
@@ -162,6 +134,7 @@ fn otsu_row<H: Window, const GAP: bool>(
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_rng::Lcg;
     use super::*;
 
     /// Brute force: the window's histogram built from scratch at every pixel.
@@ -198,11 +171,9 @@ mod tests {
 
     #[test]
     fn sliding_equals_brute_force_and_any_thread_count() {
-        let mut s = 12345u32;
+        let mut rng = Lcg(12345);
         let img = ImageBuf::from_fn(37, 23, |x, y| {
-            s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
-            let noise = (s >> 16) % 40;
-            u8::try_from((x * 5 + y * 3 + noise) % 256).unwrap()
+            u8::try_from((x * 5 + y * 3 + rng.below(40)) % 256).unwrap()
         });
         for r in [0, 1, 3, 7, 30] {
             let fast = local_otsu(&img, r);
@@ -216,10 +187,9 @@ mod tests {
         }
         // Pruned scan vs the sequential kernel on images built for ties and sparse histograms.
         for (seed, levels) in [(1u32, 2u32), (2, 3), (3, 5), (4, 256), (5, 17), (6, 64)] {
-            let mut s = seed;
+            let mut rng = Lcg(seed);
             let img = ImageBuf::from_fn(41, 29, |x, _| {
-                s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
-                let v = ((s >> 16) % levels) * (255 / (levels - 1).max(1));
+                let v = rng.below(levels) * (255 / (levels - 1).max(1));
                 u8::try_from((v + x % 3).min(255)).unwrap()
             });
             for r in [2, 5, 11] {
@@ -237,13 +207,9 @@ mod tests {
     #[test]
     fn edge_shapes_and_two_level_images_match_brute_force() {
         // One row, one column, a single pixel, images narrower than the disk.
-        let mut s = 99u32;
-        let mut noise = |m: u32| {
-            s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
-            (s >> 16) % m
-        };
+        let mut rng = Lcg(99);
         for (w, h) in [(50, 1), (1, 40), (1, 1), (3, 60), (70, 2)] {
-            let img = ImageBuf::from_fn(w, h, |_, _| u8::try_from(noise(256)).unwrap());
+            let img = ImageBuf::from_fn(w, h, |_, _| u8::try_from(rng.below(256)).unwrap());
             for r in [0, 1, 2, 5, 40] {
                 assert_eq!(local_otsu(&img, r), brute(&img, r), "{w}x{h} radius {r}");
             }
@@ -267,10 +233,9 @@ mod tests {
 
     #[test]
     fn wide_histogram_path_matches_the_packed_one() {
-        let mut s = 5u32;
+        let mut rng = Lcg(5);
         let img = ImageBuf::from_fn(29, 17, |x, y| {
-            s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
-            u8::try_from((x * 9 + y * 4 + (s >> 16) % 50) % 256).unwrap()
+            u8::try_from((x * 9 + y * 4 + rng.below(50)) % 256).unwrap()
         });
         for r in [0, 2, 6, 20] {
             let half = disk_half_widths(r);

@@ -34,16 +34,27 @@ pub(super) struct SlidingHistogram {
     chunks: [u64; CHUNKS],
 }
 
-/// The class gap of a finished scan in gray levels (rounded down), when `GAP`; else 0 (its
-/// two divisions are a few percent of the filter).
+/// A window histogram that slides and gives skimage's threshold and class gap.
+pub(super) trait Window {
+    fn add(&mut self, v: u8);
+    /// Removes a value added before.
+    fn remove(&mut self, v: u8);
+    /// Threshold and class gap (0 unless `GAP`); `seed`, the previous pixel's threshold,
+    /// only guides the search.
+    fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8);
+}
+
+/// A finished scan's threshold and, when `GAP`, its class gap in gray levels (rounded down;
+/// else 0: its two divisions are a few percent of the filter).
 #[inline]
-pub(super) fn gap<const GAP: bool>(scan: &OtsuScan) -> u8 {
+pub(super) fn finish<const GAP: bool>(scan: &OtsuScan) -> (u8, u8) {
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    if GAP {
+    let gap = if GAP {
         scan.class_gap().clamp(0.0, 255.0) as u8
     } else {
         0
-    }
+    };
+    (u8::try_from(scan.max_i).unwrap_or(u8::MAX), gap)
 }
 
 /// Prefix state before a run of bins: how many values lie below it and their sum.
@@ -65,9 +76,11 @@ impl SlidingHistogram {
     fn packed(v: u8) -> u64 {
         (1 << COUNT_SHIFT) | u64::from(v & (BINS as u8 - 1))
     }
+}
 
+impl Window for SlidingHistogram {
     #[inline]
-    pub(super) fn add(&mut self, v: u8) {
+    fn add(&mut self, v: u8) {
         let c = &mut self.counts[usize::from(v)];
         *c = c.wrapping_add(1);
         let k = &mut self.chunks[usize::from(v >> CHUNK_BITS)];
@@ -76,7 +89,7 @@ impl SlidingHistogram {
 
     /// Removes a value added before (so nothing wraps).
     #[inline]
-    pub(super) fn remove(&mut self, v: u8) {
+    fn remove(&mut self, v: u8) {
         let c = &mut self.counts[usize::from(v)];
         *c = c.wrapping_sub(1);
         let k = &mut self.chunks[usize::from(v >> CHUNK_BITS)];
@@ -87,7 +100,7 @@ impl SlidingHistogram {
     /// means (gray levels, rounded down). `seed` (any bin; the previous pixel's threshold)
     /// gives the first running maximum: the `σ` of the last occupied bin at or below it.
     #[inline]
-    pub(super) fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8) {
+    fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8) {
         let mut pre = [Prefix { q: 0, m: 0 }; CHUNKS + 1];
         for (c, &k) in self.chunks.iter().enumerate() {
             let n = k >> COUNT_SHIFT;
@@ -138,12 +151,11 @@ impl SlidingHistogram {
                 }
             }
         }
-        (
-            u8::try_from(scan.max_i).unwrap_or(u8::MAX),
-            gap::<GAP>(&scan),
-        )
+        finish::<GAP>(&scan)
     }
+}
 
+impl SlidingHistogram {
     /// The prefix `p` before bin `a` moved past `len` bins.
     #[inline]
     fn advance(&self, p: Prefix, a: usize, len: usize) -> Prefix {
@@ -275,6 +287,7 @@ impl Ctx {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_rng::Lcg;
     use super::*;
     use crate::stats::otsu_scan;
 
@@ -315,11 +328,8 @@ mod tests {
         check(&of(&[15, 16]), "chunk edge");
         check(&of(&[255, 254]), "top");
         // Sparse and dense pseudo-random histograms, bimodal and unimodal.
-        let mut s = 7u32;
-        let mut next = |m: u32| {
-            s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
-            (s >> 8) % m
-        };
+        let mut rng = Lcg(7);
+        let mut next = |m: u32| rng.below(m);
         for case in 0..300 {
             let n = 1 + next(700);
             let (spread, modes) = (1 + next(80), 1 + next(3));

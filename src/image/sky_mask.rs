@@ -176,6 +176,7 @@ pub fn sky_mask(gray: &ImageBuf<u8>, params: &SkyMaskParams) -> SkyMask {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_rng::Lcg;
     use super::*;
     use imageproc::distance_transform::Norm;
 
@@ -233,23 +234,15 @@ mod tests {
         assert_eq!(out, drop_small_components_imageproc(&mask, 10));
         // Run-based labelling equals imageproc's on random masks (diagonal contacts, borders,
         // one row, one column), sizes around every threshold.
-        let mut s = 11u32;
-        for (w, h, density) in [
-            (50, 40, 45),
-            (50, 40, 60),
-            (50, 40, 20),
-            (1, 30, 60),
-            (30, 1, 60),
-        ] {
-            let m = ImageBuf::from_fn(w, h, |_, _| {
-                s = s.wrapping_mul(1_103_515_245).wrapping_add(12345);
-                (s >> 16) % 100 < density
-            });
+        let mut rng = Lcg(11);
+        for m in rng.shaped_masks() {
             for min_px in [0, 1, 2, 3, 5, 9, 30, 200, 5000] {
                 assert_eq!(
                     drop_small_components(&m, min_px),
                     drop_small_components_imageproc(&m, min_px),
-                    "{w}x{h} density {density} min {min_px}"
+                    "{}x{} min {min_px}",
+                    m.width(),
+                    m.height()
                 );
             }
         }

@@ -1,9 +1,10 @@
 //! The foreground-edge test: a LiDAR paints its foreground edges wider than the camera sees
 //! them (the beam footprint straddles the edge, and a leaf that sways during the scan leaves
 //! returns where the camera saw what lies behind it), and the z-buffer keeps those near
-//! returns over the background. A kept pixel is dropped when a hit pixel within
-//! the edge radius (`edge_radius_px`, or `edge_radius_mrad` scaled by the focal length) holds a point farther than it by more than `edge_margin`: it lies on a
-//! foreground edge, where the LiDAR's and the camera's silhouettes disagree.
+//! returns over the background. A kept pixel is dropped when a hit pixel within the edge
+//! radius (`edge_radius_px`, or `edge_radius_mrad` scaled by the focal length) holds a point
+//! farther than it by more than `edge_margin`: it lies on a foreground edge, where the LiDAR's
+//! and the camera's silhouettes disagree.
 
 use rayon::prelude::*;
 

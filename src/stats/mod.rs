@@ -5,7 +5,6 @@ mod otsu;
 mod percentile;
 mod summary;
 
-pub use otsu::otsu_scan;
-pub use otsu::{OtsuScan, otsu_bin};
+pub use otsu::{OtsuScan, otsu_bin, otsu_scan};
 pub use percentile::{mad, median, percentile};
 pub use summary::{Summary, mean, rms, sample_std};

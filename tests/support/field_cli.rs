@@ -1,5 +1,5 @@
-//! `synth field` and `dataset build` runs for the dataset tests, shared through `#[path]` by
-//! tests/dataset_accuracy.rs and tests/dataset_photometric.rs.
+//! `synth field` and `dataset build` runs for the CLI tests, shared through `#[path]` by
+//! tests/dataset_accuracy.rs, tests/dataset_photometric.rs and tests/project_cli.rs.
 #![allow(dead_code)]
 
 use std::path::Path;
@@ -24,6 +24,24 @@ pub fn synth_field(field: &Path, args: &[&str]) {
         .args(args)
         .assert()
         .success();
+}
+
+/// One 640×360 `synth field` capture of `seed`.
+pub fn synth_one_small(field: &Path, seed: u32) {
+    let seed = seed.to_string();
+    synth_field(
+        field,
+        &[
+            "--captures",
+            "1",
+            "--seed",
+            &seed,
+            "--width-px",
+            "640",
+            "--height-px",
+            "360",
+        ],
+    );
 }
 
 /// `dataset build` of the `synth field` folder `field` into `out`, quietly, with `extra`.
