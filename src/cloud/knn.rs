@@ -291,7 +291,7 @@ impl Knn {
                 start.get(last_shell + 1).copied().unwrap_or(0)
             };
             s.all.clear();
-            let mut found = false;
+            let mut found = None;
             let mut tried = 0.0;
             for r in [first * 1.02, first * 1.15, first * 1.4, radius].map(|r| r.min(radius)) {
                 if r <= tried {
@@ -301,18 +301,15 @@ impl Knn {
                 // Distances are computed only as far as this radius needs, in a plain loop over
                 // contiguous coordinates that the compiler vectorises.
                 let (have, n) = (s.all.len(), prefix(r));
-                if n > have {
-                    s.all.resize(n, D::ZERO);
-                    if let (Some(out), Some(xs), Some(ys), Some(zs)) = (
-                        s.all.get_mut(have..n),
-                        s.xs.get(have..n),
-                        s.ys.get(have..n),
-                        s.zs.get(have..n),
-                    ) {
-                        for (((o, &x), &y), &z) in out.iter_mut().zip(xs).zip(ys).zip(zs) {
-                            *o = D::dist2(p, &[x, y, z]);
-                        }
-                    }
+                if let (Some(xs), Some(ys), Some(zs)) =
+                    (s.xs.get(have..n), s.ys.get(have..n), s.zs.get(have..n))
+                {
+                    s.all.extend(
+                        xs.iter()
+                            .zip(ys)
+                            .zip(zs)
+                            .map(|((&x, &y), &z)| D::dist2(p, &[x, y, z])),
+                    );
                 }
                 let t = D::below(r * r);
                 // Counted first (a vectorised count): a radius that holds fewer than k costs no
@@ -321,9 +318,11 @@ impl Knn {
                 if len < k.get() {
                     continue;
                 }
-                // Branch-free compaction: passing is data-dependent and unpredictable.
-                s.near.clear();
-                s.near.resize(s.all.len(), D::ZERO);
+                // Branch-free compaction: passing is data-dependent and unpredictable. The
+                // buffer only grows (refilling it with zeros for every member cost 3 %).
+                if s.near.len() < s.all.len() {
+                    s.near.resize(s.all.len(), D::ZERO);
+                }
                 let mut len = 0usize;
                 for &v in &s.all {
                     if let Some(slot) = s.near.get_mut(len) {
@@ -331,27 +330,27 @@ impl Knn {
                     }
                     len += usize::from(v <= t);
                 }
-                s.near.truncate(len);
+                // Up to 2k values sort faster whole than selected first.
+                let mut near = s.near.get_mut(..len).unwrap_or_default();
                 if len > 2 * k.get() {
-                    s.near.select_nth_unstable_by(k.get() - 1, D::cmp);
-                    s.near.truncate(k.get());
+                    near.select_nth_unstable_by(k.get() - 1, D::cmp);
+                    near = near.get_mut(..k.get()).unwrap_or_default();
                 }
-                D::sort(&mut s.near);
-                s.near.truncate(k.get());
-                found = true;
+                D::sort(near);
+                found = Some(k.get().min(len));
                 break;
             }
-            if !found {
+            let Some(near) = found.and_then(|n| s.near.get(..n)) else {
                 let (r, d2) = self.one_point::<D, R>(p, k, f, s);
                 s.dks.push(d2.sqrt());
                 prev = Some((q, d2.sqrt()));
                 out.push(r);
                 continue;
-            }
-            let dk = s.near.last().map_or(0.0, |&v| D::to_f64(v)).sqrt();
+            };
+            let dk = near.last().map_or(0.0, |&v| D::to_f64(v)).sqrt();
             s.dks.push(dk);
             prev = Some((q, dk));
-            out.push(f(&s.near));
+            out.push(f(near));
         }
         // The next group's guess: its upper quartile, not its largest (an isolated outlier's
         // distance would inflate the next reach for nothing; points beyond it are answered one
