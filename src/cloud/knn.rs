@@ -5,8 +5,8 @@
 //! (gathered from a box hierarchy over the same runs), each member selecting its k nearest by
 //! brute force over contiguous coordinates; a member whose list cannot be proved complete is
 //! answered by kiddo's k-d tree. SOR with k = 50 on 2 threads (`bench/peers/tspfa_speed.py`)
-//! runs 3.6× faster than Open3D's on 100k generated points and 2.3× on a 152k-point rosette
-//! scan.
+//! runs 3.0–3.8× faster than Open3D's on 100k generated points and 2.5–2.8× on a 138k-point
+//! rosette scan.
 
 use std::num::NonZero;
 
