@@ -5,8 +5,8 @@
 //! (gathered from a box hierarchy over the same runs), each member selecting its k nearest by
 //! brute force over contiguous coordinates; a member whose list cannot be proved complete is
 //! answered by kiddo's k-d tree. SOR with k = 50 on 2 threads (`bench/peers/tspfa_speed.py`)
-//! runs 3.0–3.8× faster than Open3D's on 100k generated points and 2.5–2.8× on a 138k-point
-//! rosette scan.
+//! runs 3.0–3.8× faster than Open3D's on 100k generated points and 2.5–3.2× (most runs 2.7×) on
+//! a 138k-point rosette scan.
 
 use std::num::NonZero;
 
@@ -291,7 +291,7 @@ impl Knn {
                 start.get(last_shell + 1).copied().unwrap_or(0)
             };
             s.all.clear();
-            let mut found = None;
+            let mut found = false;
             let mut tried = 0.0;
             for r in [first * 1.02, first * 1.15, first * 1.4, radius].map(|r| r.min(radius)) {
                 if r <= tried {
@@ -319,7 +319,8 @@ impl Knn {
                     continue;
                 }
                 // Branch-free compaction: passing is data-dependent and unpredictable. The
-                // buffer only grows (refilling it with zeros for every member cost 3 %).
+                // buffer only grows (zero-filling it and `all` for every member was 3 % of the
+                // samples).
                 if s.near.len() < s.all.len() {
                     s.near.resize(s.all.len(), D::ZERO);
                 }
@@ -337,10 +338,11 @@ impl Knn {
                     near = near.get_mut(..k.get()).unwrap_or_default();
                 }
                 D::sort(near);
-                found = Some(k.get().min(len));
+                found = true;
                 break;
             }
-            let Some(near) = found.and_then(|n| s.near.get(..n)) else {
+            // Found means at least k passed, and the first k are the k nearest, sorted.
+            let Some(near) = s.near.get(..k.get()).filter(|_| found) else {
                 let (r, d2) = self.one_point::<D, R>(p, k, f, s);
                 s.dks.push(d2.sqrt());
                 prev = Some((q, d2.sqrt()));
