@@ -109,6 +109,94 @@ fn sor_open3d_contract_keeps_open3ds_points_in_order() {
 }
 
 #[test]
+fn sor_keeping_no_returns_reproduces_open3d_on_a_raw_scan() {
+    // 400 of the scan's 4 460 points are (0, 0, 0): Open3D filters them as points, which moves
+    // its threshold; `--no-returns keep` gives its kept set, the default drop does not.
+    let input = repo("tests/data/tspfa/no_returns.pcd");
+    let doc: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo("tests/data/tspfa/sor_reference.json")).unwrap(),
+    )
+    .unwrap();
+    let removed = |policy: &str| -> Vec<u64> {
+        let case = doc["cases"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| {
+                c["cloud"] == "tests/data/tspfa/no_returns.pcd"
+                    && c["semantics"] == "open3d"
+                    && c["k"] == 50
+                    && c["no_returns"] == policy
+            })
+            .unwrap();
+        let r = case["removed"].as_array().unwrap();
+        r.iter().map(|v| v.as_u64().unwrap()).collect()
+    };
+    let (all, _) = lidarstereo::io::read_cloud(&input).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    for (policy, zeros_valid) in [("keep", true), ("drop", false)] {
+        let out = dir.path().join(format!("{policy}.pcd"));
+        let run = lidarstereo()
+            .args([
+                "cloud",
+                "filter",
+                "--method",
+                "sor",
+                "--k",
+                "50",
+                "--std-mul",
+                "0.5",
+            ])
+            .args([
+                "--semantics",
+                "open3d",
+                "--json",
+                "--no-returns",
+                policy,
+                "--in",
+            ])
+            .arg(&input)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+        assert_eq!(report["sor"]["no_returns"], policy);
+        let dropped = if zeros_valid { 0 } else { 400 };
+        assert_eq!(report["sor"]["dropped_no_return"], dropped);
+        let gone = removed(policy);
+        let expect: Vec<[u32; 3]> = (0u64..)
+            .zip(all.xyz_m())
+            .filter(|(i, p)| {
+                p.iter().all(|c| c.is_finite())
+                    && (zeros_valid || !p.iter().all(|&c| c == 0.0))
+                    && !gone.contains(i)
+            })
+            .map(|(_, p)| p.map(f32::to_bits))
+            .collect();
+        let (kept, _) = lidarstereo::io::read_cloud(&out).unwrap();
+        let got: Vec<[u32; 3]> = kept.xyz_m().iter().map(|p| p.map(f32::to_bits)).collect();
+        assert_eq!(got, expect, "{policy}");
+    }
+    assert_ne!(removed("keep").len(), removed("drop").len() + 400);
+    // TSPFA always drops them: the flag is refused there.
+    let bad = lidarstereo()
+        .args(["cloud", "filter", "--no-returns", "keep", "--in"])
+        .arg(&input)
+        .arg("--out")
+        .arg(dir.path().join("t.pcd"))
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--method sor only"));
+}
+
+#[test]
 fn tspfa_config_file_and_flags_win() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("tspfa.toml");

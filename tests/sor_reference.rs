@@ -1,12 +1,15 @@
 //! SOR against Open3D 0.20's `remove_statistical_outlier` and a transcription of PCL's
 //! `StatisticalOutlierRemoval` (bench/peers/open3d_sor_reference.py): the kept index sets must
-//! be identical.
+//! be identical, with the no-returns dropped first (ours) and kept as points (the peers' own
+//! rule, `NoReturns::Keep`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use lidarstereo::cloud::{SorParams, SorSemantics, statistical_outlier_removal};
+use lidarstereo::cloud::{
+    NoReturns, SorParams, SorSemantics, statistical_outlier_removal_with, valid_points_with,
+};
 
 #[test]
 fn kept_sets_equal_open3d_and_pcl() {
@@ -14,7 +17,7 @@ fn kept_sets_equal_open3d_and_pcl() {
     let text = std::fs::read_to_string(root.join("tests/data/tspfa/sor_reference.json")).unwrap();
     let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
     let cases = doc["cases"].as_array().unwrap();
-    assert_eq!(cases.len(), 16);
+    assert_eq!(cases.len(), 40);
     for case in cases {
         let cloud_name = case["cloud"].as_str().unwrap();
         let (cloud, _) = lidarstereo::io::read_cloud(&root.join(cloud_name)).unwrap();
@@ -28,7 +31,11 @@ fn kept_sets_equal_open3d_and_pcl() {
             passes: 1,
             semantics,
         };
-        let out = statistical_outlier_removal(cloud.xyz_m(), &params).unwrap();
+        let no_returns = match case["no_returns"].as_str().unwrap() {
+            "keep" => NoReturns::Keep,
+            _ => NoReturns::Drop,
+        };
+        let out = statistical_outlier_removal_with(cloud.xyz_m(), &params, no_returns).unwrap();
         let valid = usize::try_from(case["valid"].as_u64().unwrap()).unwrap();
         let r = &out.report;
         assert_eq!(
@@ -41,7 +48,7 @@ fn kept_sets_equal_open3d_and_pcl() {
             .iter()
             .map(|v| usize::try_from(v.as_u64().unwrap()).unwrap())
             .collect();
-        let ours: BTreeSet<usize> = lidarstereo::cloud::valid_points(cloud.xyz_m())
+        let ours: BTreeSet<usize> = valid_points_with(cloud.xyz_m(), no_returns)
             .indices
             .into_iter()
             .filter(|&i| !out.keep[i])
@@ -50,7 +57,7 @@ fn kept_sets_equal_open3d_and_pcl() {
         let only_theirs: Vec<_> = removed.difference(&ours).collect();
         assert!(
             only_ours.is_empty() && only_theirs.is_empty(),
-            "{cloud_name} {params:?}: removed only by us {only_ours:?}, only by the reference {only_theirs:?}"
+            "{cloud_name} {params:?} {no_returns:?}: removed only by us {only_ours:?}, only by the reference {only_theirs:?}"
         );
         assert_eq!(
             r.kept,

@@ -5,8 +5,9 @@ Rerun (from the repository root):
     pip install open3d==0.20.0 numpy scipy
     python3 bench/peers/open3d_sor_reference.py
 
-Writes tests/data/tspfa/random_outliers.pcd (a seeded cloud with outliers, no-returns and NaNs)
-and tests/data/tspfa/sor_reference.json. For every cloud and setting it records the valid
+Writes tests/data/tspfa/random_outliers.pcd (a seeded cloud with outliers, no-returns and NaNs),
+tests/data/tspfa/no_returns.pcd (a scan with many (0,0,0) no-returns, as Livox writes them) and
+tests/data/tspfa/sor_reference.json. For every cloud and setting it records the valid
 points' indices (into the file's points) that are *not* kept by
   - Open3D 0.20's `PointCloud.remove_statistical_outlier(nb_neighbors=k, std_ratio=a)`, and
   - a line-by-line transcription of PCL's `StatisticalOutlierRemoval::applyFilter`
@@ -14,7 +15,9 @@ points' indices (into the file's points) that are *not* kept by
     double sum of sqrt, float mean distance, sample std, keep d <= mean + a*std).
     python-pcl is not installable for this Python, hence the transcription.
 Both get only the valid points (no (0,0,0) no-returns, no NaN/inf), as lidarstereo drops those
-first; indices are mapped back to the file. The Rust test tests/sor_reference.rs compares
+first ("no_returns": "drop"), and again the finite points with the no-returns among them
+("no_returns": "keep", lidarstereo's `--no-returns keep`: Open3D and PCL filter them as points,
+which moves the statistics); indices are mapped back to the file. The Rust test tests/sor_reference.rs compares
 lidarstereo's kept sets with these, exactly.
 """
 import json
@@ -62,14 +65,34 @@ def seeded_cloud():
     return pts
 
 
+def no_return_scan():
+    rng = np.random.default_rng(20261220)
+    # A sparse scan with a no-return wherever the beam missed: 400 of 4400 points at the origin,
+    # interleaved with the returns as a driver writes them, and one NaN.
+    n = 4000
+    r = np.abs(rng.normal(0, 1.0, n))
+    t = rng.uniform(0, 2 * np.pi, n)
+    xyz = np.stack([6.0 + rng.normal(0, 0.05, n), r * np.cos(t), r * np.sin(t)], axis=1)
+    out = rng.uniform([1, -4, -4], [15, 4, 4], (60, 3))
+    pts = np.concatenate([xyz, out]).astype(np.float32)
+    pts = pts[rng.permutation(len(pts))]
+    miss = np.sort(rng.choice(len(pts) + 400, 400, replace=False))
+    full = np.zeros((len(pts) + 400, 3), np.float32)
+    hit = np.ones(len(full), bool)
+    hit[miss] = False
+    full[hit] = pts
+    full[7, 0] = np.nan
+    return full
+
+
 def read_xyz(path):
     pcd = o3d.t.io.read_point_cloud(str(path), remove_nan_points=False, remove_infinite_points=False)
     return pcd.point.positions.numpy().astype(np.float32)
 
 
-def valid_indices(xyz):
+def valid_indices(xyz, no_returns):
     finite = np.isfinite(xyz).all(axis=1)
-    zero = (xyz == 0).all(axis=1)
+    zero = (xyz == 0).all(axis=1) & (no_returns == "drop")
     return np.nonzero(finite & ~zero)[0]
 
 
@@ -103,27 +126,34 @@ def pcl_keep(xyz, k, a):
 
 rand_path = out_dir / "random_outliers.pcd"
 write_binary_pcd(rand_path, seeded_cloud())
+scan_path = out_dir / "no_returns.pcd"
+write_binary_pcd(scan_path, no_return_scan())
 clouds = {
     "tests/data/pcl/car6.pcd": root / "tests" / "data" / "pcl" / "car6.pcd",
     "tests/data/tspfa/random_outliers.pcd": rand_path,
+    "tests/data/tspfa/no_returns.pcd": scan_path,
 }
 settings = [(6, 0.5), (20, 1.0), (50, 0.5), (8, 2.0)]
 cases = []
 for name, path in clouds.items():
     xyz = read_xyz(path)
-    valid = valid_indices(xyz)
-    sub = xyz[valid]
-    for k, a in settings:
-        for semantics, fn in (("open3d", open3d_keep), ("pcl", pcl_keep)):
-            kept = valid[fn(sub, k, a)]
-            cases.append({
-                "cloud": name, "semantics": semantics, "k": k, "std_mul": a,
-                "points": int(len(xyz)), "valid": int(len(valid)),
-                "kept_count": int(len(kept)),
-                "removed": [int(i) for i in np.setdiff1d(valid, kept)],
-            })
+    policies = ["drop"] + (["keep"] if (xyz == 0).all(axis=1).any() else [])
+    for no_returns in policies:
+        valid = valid_indices(xyz, no_returns)
+        sub = xyz[valid]
+        for k, a in settings:
+            for semantics, fn in (("open3d", open3d_keep), ("pcl", pcl_keep)):
+                kept = valid[fn(sub, k, a)]
+                cases.append({
+                    "cloud": name, "semantics": semantics, "k": k, "std_mul": a,
+                    "no_returns": no_returns,
+                    "points": int(len(xyz)), "valid": int(len(valid)),
+                    "kept_count": int(len(kept)),
+                    "removed": [int(i) for i in np.setdiff1d(valid, kept)],
+                })
 doc = {"generator": f"open3d {o3d.__version__}, numpy {np.__version__} via bench/peers/open3d_sor_reference.py",
        "cases": cases}
 (out_dir / "sor_reference.json").write_text(json.dumps(doc, separators=(",", ":")) + "\n")
 for c in cases:
-    print(c["cloud"], c["semantics"], c["k"], c["std_mul"], c["valid"], c["kept_count"])
+    print(c["cloud"], c["semantics"], c["no_returns"], c["k"], c["std_mul"], c["valid"],
+          c["kept_count"])

@@ -15,8 +15,8 @@ use serde::{Deserialize, Serialize};
 
 use super::output;
 use crate::cloud::{
-    Axis, PartitionMode, SorParams, SorReport, SorSemantics, TspfaConfig, TspfaReport,
-    statistical_outlier_removal, tspfa_filter,
+    Axis, NoReturns, PartitionMode, SorParams, SorReport, SorSemantics, TspfaConfig, TspfaReport,
+    statistical_outlier_removal_with, tspfa_filter,
 };
 use crate::io::{self, CloudWriteOptions};
 
@@ -40,6 +40,16 @@ pub enum SemanticsArg {
     Pcl,
     /// Open3D's remove_statistical_outlier: k includes the point, keep 0 < d < threshold.
     Open3d,
+}
+
+/// What SOR does with no-return points at exactly (0, 0, 0).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NoReturnsArg {
+    /// Drop and count them before filtering.
+    Drop,
+    /// Filter them as ordinary points, as Open3D and PCL do.
+    Keep,
 }
 
 /// How TSPFA splits the cloud.
@@ -85,6 +95,11 @@ pub struct FilterSettings {
     /// Whose SOR rules, for sor and both TSPFA parts [default: pcl].
     #[arg(long, value_enum)]
     pub semantics: Option<SemanticsArg>,
+    /// sor: points at exactly (0, 0, 0) (LiDAR no-returns) are dropped first, or kept as
+    /// ordinary points as Open3D and PCL keep them: give keep to reproduce a peer's output on
+    /// a raw scan that has them [default: drop].
+    #[arg(long, value_enum)]
+    pub no_returns: Option<NoReturnsArg>,
     /// tspfa: how the centre is chosen [default: boresight].
     #[arg(long, value_enum)]
     pub partition: Option<PartitionArg>,
@@ -178,6 +193,7 @@ impl FilterSettings {
             std_mul: self.std_mul.or(other.std_mul),
             passes: self.passes.or(other.passes),
             semantics: self.semantics.or(other.semantics),
+            no_returns: self.no_returns.or(other.no_returns),
             partition: self.partition.or(other.partition),
             split_m: self.split_m.or(other.split_m),
             boresight_axis: self.boresight_axis.or(other.boresight_axis),
@@ -222,12 +238,23 @@ impl FilterSettings {
         })
     }
 
+    fn no_returns(&self) -> NoReturns {
+        match self.no_returns {
+            Some(NoReturnsArg::Keep) => NoReturns::Keep,
+            _ => NoReturns::Drop,
+        }
+    }
+
     fn tspfa(&self) -> anyhow::Result<TspfaConfig> {
         if self.k.is_some() || self.std_mul.is_some() || self.passes.is_some() {
             bail!(
                 "k, std-mul and passes apply to --method sor; for tspfa give centre-k, \
                  centre-std-mul, centre-passes, edge-k, edge-std-mul, edge-passes"
             );
+        }
+        if self.no_returns.is_some() {
+            // Kept, they would all sit on the boresight, in the dense centre.
+            bail!("no-returns applies to --method sor only (tspfa always drops them)");
         }
         let d = TspfaConfig::default();
         let semantics = self.semantics();
@@ -283,9 +310,13 @@ fn print_passes(name: &str, passes: &[crate::cloud::SorPass]) {
 fn print_report(r: &CloudFilterReport) {
     output::line(&format!("{} -> {}", r.input, r.output));
     if let Some(s) = &r.sor {
+        let no_return = match s.no_returns {
+            NoReturns::Keep => "kept".to_owned(),
+            NoReturns::Drop => s.dropped_no_return.to_string(),
+        };
         output::line(&format!(
-            "points {}  no-return {}  non-finite {}",
-            s.points_in, s.dropped_no_return, s.dropped_non_finite
+            "points {}  no-return {no_return}  non-finite {}",
+            s.points_in, s.dropped_non_finite
         ));
         print_passes("sor", &s.passes);
     }
@@ -333,7 +364,8 @@ pub fn run(args: &FilterArgs) -> anyhow::Result<ExitCode> {
     let keep = match method {
         MethodArg::Sor => {
             let params = settings.sor()?;
-            let out = statistical_outlier_removal(cloud.xyz_m(), &params)?;
+            let out =
+                statistical_outlier_removal_with(cloud.xyz_m(), &params, settings.no_returns())?;
             report.sor_settings = Some(params);
             report.kept = out.report.kept;
             report.sor = Some(out.report);

@@ -22,13 +22,15 @@
 //!
 //! Departures from the libraries, on purpose: no-return points at exactly (0, 0, 0) and
 //! non-finite points are dropped and counted before anything else (PCL would keep non-finite
-//! points, Open3D would filter on them), and `passes > 1` repeats the filter on the survivors,
+//! points, Open3D would filter on them; both treat no-returns as points, which
+//! [`NoReturns::Keep`] reproduces: Open3D then removes them, `d = 0`, but counts them in `n`),
+//! and `passes > 1` repeats the filter on the survivors,
 //! recomputing neighbours and statistics each time, exactly as calling the library again would.
 
 use serde::{Deserialize, Serialize};
 
 use super::knn::{Dist2F32, Dist2F64, Knn, KnnError};
-use super::valid_points::valid_points;
+use super::valid_points::{NoReturns, valid_points_with};
 
 /// Whose definition of SOR to follow (see the module docs for the exact rules).
 #[derive(
@@ -98,7 +100,9 @@ pub struct SorPass {
 pub struct SorReport {
     /// Points in the input.
     pub points_in: usize,
-    /// Dropped first: no-return points at exactly (0, 0, 0).
+    /// What was done with the points at exactly (0, 0, 0).
+    pub no_returns: NoReturns,
+    /// Dropped first: no-return points at exactly (0, 0, 0) (0 when they are kept).
     pub dropped_no_return: usize,
     /// Dropped first: points with a NaN or infinite coordinate.
     pub dropped_non_finite: usize,
@@ -144,8 +148,21 @@ pub fn statistical_outlier_removal(
     xyz_m: &[[f32; 3]],
     params: &SorParams,
 ) -> Result<SorOutcome, SorError> {
+    statistical_outlier_removal_with(xyz_m, params, NoReturns::Drop)
+}
+
+/// [`statistical_outlier_removal`], with the no-returns kept as ordinary points when
+/// `no_returns` is [`NoReturns::Keep`] (as Open3D and PCL treat them).
+///
+/// # Errors
+/// Bad settings ([`SorParams::validate`]) or a k-d tree failure.
+pub fn statistical_outlier_removal_with(
+    xyz_m: &[[f32; 3]],
+    params: &SorParams,
+    no_returns: NoReturns,
+) -> Result<SorOutcome, SorError> {
     params.validate()?;
-    let valid = valid_points(xyz_m);
+    let valid = valid_points_with(xyz_m, no_returns);
     let (kept_idx, passes) = sor_subset(xyz_m, valid.indices, params)?;
     let mut keep = vec![false; xyz_m.len()];
     for &i in &kept_idx {
@@ -157,6 +174,7 @@ pub fn statistical_outlier_removal(
         keep,
         report: SorReport {
             points_in: xyz_m.len(),
+            no_returns,
             dropped_no_return: valid.no_return,
             dropped_non_finite: valid.non_finite,
             passes,

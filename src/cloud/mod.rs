@@ -9,6 +9,7 @@ mod valid_points;
 
 pub use filter_statistical::{
     SorError, SorOutcome, SorParams, SorPass, SorReport, SorSemantics, statistical_outlier_removal,
+    statistical_outlier_removal_with,
 };
 pub use filter_tspfa::{
     PartReport, TspfaConfig, TspfaError, TspfaOutcome, TspfaReport, tspfa_filter,
@@ -16,4 +17,4 @@ pub use filter_tspfa::{
 pub use knn::KnnError;
 pub use partition::{Axis, Partition, PartitionMode, PartitionParams, partition};
 pub use point_cloud::{CloudError, PointCloud};
-pub use valid_points::{ValidPoints, valid_points};
+pub use valid_points::{NoReturns, ValidPoints, valid_points, valid_points_with};
