@@ -152,6 +152,73 @@ fn livox_offset_time_with_f8_xyz_rgb_and_count_33_in_three_encodings() {
 }
 
 #[test]
+fn doubles_f32_cannot_hold_are_kept_and_written_back_unchanged_to_ply() {
+    // Open3D writes PLY coordinates as doubles; these are UTM-like (4e5 m), f32 rounds them
+    // by millimetres (bench/peers/open3d_sor_reference.py).
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/tspfa/utm_doubles.ply");
+    let (c, _) = read_cloud(&path).unwrap();
+    let d = c.xyz_f64().expect("doubles kept").to_vec();
+    assert_eq!(d.len(), 3000);
+    assert!(
+        d.iter()
+            .zip(c.xyz_m())
+            .all(|(p, q)| p.map(|v| v as f32) == *q)
+    );
+    assert!(d.iter().any(|p| f64::from(p[0] as f32) != p[0]));
+    let bits =
+        |v: &[[f64; 3]]| -> Vec<[u64; 3]> { v.iter().map(|p| p.map(f64::to_bits)).collect() };
+    // PCD keeps F4 coordinates (Open3D 0.20 reads F8 ones as zeros): the f32 positions (in
+    // ascii, their shortest decimals, which read back as those decimals' doubles).
+    for enc in [
+        PcdEncoding::Ascii,
+        PcdEncoding::Binary,
+        PcdEncoding::BinaryCompressed,
+    ] {
+        let back = decode("p.pcd", &encode_pcd(&c, enc).unwrap()).unwrap();
+        assert_eq!(back.xyz_m(), c.xyz_m(), "{enc:?}");
+        assert_eq!(
+            back.xyz_f64().is_none(),
+            enc != PcdEncoding::Ascii,
+            "{enc:?}"
+        );
+    }
+    for (name, bytes) in [
+        ("a.ply", encode_ply(&c, PlyEncoding::Ascii)),
+        ("b.ply", encode_ply(&c, PlyEncoding::BinaryLittleEndian)),
+        ("c.ply", encode_ply(&c, PlyEncoding::BinaryBigEndian)),
+    ] {
+        let back = decode(name, &bytes).unwrap();
+        assert_eq!(back.xyz_m(), c.xyz_m(), "{name}");
+        assert_eq!(bits(back.xyz_f64().expect(name)), bits(&d), "{name}");
+    }
+    // KITTI .bin is f32 by definition; a selection keeps the doubles of the points it keeps.
+    let kitti = decode("k.bin", &encode_kitti_bin(&c)).unwrap();
+    assert!(kitti.xyz_f64().is_none());
+    let keep: Vec<bool> = (0..c.len()).map(|i| i % 3 == 0).collect();
+    let some = c.select(&keep).unwrap();
+    assert_eq!(
+        bits(some.xyz_f64().unwrap()),
+        bits(&d.iter().step_by(3).copied().collect::<Vec<_>>())
+    );
+    // Ascii decimals with more digits than an f32 holds are doubles too (Open3D reads them so).
+    let ascii = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\n\
+                 HEIGHT 1\nPOINTS 2\nDATA ascii\n4123.525085535 0.1 -2.5\n1 2 3\n";
+    let a = decode("a.pcd", ascii.as_bytes()).unwrap();
+    assert_eq!(a.xyz_f64().unwrap()[0], [4123.525085535, 0.1, -2.5]);
+    assert_eq!(a.xyz_m()[0], [4123.525_f32, 0.1, -2.5]);
+    let short = ascii.replace("4123.525085535 0.1", "4 0.5");
+    assert!(
+        decode("s.pcd", short.as_bytes())
+            .unwrap()
+            .xyz_f64()
+            .is_none()
+    );
+    // Doubles that are exactly f32 (the Livox fixture's F8 x y z) are not kept twice.
+    let (livox, _) = read_cloud(&fixture("livox_offset_time_binary.pcd")).unwrap();
+    assert!(livox.xyz_f64().is_none());
+}
+
+#[test]
 fn organised_cloud_keeps_shape_and_nan_points() {
     let (c, info) = read_cloud(&fixture("pcl_organised_binary.pcd")).unwrap();
     assert_eq!((c.width(), c.height(), c.len()), (4, 3, 12));
@@ -340,7 +407,15 @@ proptest! {
             prop_assert!(same_cloud(&c, &back, enc != PlyEncoding::Ascii), "{:?}", enc);
             prop_assert_eq!((back.width() as usize, back.height()), (c.len(), 1));
             prop_assert_eq!(info.encoding, enc.name());
-            prop_assert_eq!(encode_ply(&back, enc), bytes);
+            // Ascii decimals are read as doubles (Open3D's reading), so coordinates that are
+            // not exact f32s come back typed double, with the same text.
+            let mut want = bytes.clone();
+            if enc == PlyEncoding::Ascii && back.xyz_f64().is_some() {
+                let text = String::from_utf8(want).unwrap();
+                want = text.replacen("property float x\nproperty float y\nproperty float z\n",
+                    "property double x\nproperty double y\nproperty double z\n", 1).into_bytes();
+            }
+            prop_assert_eq!(encode_ply(&back, enc), want);
         }
     }
 

@@ -8,7 +8,8 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 use lidarstereo::cloud::{
-    NoReturns, SorParams, SorSemantics, statistical_outlier_removal_with, valid_points_with,
+    NoReturns, SorParams, SorSemantics, statistical_outlier_removal_cloud,
+    statistical_outlier_removal_with, valid_points_with,
 };
 
 #[test]
@@ -17,7 +18,8 @@ fn kept_sets_equal_open3d_and_pcl() {
     let text = std::fs::read_to_string(root.join("tests/data/tspfa/sor_reference.json")).unwrap();
     let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
     let cases = doc["cases"].as_array().unwrap();
-    assert_eq!(cases.len(), 40);
+    assert_eq!(cases.len(), 52);
+    let mut rounding_differs = 0;
     for case in cases {
         let cloud_name = case["cloud"].as_str().unwrap();
         let (cloud, _) = lidarstereo::io::read_cloud(&root.join(cloud_name)).unwrap();
@@ -35,7 +37,14 @@ fn kept_sets_equal_open3d_and_pcl() {
             "keep" => NoReturns::Keep,
             _ => NoReturns::Drop,
         };
-        let out = statistical_outlier_removal_with(cloud.xyz_m(), &params, no_returns).unwrap();
+        let out = statistical_outlier_removal_cloud(&cloud, &params, no_returns).unwrap();
+        if cloud.xyz_f64().is_some() && semantics == SorSemantics::Open3d {
+            // The doubles matter here: their f32 rounding keeps another set.
+            let rounded = statistical_outlier_removal_with(cloud.xyz_m(), &params, no_returns);
+            if rounded.unwrap().keep != out.keep {
+                rounding_differs += 1;
+            }
+        }
         let valid = usize::try_from(case["valid"].as_u64().unwrap()).unwrap();
         let r = &out.report;
         assert_eq!(
@@ -64,4 +73,8 @@ fn kept_sets_equal_open3d_and_pcl() {
             usize::try_from(case["kept_count"].as_u64().unwrap()).unwrap()
         );
     }
+    assert!(
+        rounding_differs >= 3,
+        "the UTM doubles (binary and ascii) should change Open3D's kept set against their f32 rounding"
+    );
 }

@@ -6,7 +6,9 @@ Rerun (from the repository root):
     python3 bench/peers/open3d_sor_reference.py
 
 Writes tests/data/tspfa/random_outliers.pcd (a seeded cloud with outliers, no-returns and NaNs),
-tests/data/tspfa/no_returns.pcd (a scan with many (0,0,0) no-returns, as Livox writes them) and
+tests/data/tspfa/no_returns.pcd (a scan with many (0,0,0) no-returns, as Livox writes them),
+tests/data/tspfa/utm_doubles.ply (georeferenced doubles that f32 cannot hold, written by Open3D),
+tests/data/tspfa/utm_ascii.pcd (the same as ascii decimals, which Open3D reads as doubles) and
 tests/data/tspfa/sor_reference.json. For every cloud and setting it records the valid
 points' indices (into the file's points) that are *not* kept by
   - Open3D 0.20's `PointCloud.remove_statistical_outlier(nb_neighbors=k, std_ratio=a)`, and
@@ -14,6 +16,7 @@ points' indices (into the file's points) that are *not* kept by
     (filters/impl/statistical_outlier_removal.hpp, after PR #5980: float squared distances,
     double sum of sqrt, float mean distance, sample std, keep d <= mean + a*std).
     python-pcl is not installable for this Python, hence the transcription.
+Open3D gets the file's coordinates as doubles, PCL as floats (what each library reads them into).
 Both get only the valid points (no (0,0,0) no-returns, no NaN/inf), as lidarstereo drops those
 first ("no_returns": "drop"), and again the finite points with the no-returns among them
 ("no_returns": "keep", lidarstereo's `--no-returns keep`: Open3D and PCL filter them as points,
@@ -85,12 +88,25 @@ def no_return_scan():
     return full
 
 
+def utm_cloud():
+    rng = np.random.default_rng(20261221)
+    # A georeferenced scan: UTM-like coordinates stored as doubles (Open3D's PLY default), where
+    # f32 rounding (about 8 mm at 4e5 m) moves points by a fair part of their spacing.
+    n = 3000
+    xyz = rng.normal(0, 1, (n, 3)) * np.array([1.0, 0.6, 0.2])
+    xyz[: n // 50] = rng.uniform(-6, 6, (n // 50, 3))
+    return xyz + np.array([412345.678, 5723456.789, 123.456])
+
+
 def read_xyz(path):
-    pcd = o3d.t.io.read_point_cloud(str(path), remove_nan_points=False, remove_infinite_points=False)
-    return pcd.point.positions.numpy().astype(np.float32)
+    # The legacy reader, as a user of remove_statistical_outlier would read the file: doubles
+    # from PLY doubles and from ascii decimals (strtod, whatever the declared size).
+    pcd = o3d.io.read_point_cloud(str(path), remove_nan_points=False, remove_infinite_points=False)
+    return np.asarray(pcd.points)
 
 
 def valid_indices(xyz, no_returns):
+    xyz = xyz.astype(np.float32)  # lidarstereo judges validity on the f32 positions
     finite = np.isfinite(xyz).all(axis=1)
     zero = (xyz == 0).all(axis=1) & (no_returns == "drop")
     return np.nonzero(finite & ~zero)[0]
@@ -128,11 +144,25 @@ rand_path = out_dir / "random_outliers.pcd"
 write_binary_pcd(rand_path, seeded_cloud())
 scan_path = out_dir / "no_returns.pcd"
 write_binary_pcd(scan_path, no_return_scan())
+utm_path = out_dir / "utm_doubles.ply"
+o3d.io.write_point_cloud(str(utm_path), o3d.geometry.PointCloud(o3d.utility.Vector3dVector(utm_cloud())),
+                         write_ascii=False)
+utm_ascii_path = out_dir / "utm_ascii.pcd"
+utm = utm_cloud()[:1500]
+with open(utm_ascii_path, "w") as f:
+    f.write("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+            f"WIDTH {len(utm)}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {len(utm)}\nDATA ascii\n")
+    np.savetxt(f, utm, fmt="%.6f")  # more digits than F4 holds: Open3D reads the decimals' doubles
 clouds = {
     "tests/data/pcl/car6.pcd": root / "tests" / "data" / "pcl" / "car6.pcd",
     "tests/data/tspfa/random_outliers.pcd": rand_path,
     "tests/data/tspfa/no_returns.pcd": scan_path,
+    "tests/data/tspfa/utm_doubles.ply": utm_path,
+    "tests/data/tspfa/utm_ascii.pcd": utm_ascii_path,
 }
+# PCL parses ascii into floats by correct rounding, which numpy's double-then-float cast is not
+# always: Open3D's rules only there.
+open3d_only = {"tests/data/tspfa/utm_ascii.pcd"}
 settings = [(6, 0.5), (20, 1.0), (50, 0.5), (8, 2.0)]
 cases = []
 for name, path in clouds.items():
@@ -140,10 +170,13 @@ for name, path in clouds.items():
     policies = ["drop"] + (["keep"] if (xyz == 0).all(axis=1).any() else [])
     for no_returns in policies:
         valid = valid_indices(xyz, no_returns)
-        sub = xyz[valid]
+        # Open3D computes on the file's doubles, PCL reads them into floats.
+        subs = {"open3d": xyz[valid].astype(np.float64), "pcl": xyz[valid].astype(np.float32)}
         for k, a in settings:
             for semantics, fn in (("open3d", open3d_keep), ("pcl", pcl_keep)):
-                kept = valid[fn(sub, k, a)]
+                if semantics == "pcl" and name in open3d_only:
+                    continue
+                kept = valid[fn(subs[semantics], k, a)]
                 cases.append({
                     "cloud": name, "semantics": semantics, "k": k, "std_mul": a,
                     "no_returns": no_returns,

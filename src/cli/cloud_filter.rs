@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use super::output;
 use crate::cloud::{
     Axis, NoReturns, PartitionMode, SorParams, SorReport, SorSemantics, TspfaConfig, TspfaReport,
-    statistical_outlier_removal_with, tspfa_filter,
+    statistical_outlier_removal_cloud, tspfa_filter,
 };
 use crate::io::{self, CloudWriteOptions};
 
@@ -364,8 +364,7 @@ pub fn run(args: &FilterArgs) -> anyhow::Result<ExitCode> {
     let keep = match method {
         MethodArg::Sor => {
             let params = settings.sor()?;
-            let out =
-                statistical_outlier_removal_with(cloud.xyz_m(), &params, settings.no_returns())?;
+            let out = statistical_outlier_removal_cloud(&cloud, &params, settings.no_returns())?;
             report.sor_settings = Some(params);
             report.kept = out.report.kept;
             report.sor = Some(out.report);
@@ -381,6 +380,18 @@ pub fn run(args: &FilterArgs) -> anyhow::Result<ExitCode> {
         }
     };
     let kept = cloud.select(&keep)?;
+    let is_ply = args
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("ply"));
+    if kept.xyz_f64().is_some() && !is_ply {
+        output::warn(&format!(
+            "{} holds coordinates that f32 cannot hold; {} stores their f32 rounding (PCD and \
+             KITTI coordinates are f32 for Open3D's and PCL's readers); write .ply to keep them",
+            args.input.display(),
+            args.out.display()
+        ));
+    }
     io::write_cloud(&args.out, &kept, &CloudWriteOptions::default()).context("cloud filter")?;
     if args.json {
         output::json(&report)?;

@@ -29,7 +29,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::PointCloud;
 use super::knn::{Dist2F32, Dist2F64, Knn, KnnError};
+use super::knn_f64::open3d_mean_distances;
 use super::valid_points::{NoReturns, valid_points_with};
 
 /// Whose definition of SOR to follow (see the module docs for the exact rules).
@@ -161,9 +163,54 @@ pub fn statistical_outlier_removal_with(
     params: &SorParams,
     no_returns: NoReturns,
 ) -> Result<SorOutcome, SorError> {
+    sor_points(
+        Points {
+            xyz_m,
+            xyz_f64: None,
+        },
+        params,
+        no_returns,
+    )
+}
+
+/// [`statistical_outlier_removal_with`] on a cloud: with Open3D's rules, on the file's
+/// double-precision positions when the cloud keeps them ([`PointCloud::xyz_f64`]), as Open3D
+/// computes on doubles; PCL's rules use the `f32` positions, as PCL reads doubles into floats.
+///
+/// # Errors
+/// Bad settings ([`SorParams::validate`]) or a k-d tree failure.
+pub fn statistical_outlier_removal_cloud(
+    cloud: &PointCloud,
+    params: &SorParams,
+    no_returns: NoReturns,
+) -> Result<SorOutcome, SorError> {
+    let xyz_f64 = cloud
+        .xyz_f64()
+        .filter(|_| params.semantics == SorSemantics::Open3d);
+    let points = Points {
+        xyz_m: cloud.xyz_m(),
+        xyz_f64,
+    };
+    sor_points(points, params, no_returns)
+}
+
+/// The positions SOR runs on: `f32`, and the doubles they round when Open3D's rules are to use
+/// them (validity is judged on the `f32` positions).
+#[derive(Clone, Copy)]
+struct Points<'a> {
+    xyz_m: &'a [[f32; 3]],
+    xyz_f64: Option<&'a [[f64; 3]]>,
+}
+
+fn sor_points(
+    points: Points,
+    params: &SorParams,
+    no_returns: NoReturns,
+) -> Result<SorOutcome, SorError> {
     params.validate()?;
+    let xyz_m = points.xyz_m;
     let valid = valid_points_with(xyz_m, no_returns);
-    let (kept_idx, passes) = sor_subset(xyz_m, valid.indices, params)?;
+    let (kept_idx, passes) = passes_on(points, valid.indices, params)?;
     let mut keep = vec![false; xyz_m.len()];
     for &i in &kept_idx {
         if let Some(k) = keep.get_mut(i) {
@@ -187,13 +234,28 @@ pub fn statistical_outlier_removal_with(
 /// searched within the subset only. Returns the kept indices, in subset order.
 pub(crate) fn sor_subset(
     xyz_m: &[[f32; 3]],
-    mut subset: Vec<usize>,
+    subset: Vec<usize>,
     params: &SorParams,
 ) -> Result<(Vec<usize>, Vec<SorPass>), SorError> {
     params.validate()?;
+    passes_on(
+        Points {
+            xyz_m,
+            xyz_f64: None,
+        },
+        subset,
+        params,
+    )
+}
+
+fn passes_on(
+    points: Points,
+    mut subset: Vec<usize>,
+    params: &SorParams,
+) -> Result<(Vec<usize>, Vec<SorPass>), SorError> {
     let mut passes = Vec::new();
     for _ in 0..params.passes {
-        let (keep, pass) = one_pass(xyz_m, &subset, params)?;
+        let (keep, pass) = one_pass(points, &subset, params)?;
         passes.push(pass);
         subset = subset
             .iter()
@@ -210,7 +272,7 @@ fn finite(v: f64) -> Option<f64> {
 
 /// One pass: a flag per subset point and the statistics.
 fn one_pass(
-    xyz_m: &[[f32; 3]],
+    points: Points,
     subset: &[usize],
     params: &SorParams,
 ) -> Result<(Vec<bool>, SorPass), SorError> {
@@ -224,10 +286,12 @@ fn one_pass(
         };
         return Ok((Vec::new(), pass));
     }
-    let knn = Knn::new(xyz_m, subset)?;
-    let (keep, mean, std) = match params.semantics {
-        SorSemantics::Pcl => pcl_pass(&knn, params),
-        SorSemantics::Open3d => open3d_pass(&knn, params),
+    let (keep, mean, std) = match (params.semantics, points.xyz_f64) {
+        (SorSemantics::Open3d, Some(xyz)) => {
+            open3d_threshold(&open3d_mean_distances(xyz, subset, params.k)?, params)
+        }
+        (SorSemantics::Pcl, _) => pcl_pass(&Knn::new(points.xyz_m, subset)?, params),
+        (SorSemantics::Open3d, None) => open3d_pass(&Knn::new(points.xyz_m, subset)?, params),
     };
     let removed = keep.iter().filter(|&&k| !k).count();
     let pass = SorPass {
@@ -279,6 +343,11 @@ fn open3d_pass(knn: &Knn, params: &SorParams) -> (Vec<bool>, f64, f64) {
         let found = s.len() as f64;
         sum / found
     });
+    open3d_threshold(&d, params)
+}
+
+/// Open3D's statistics and kept flags from the per-point `d`.
+fn open3d_threshold(d: &[f64], params: &SorParams) -> (Vec<bool>, f64, f64) {
     #[allow(clippy::cast_precision_loss)]
     let n = d.len() as f64;
     let mean = d

@@ -41,7 +41,7 @@ pub(crate) struct Knn {
 
 /// kiddo's tree with flat (contiguous) leaves of `LEAF` points: for k ≈ 50 this measured
 /// about 1.5× faster than `ImmutableKdTree` (32-point arena leaves); 128-point leaves were slower.
-type Tree = KdTree<f64, u32, Eytzinger, FlatVec<f64, u32, 3, LEAF>, 3, LEAF>;
+pub(crate) type Tree = KdTree<f64, u32, Eytzinger, FlatVec<f64, u32, 3, LEAF>, 3, LEAF>;
 const LEAF: usize = 64;
 
 /// Spreads the low 21 bits of `v` to every third bit (bit `i` → bit `3i`).
@@ -55,7 +55,7 @@ fn spread_bits_3(v: u64) -> u64 {
 }
 
 /// Subset positions sorted by the Morton code of their points over the points' bounding box.
-fn morton_order(points: &[[f32; 3]]) -> Vec<usize> {
+pub(crate) fn morton_order(points: &[[f32; 3]]) -> Vec<usize> {
     let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
     for p in points {
         for a in 0..3 {

@@ -3,13 +3,14 @@
 mod filter_statistical;
 mod filter_tspfa;
 mod knn;
+mod knn_f64;
 mod partition;
 mod point_cloud;
 mod valid_points;
 
 pub use filter_statistical::{
     SorError, SorOutcome, SorParams, SorPass, SorReport, SorSemantics, statistical_outlier_removal,
-    statistical_outlier_removal_with,
+    statistical_outlier_removal_cloud, statistical_outlier_removal_with,
 };
 pub use filter_tspfa::{
     PartReport, TspfaConfig, TspfaError, TspfaOutcome, TspfaReport, tspfa_filter,

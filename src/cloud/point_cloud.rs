@@ -4,7 +4,9 @@
 /// ring, all of one length, and the organised shape `width × height` (height 1 when
 /// unorganised).
 ///
-/// Positions are `f32` so that files round-trip bit-exactly. Invalid points — NaN coordinates,
+/// Positions are `f32` so that files round-trip bit-exactly. A file that stores doubles which
+/// `f32` cannot hold exactly also keeps them ([`PointCloud::xyz_f64`]): writers write them back
+/// unchanged and Open3D-rule SOR, which computes on doubles, uses them. Invalid points — NaN coordinates,
 /// or Livox no-return points at exactly `(0, 0, 0)` — are kept as read: later stages drop and
 /// count them.
 ///
@@ -24,6 +26,9 @@
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointCloud {
     xyz_m: Vec<[f32; 3]>,
+    /// The file's double-precision positions, when some differ from `xyz_m` (which holds the
+    /// `f32` values the reader gave them).
+    xyz_f64: Option<Vec<[f64; 3]>>,
     intensity: Option<Vec<f32>>,
     time_s: Option<Vec<f64>>,
     ring: Option<Vec<u16>>,
@@ -99,6 +104,7 @@ impl PointCloud {
         let width = unorganised_width(xyz_m.len())?;
         Ok(Self {
             xyz_m,
+            xyz_f64: None,
             intensity: None,
             time_s: None,
             ring: None,
@@ -127,12 +133,38 @@ impl PointCloud {
         check_shape(width, height, n)?;
         Ok(Self {
             xyz_m,
+            xyz_f64: None,
             intensity,
             time_s,
             ring,
             width,
             height,
         })
+    }
+
+    /// The same cloud with the file's double-precision positions, kept (see [`Self::xyz_f64`])
+    /// when some coordinate differs from its `f32` position: a file storing doubles, or ascii
+    /// decimals with more digits than an `f32` holds (Open3D reads both as doubles).
+    ///
+    /// # Errors
+    /// [`CloudError::LengthMismatch`] when `xyz_f64` has not one position per point.
+    pub fn with_xyz_f64(mut self, xyz_f64: Vec<[f64; 3]>) -> Result<Self, CloudError> {
+        if xyz_f64.len() != self.len() {
+            return Err(CloudError::LengthMismatch {
+                field: "xyz_f64",
+                len: xyz_f64.len(),
+                points: self.len(),
+            });
+        }
+        // NaN has no value to compare; its payload does not matter.
+        let same = |a: f32, b: f64| (a.is_nan() && b.is_nan()) || f64::from(a) == b;
+        let exact = self
+            .xyz_m
+            .iter()
+            .zip(&xyz_f64)
+            .all(|(p, d)| (0..3).all(|k| same(p[k], d[k])));
+        self.xyz_f64 = (!exact).then_some(xyz_f64);
+        Ok(self)
     }
 
     /// The same cloud with per-point intensity.
@@ -202,6 +234,7 @@ impl PointCloud {
         let width = unorganised_width(xyz_m.len())?;
         Ok(Self {
             xyz_m,
+            xyz_f64: self.xyz_f64.as_deref().map(|v| pick(v, keep)),
             intensity: self.intensity.as_deref().map(|v| pick(v, keep)),
             time_s: self.time_s.as_deref().map(|v| pick(v, keep)),
             ring: self.ring.as_deref().map(|v| pick(v, keep)),
@@ -246,8 +279,17 @@ impl PointCloud {
         &self.xyz_m
     }
 
-    /// Positions, mutable (the number of points cannot change).
+    /// The file's double-precision positions in metres, present only when some coordinate
+    /// differs from its `f32` position in [`Self::xyz_m`].
+    #[must_use]
+    pub fn xyz_f64(&self) -> Option<&[[f64; 3]]> {
+        self.xyz_f64.as_deref()
+    }
+
+    /// Positions, mutable (the number of points cannot change); the double-precision copy, if
+    /// any, is dropped, as it would no longer match.
     pub fn xyz_m_mut(&mut self) -> &mut [[f32; 3]] {
+        self.xyz_f64 = None;
         &mut self.xyz_m
     }
 
@@ -328,6 +370,21 @@ mod tests {
         assert!(c.with_ring(vec![0; 3]).is_err());
         let e = PointCloud::from_xyz(vec![]).unwrap();
         assert!(e.is_empty());
+        // Doubles are kept only when some coordinate is not an f32, and follow select.
+        let fine = [[1_234.567_890_123, 0.1, f64::NAN], [2.0, 3.0, 4.0]];
+        let rounded: Vec<[f32; 3]> = fine.iter().map(|p| p.map(|v| v as f32)).collect();
+        let base = || PointCloud::from_xyz(rounded.clone()).unwrap();
+        let exact: Vec<[f64; 3]> = rounded.iter().map(|p| p.map(f64::from)).collect();
+        assert!(base().with_xyz_f64(exact).unwrap().xyz_f64().is_none());
+        let mut kept = base().with_xyz_f64(fine.to_vec()).unwrap();
+        let bits =
+            |v: &[[f32; 3]]| -> Vec<[u32; 3]> { v.iter().map(|p| p.map(f32::to_bits)).collect() };
+        assert_eq!(bits(kept.xyz_m()), bits(&rounded));
+        let one = kept.select(&[false, true]).unwrap();
+        assert_eq!(one.xyz_f64(), Some(&[[2.0, 3.0, 4.0]][..]));
+        assert!(base().with_xyz_f64(vec![[0.0; 3]]).is_err());
+        kept.xyz_m_mut()[0][0] = 1.0;
+        assert!(kept.xyz_f64().is_none());
         assert_eq!((e.width(), e.height()), (0, 1));
     }
 

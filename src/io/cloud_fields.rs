@@ -103,6 +103,19 @@ impl Scalar {
         }
     }
 
+    /// Parses an ascii coordinate: its `f32` (correctly rounded) and, for a float type, the
+    /// token's own value as a double, as Open3D reads ascii coordinates whatever their declared
+    /// size ("0.1" is then 0.1, not the `f32` nearest to it).
+    pub fn parse_coordinate(self, token: &str) -> Option<(f32, f64)> {
+        let v32 = self.parse_f32(token)?;
+        let v64 = if self.is_float() {
+            Self::F64.parse(token)?
+        } else {
+            self.parse(token)?
+        };
+        Some((v32, v64))
+    }
+
     /// Parses an ascii token as `f32`, correctly rounded.
     pub fn parse_f32(self, token: &str) -> Option<f32> {
         match self {
@@ -237,6 +250,8 @@ pub fn push_f64(out: &mut String, v: f64) {
 
 /// The optional arrays a writer stores, in the order writers store them: intensity, ring, time.
 pub struct WrittenFields<'a> {
+    /// Double-precision positions, written instead of the `f32` ones when the cloud has them.
+    pub xyz_f64: Option<&'a [[f64; 3]]>,
     /// Intensity values, if the cloud has them.
     pub intensity: Option<&'a [f32]>,
     /// Ring values.
@@ -246,22 +261,35 @@ pub struct WrittenFields<'a> {
 }
 
 impl<'a> WrittenFields<'a> {
-    /// The optional arrays of `cloud`.
+    /// The optional arrays of `cloud`, with `f32` positions.
     pub fn of(cloud: &'a PointCloud) -> Self {
         Self {
+            xyz_f64: None,
             intensity: cloud.intensity(),
             ring: cloud.ring(),
             time_s: cloud.time_s(),
         }
     }
 
+    /// The optional arrays of `cloud`, with its double-precision positions if it keeps them.
+    pub fn with_doubles(cloud: &'a PointCloud) -> Self {
+        Self {
+            xyz_f64: cloud.xyz_f64(),
+            ..Self::of(cloud)
+        }
+    }
+
     /// Appends point `i` (at `p`) as one ascii line: `x y z [intensity] [ring] [time]`.
     pub fn push_ascii_line(&self, out: &mut String, p: &[f32; 3], i: usize) {
-        for (k, &c) in p.iter().enumerate() {
+        let doubles = self.xyz_f64.and_then(|v| v.get(i));
+        for k in 0..3 {
             if k > 0 {
                 out.push(' ');
             }
-            push_f32(out, c);
+            match doubles {
+                Some(d) => push_f64(out, d[k]),
+                None => push_f32(out, p[k]),
+            }
         }
         if let Some(v) = self.intensity.and_then(|v| v.get(i)) {
             out.push(' ');
@@ -393,8 +421,17 @@ pub struct RoleColumns<'a> {
 
 /// Gathers `n` points from a binary buffer already checked to hold them.
 pub fn gather_columns(data: &[u8], n: usize, c: &RoleColumns) -> Gathered {
+    let xyz_f64 = c.xyz.iter().any(|col| col.kind == Scalar::F64).then(|| {
+        let [x, y, z] = c.xyz.map(|col| col.f64s(data, n));
+        x.into_iter()
+            .zip(y)
+            .zip(z)
+            .map(|((x, y), z)| [x, y, z])
+            .collect()
+    });
     Gathered {
         xyz_m: xyz_column(data, c.xyz, n),
+        xyz_f64,
         intensity: c.intensity.map(|col| col.f32s(data, n)),
         time_raw: c
             .time
@@ -407,6 +444,8 @@ pub fn gather_columns(data: &[u8], n: usize, c: &RoleColumns) -> Gathered {
 pub struct Gathered {
     /// Positions.
     pub xyz_m: Vec<[f32; 3]>,
+    /// The positions as doubles, when a coordinate field stores doubles.
+    pub xyz_f64: Option<Vec<[f64; 3]>>,
     /// Intensity, if a field filled it.
     pub intensity: Option<Vec<f32>>,
     /// Raw time values with the field's name and type.
@@ -444,8 +483,11 @@ pub fn assemble(
         }
         None => (None, None),
     };
-    let cloud = PointCloud::try_new(g.xyz_m, g.intensity, time_s, ring, width, height)
+    let mut cloud = PointCloud::try_new(g.xyz_m, g.intensity, time_s, ring, width, height)
         .map_err(|e| e.to_string())?;
+    if let Some(xyz) = g.xyz_f64 {
+        cloud = cloud.with_xyz_f64(xyz).map_err(|e| e.to_string())?;
+    }
     Ok((cloud, unit))
 }
 

@@ -267,6 +267,8 @@ fn read_ascii(
     }
     let n = h.points;
     let mut xyz_m = Vec::with_capacity(n);
+    // Open3D reads every ascii coordinate as a double, F4 too: kept when some differ.
+    let mut xyz_f64 = Some(Vec::with_capacity(n));
     let mut intensity = w.intensity.map(|_| Vec::with_capacity(n));
     let mut time = w.time.map(|_| Vec::with_capacity(n));
     let mut ring = w.ring.map(|_| Vec::with_capacity(n));
@@ -310,9 +312,9 @@ fn read_ascii(
                 )
             })
         };
-        let coord = |f: &PcdField| -> Result<f32, IoError> {
+        let both = |f: &PcdField| -> Result<(f32, f64), IoError> {
             let t = tokens.get(f.token).copied().unwrap_or_default();
-            f.kind.parse_f32(t).ok_or_else(|| {
+            f.kind.parse_coordinate(t).ok_or_else(|| {
                 IoError::format(
                     FORMAT,
                     path,
@@ -322,9 +324,13 @@ fn read_ascii(
             })
         };
         let [fx, fy, fz] = w.xyz;
-        xyz_m.push([coord(fx)?, coord(fy)?, coord(fz)?]);
+        let [x, y, z] = [both(fx)?, both(fy)?, both(fz)?];
+        xyz_m.push([x.0, y.0, z.0]);
+        if let Some(v) = xyz_f64.as_mut() {
+            v.push([x.1, y.1, z.1]);
+        }
         if let (Some(v), Some(f)) = (intensity.as_mut(), w.intensity) {
-            v.push(coord(f)?);
+            v.push(both(f)?.0);
         }
         if let (Some(v), Some(f)) = (time.as_mut(), w.time) {
             v.push(value(f)?);
@@ -335,6 +341,7 @@ fn read_ascii(
     }
     Ok(Gathered {
         xyz_m,
+        xyz_f64,
         intensity,
         time_raw: time.and_then(|v| w.time.map(|f| (f.name.clone(), f.kind, v))),
         ring_raw: ring,

@@ -281,8 +281,15 @@ pub fn decode_ply(bytes: &[u8], path: &Path) -> Result<(PointCloud, CloudFileInf
         }
     }
     let n = vertex.count;
+    // Doubles, and ascii decimals (which Open3D reads as doubles whatever the type): kept when
+    // some differ from the f32 positions.
+    let doubles = h.encoding == PlyEncoding::Ascii
+        || [Role::X, Role::Y, Role::Z]
+            .iter()
+            .any(|&r| prop(r).is_some_and(|(_, kind)| kind == Scalar::F64));
     let mut g = Gathered {
         xyz_m: Vec::with_capacity(n),
+        xyz_f64: doubles.then(|| Vec::with_capacity(n)),
         intensity: prop(Role::Intensity).map(|_| Vec::with_capacity(n)),
         time_raw: prop(Role::Time).map(|(name, kind)| (name, kind, Vec::with_capacity(n))),
         ring_raw: prop(Role::Ring).map(|_| Vec::with_capacity(n)),
@@ -338,12 +345,32 @@ fn too_large(path: &Path, e: &Element, have: usize) -> IoError {
     }
 }
 
+/// A vertex's position as it is read, in `f32` and in `f64`.
+#[derive(Default)]
+struct Position {
+    f32s: [f32; 3],
+    f64s: [f64; 3],
+}
+
+impl Position {
+    fn push(self, g: &mut Gathered) {
+        g.xyz_m.push(self.f32s);
+        if let Some(v) = g.xyz_f64.as_mut() {
+            v.push(self.f64s);
+        }
+    }
+}
+
 /// Stores one vertex value in the array its role fills.
-fn store(g: &mut Gathered, xyz: &mut [f32; 3], role: Role, as_f32: f32, as_f64: f64) {
+fn store(g: &mut Gathered, xyz: &mut Position, role: Role, as_f32: f32, as_f64: f64) {
+    let axis = |xyz: &mut Position, a: usize| {
+        xyz.f32s[a] = as_f32;
+        xyz.f64s[a] = as_f64;
+    };
     match role {
-        Role::X => xyz[0] = as_f32,
-        Role::Y => xyz[1] = as_f32,
-        Role::Z => xyz[2] = as_f32,
+        Role::X => axis(xyz, 0),
+        Role::Y => axis(xyz, 1),
+        Role::Z => axis(xyz, 2),
         Role::Intensity => {
             if let Some(v) = g.intensity.as_mut() {
                 v.push(as_f32);
@@ -428,7 +455,7 @@ fn read_binary(
             continue;
         }
         for i in 0..e.count {
-            let mut xyz = [0.0_f32; 3];
+            let mut xyz = Position::default();
             for (pi, p) in e.props.iter().enumerate() {
                 match p {
                     Prop::Scalar { kind, .. } => {
@@ -471,7 +498,7 @@ fn read_binary(
                 }
             }
             if ei == vi {
-                g.xyz_m.push(xyz);
+                xyz.push(g);
             }
         }
     }
@@ -497,7 +524,7 @@ fn read_ascii(
                     .next()
                     .ok_or_else(|| IoError::format(FORMAT, path, at(), "the data ends early"))
             };
-            let mut xyz = [0.0_f32; 3];
+            let mut xyz = Position::default();
             for (pi, p) in e.props.iter().enumerate() {
                 match p {
                     Prop::Scalar { kind, name } => {
@@ -513,8 +540,11 @@ fn read_ascii(
                                     format!("{name} {t:?} is not a number"),
                                 )
                             };
-                            let v32 = kind.parse_f32(t).ok_or_else(bad)?;
-                            let v64 = kind.parse(t).ok_or_else(bad)?;
+                            let (v32, v64) = match role {
+                                Role::X | Role::Y | Role::Z => kind.parse_coordinate(t),
+                                _ => kind.parse_f32(t).zip(kind.parse(t)),
+                            }
+                            .ok_or_else(bad)?;
                             store(g, &mut xyz, role, v32, v64);
                         }
                     }
@@ -538,7 +568,7 @@ fn read_ascii(
                 }
             }
             if ei == vi {
-                g.xyz_m.push(xyz);
+                xyz.push(g);
             }
         }
     }

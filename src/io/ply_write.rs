@@ -1,4 +1,5 @@
-//! Writing PLY point clouds: one `vertex` element with `float x y z`, then where the cloud has
+//! Writing PLY point clouds: one `vertex` element with `float x y z` (`double` for a cloud that
+//! keeps its file's doubles), then where the cloud has
 //! them `float intensity`, `ushort ring`, `double time` (seconds). Bytes are deterministic.
 
 use std::path::Path;
@@ -19,11 +20,13 @@ pub fn write_ply(path: &Path, cloud: &PointCloud, encoding: PlyEncoding) -> Resu
 /// The bytes of `cloud` as a PLY file.
 #[must_use]
 pub fn encode_ply(cloud: &PointCloud, encoding: PlyEncoding) -> Vec<u8> {
-    let extra = WrittenFields::of(cloud);
+    let extra = WrittenFields::with_doubles(cloud);
     let n = cloud.len();
+    let doubles = extra.xyz_f64;
+    let coord = if doubles.is_some() { "double" } else { "float" };
     let mut header = format!(
         "ply\nformat {} 1.0\ncomment lidarstereo\nelement vertex {n}\n\
-         property float x\nproperty float y\nproperty float z\n",
+         property {coord} x\nproperty {coord} y\nproperty {coord} z\n",
         encoding.name()
     );
     if extra.intensity.is_some() {
@@ -48,9 +51,11 @@ pub fn encode_ply(cloud: &PointCloud, encoding: PlyEncoding) -> Vec<u8> {
             out.extend_from_slice(text.as_bytes());
         }
         PlyEncoding::BinaryLittleEndian | PlyEncoding::BinaryBigEndian => {
+            let f64b = |v: f64| if le { v.to_le_bytes() } else { v.to_be_bytes() };
             for (i, p) in cloud.xyz_m().iter().enumerate() {
-                for &c in p {
-                    out.extend_from_slice(&f32b(c));
+                match doubles.and_then(|v| v.get(i)) {
+                    Some(d) => d.iter().for_each(|&c| out.extend_from_slice(&f64b(c))),
+                    None => p.iter().for_each(|&c| out.extend_from_slice(&f32b(c))),
                 }
                 if let Some(v) = extra.intensity.and_then(|v| v.get(i)) {
                     out.extend_from_slice(&f32b(*v));
