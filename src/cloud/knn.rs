@@ -37,6 +37,31 @@ pub(crate) struct Knn {
     tree: Tree,
     /// Boxes over runs of [`GROUP`] points, for gathering candidates.
     boxes: GroupBoxes,
+    /// For each sorted point, how many consecutive sorted points (it included) are exact
+    /// copies of it: a point with k copies has k zero distances, found without a search (a
+    /// Livox scan's thousands of (0, 0, 0) no-returns, kept as points, would otherwise be
+    /// searched one by one through a leaf that cannot split).
+    copies: Vec<u32>,
+}
+
+/// For each point, the length of the run of consecutive exact copies it belongs to.
+fn copy_runs(points: &[[f32; 3]]) -> Vec<u32> {
+    let mut out = vec![1u32; points.len()];
+    let mut start = 0;
+    while start < points.len() {
+        let end = points
+            .get(start..)
+            .unwrap_or_default()
+            .iter()
+            .position(|p| Some(p) != points.get(start))
+            .map_or(points.len(), |n| start + n);
+        let len = u32::try_from(end - start).unwrap_or(u32::MAX);
+        for c in out.get_mut(start..end).unwrap_or_default() {
+            *c = len;
+        }
+        start = end;
+    }
+    out
 }
 
 /// kiddo's tree with flat (contiguous) leaves of `LEAF` points: for k ≈ 50 this measured
@@ -103,6 +128,7 @@ impl Knn {
         })?;
         let boxes = GroupBoxes::new(&sorted_xyz_m);
         Ok(Self {
+            copies: copy_runs(&sorted_xyz_m),
             boxes,
             sorted_xyz_m,
             order,
@@ -133,14 +159,16 @@ impl Knn {
         let runs: Vec<Vec<R>> = self
             .sorted_xyz_m
             .par_chunks(GROUP * RUN)
+            .enumerate()
             .map_init(
                 || Scratch::<D::Out>::new(&self.tree),
-                |scratch, run| {
+                |scratch, (r, run)| {
                     let mut out = Vec::with_capacity(run.len());
                     let mut reach_guess = None;
-                    for group in run.chunks(GROUP) {
+                    for (g, group) in run.chunks(GROUP).enumerate() {
+                        let first = r * GROUP * RUN + g * GROUP;
                         reach_guess =
-                            self.group::<D, R>(group, k, &f, reach_guess, scratch, &mut out);
+                            self.group::<D, R>(group, first, k, &f, reach_guess, scratch, &mut out);
                     }
                     out
                 },
@@ -172,9 +200,11 @@ impl Knn {
     /// neighbours are chosen by `f32` distances, as FLANN chooses them). A member that fails
     /// them all is answered by the k-d tree; a group whose list would be too long is split.
     /// The result never depends on the guess, only the time does.
+    #[allow(clippy::too_many_arguments)]
     fn group<D, R>(
         &self,
         group: &[[f32; 3]],
+        first: usize,
         k: NonZero<usize>,
         f: &(impl Fn(&[D::Out]) -> R + Sync),
         guess: Option<f64>,
@@ -185,6 +215,17 @@ impl Knn {
         D: Dist2,
     {
         let pts = &self.sorted_xyz_m;
+        let copies = self
+            .copies
+            .get(first..first + group.len())
+            .unwrap_or_default();
+        if copies.len() == group.len() && copies.iter().all(|&c| c as usize >= k.get()) {
+            // Every member has k exact copies (itself included): k zero distances.
+            s.zeros.resize(k.get(), D::ZERO);
+            let zeros = s.zeros.get(..k.get()).unwrap_or_default();
+            out.extend(group.iter().map(|_| f(zeros)));
+            return guess;
+        }
         let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
         for p in group {
             for a in 0..3 {
@@ -223,8 +264,9 @@ impl Knn {
             // Too spread for one list: halves have smaller boxes and so smaller reaches.
             if group.len() > 1 {
                 let (a, b) = group.split_at(group.len() / 2);
-                let ga = self.group::<D, R>(a, k, f, Some(guess), s, out);
-                return self.group::<D, R>(b, k, f, ga.or(Some(guess)), s, out);
+                let ga = self.group::<D, R>(a, first, k, f, Some(guess), s, out);
+                let next = ga.or(Some(guess));
+                return self.group::<D, R>(b, first + a.len(), k, f, next, s, out);
             }
             let [p] = group else { return Some(guess) };
             let (r, d2) = self.one_point::<D, R>(p, k, f, s);
@@ -422,6 +464,7 @@ struct Scratch<O> {
     zs: Vec<f32>,
     all: Vec<O>,
     near: Vec<O>,
+    zeros: Vec<O>,
 }
 
 impl<O: Copy> Scratch<O> {
@@ -436,6 +479,7 @@ impl<O: Copy> Scratch<O> {
             zs: Vec::new(),
             all: Vec::new(),
             near: Vec::new(),
+            zeros: Vec::new(),
         }
     }
 }
@@ -669,7 +713,27 @@ mod tests {
         let far: Vec<[f32; 3]> = (0..2500)
             .map(|_| [1000.0 + r(), -800.0 + r(), 3.0 * r()])
             .collect();
+        // Runs of exact copies on either side of every k tested (1, 2, 7, 51), 600 no-returns at
+        // the origin, all interleaved with scattered points in input order.
+        let mut copies: Vec<[f32; 3]> = Vec::new();
+        for (n, size) in [1usize, 2, 3, 6, 7, 8, 50, 51, 52, 300, 600]
+            .into_iter()
+            .enumerate()
+        {
+            let at = if size == 600 {
+                [0.0; 3]
+            } else {
+                [n as f32 * 0.3, 0.1, 0.2]
+            };
+            copies.extend(std::iter::repeat_n(at, size));
+        }
+        let spread = copies.len() * 2;
+        for i in 0..spread {
+            let at = (i * 7919) % (copies.len() + 1);
+            copies.insert(at, [r() * 4.0, r() - 0.5, r()]);
+        }
         vec![
+            ("copies", copies),
             ("volume", volume),
             ("plane", plane),
             ("clusters", clusters),
