@@ -45,7 +45,7 @@ pub(crate) struct Knn {
 }
 
 /// For each point, the length of the run of consecutive exact copies it belongs to.
-fn copy_runs(points: &[[f32; 3]]) -> Vec<u32> {
+pub(crate) fn copy_runs<T: PartialEq>(points: &[[T; 3]]) -> Vec<u32> {
     let mut out = vec![1u32; points.len()];
     let mut start = 0;
     while start < points.len() {

@@ -11,7 +11,7 @@ use std::num::NonZero;
 use kiddo::SquaredEuclidean;
 use rayon::prelude::*;
 
-use super::knn::{KnnError, Tree, morton_order};
+use super::knn::{KnnError, Tree, copy_runs, morton_order};
 
 /// Open3D's `d` for every point of `subset` (indices into `xyz`, in range): the mean distance
 /// to its `k` nearest points of the subset, the point itself included, `k` clipped to the
@@ -50,11 +50,18 @@ pub(crate) fn open3d_mean_distances(
         let (dx, dy, dz) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
         (dx * dx + dy * dy) + dz * dz
     };
+    // A point with k exact copies (itself included) has k zero distances: no search (a leaf
+    // of identical points cannot split, and kiddo would scan it whole for each of them).
+    let copies = copy_runs(&points);
     let sorted: Vec<f64> = points
         .par_iter()
+        .zip(&copies)
         .map_init(
             || (tree.create_scratch::<SquaredEuclidean<f64>>(), Vec::new()),
-            |(scratch, s), q| {
+            |(scratch, s), (q, &c)| {
+                if c as usize >= k.get() {
+                    return 0.0;
+                }
                 let found = tree
                     .query(q)
                     .nearest_n::<SquaredEuclidean<f64>>(k)
@@ -107,7 +114,14 @@ mod tests {
                 ]
             })
             .collect();
-        let subset: Vec<usize> = (0..400).filter(|i| i % 7 != 3).collect();
+        // Runs of exact copies around the k tested.
+        let mut xyz = xyz;
+        for (n, size) in [5usize, 6, 7, 49, 50, 51].into_iter().enumerate() {
+            #[allow(clippy::cast_precision_loss)]
+            let at = [1234.5 + n as f64 * 0.01, -987.6, 12.3];
+            xyz.extend(std::iter::repeat_n(at, size));
+        }
+        let subset: Vec<usize> = (0..xyz.len()).filter(|i| i % 7 != 3).collect();
         for k in [1, 6, 50, 1000] {
             let got = open3d_mean_distances(&xyz, &subset, k).unwrap();
             let kk = k.min(subset.len());
