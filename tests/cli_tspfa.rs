@@ -23,9 +23,8 @@ fn gray(path: &Path) -> Vec<u8> {
     }
 }
 
-#[test]
-fn sor_open3d_contract_keeps_open3ds_points_in_order() {
-    let input = repo("tests/data/tspfa/random_outliers.pcd");
+/// The file indices Open3D's rules remove in a case of tests/data/tspfa/sor_reference.json.
+fn reference_removed(cloud: &str, k: u64, no_returns: &str) -> Vec<u64> {
     let doc: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(repo("tests/data/tspfa/sor_reference.json")).unwrap(),
     )
@@ -35,36 +34,34 @@ fn sor_open3d_contract_keeps_open3ds_points_in_order() {
         .unwrap()
         .iter()
         .find(|c| {
-            c["cloud"] == "tests/data/tspfa/random_outliers.pcd"
+            c["cloud"] == cloud
                 && c["semantics"] == "open3d"
-                && c["k"] == 20
+                && c["k"] == k
+                && c["no_returns"] == no_returns
         })
         .unwrap();
-    let removed: Vec<u64> = case["removed"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_u64().unwrap())
-        .collect();
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("kept.pcd");
+    let removed = case["removed"].as_array().unwrap();
+    removed.iter().map(|v| v.as_u64().unwrap()).collect()
+}
+
+/// `cloud filter --method sor --semantics open3d --json` with `extra` flags on `input`: its
+/// report, and the points it wrote as bits.
+fn sor_open3d(input: &Path, out: &Path, extra: &[&str]) -> (serde_json::Value, Vec<[u32; 3]>) {
     let run = lidarstereo()
         .args([
             "cloud",
             "filter",
             "--method",
             "sor",
-            "--k",
-            "20",
-            "--std-mul",
-            "1",
-            "--passes",
-            "1",
+            "--semantics",
+            "open3d",
+            "--json",
         ])
-        .args(["--semantics", "open3d", "--json", "--in"])
-        .arg(&input)
+        .args(extra)
+        .arg("--in")
+        .arg(input)
         .arg("--out")
-        .arg(&out)
+        .arg(out)
         .output()
         .unwrap();
     assert!(
@@ -72,30 +69,39 @@ fn sor_open3d_contract_keeps_open3ds_points_in_order() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
-    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let (kept, _) = lidarstereo::io::read_cloud(out).unwrap();
+    let bits = kept.xyz_m().iter().map(|p| p.map(f32::to_bits)).collect();
+    (serde_json::from_slice(&run.stdout).unwrap(), bits)
+}
+
+/// The points of `input` a reference case keeps, in input order, as bits: finite, not (0, 0, 0)
+/// unless `zeros_valid`, not removed.
+fn reference_kept(input: &Path, removed: &[u64], zeros_valid: bool) -> Vec<[u32; 3]> {
+    let (all, _) = lidarstereo::io::read_cloud(input).unwrap();
+    (0u64..)
+        .zip(all.xyz_m())
+        .filter(|(i, p)| {
+            p.iter().all(|c| c.is_finite())
+                && (zeros_valid || !p.iter().all(|&c| c == 0.0))
+                && !removed.contains(i)
+        })
+        .map(|(_, p)| p.map(f32::to_bits))
+        .collect()
+}
+
+#[test]
+fn sor_open3d_contract_keeps_open3ds_points_in_order() {
+    let name = "tests/data/tspfa/random_outliers.pcd";
+    let input = repo(name);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("kept.pcd");
+    let flags = ["--k", "20", "--std-mul", "1", "--passes", "1"];
+    let (report, kept) = sor_open3d(&input, &out, &flags);
     assert_eq!(report["schema"], "lidarstereo/cloud-filter/v1");
     assert_eq!(report["sor"]["dropped_no_return"], 2);
     assert_eq!(report["sor"]["dropped_non_finite"], 2);
-    let (all, _) = lidarstereo::io::read_cloud(&input).unwrap();
-    let expect: Vec<[f32; 3]> = all
-        .xyz_m()
-        .iter()
-        .enumerate()
-        .filter(|(i, p)| {
-            p.iter().all(|c| c.is_finite())
-                && !p.iter().all(|&c| c == 0.0)
-                && !removed.contains(&(*i as u64))
-        })
-        .map(|(_, p)| *p)
-        .collect();
-    let (kept, _) = lidarstereo::io::read_cloud(&out).unwrap();
-    assert_eq!(kept.len(), expect.len());
-    assert!(
-        kept.xyz_m()
-            .iter()
-            .zip(&expect)
-            .all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits))
-    );
+    let removed = reference_removed(name, 20, "drop");
+    assert_eq!(kept, reference_kept(&input, &removed, false));
     // The output exists now: refused without --force.
     let again = lidarstereo()
         .args(["cloud", "filter", "--method", "sor", "--in"])
@@ -112,78 +118,28 @@ fn sor_open3d_contract_keeps_open3ds_points_in_order() {
 fn sor_keeping_no_returns_reproduces_open3d_on_a_raw_scan() {
     // 400 of the scan's 4 460 points are (0, 0, 0): Open3D filters them as points, which moves
     // its threshold; `--no-returns keep` gives its kept set, the default drop does not.
-    let input = repo("tests/data/tspfa/no_returns.pcd");
-    let doc: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(repo("tests/data/tspfa/sor_reference.json")).unwrap(),
-    )
-    .unwrap();
-    let removed = |policy: &str| -> Vec<u64> {
-        let case = doc["cases"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|c| {
-                c["cloud"] == "tests/data/tspfa/no_returns.pcd"
-                    && c["semantics"] == "open3d"
-                    && c["k"] == 50
-                    && c["no_returns"] == policy
-            })
-            .unwrap();
-        let r = case["removed"].as_array().unwrap();
-        r.iter().map(|v| v.as_u64().unwrap()).collect()
-    };
-    let (all, _) = lidarstereo::io::read_cloud(&input).unwrap();
+    let name = "tests/data/tspfa/no_returns.pcd";
+    let input = repo(name);
     let dir = tempfile::tempdir().unwrap();
     for (policy, zeros_valid) in [("keep", true), ("drop", false)] {
         let out = dir.path().join(format!("{policy}.pcd"));
-        let run = lidarstereo()
-            .args([
-                "cloud",
-                "filter",
-                "--method",
-                "sor",
-                "--k",
-                "50",
-                "--std-mul",
-                "0.5",
-            ])
-            .args([
-                "--semantics",
-                "open3d",
-                "--json",
-                "--no-returns",
-                policy,
-                "--in",
-            ])
-            .arg(&input)
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(
-            run.status.success(),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
-        );
-        let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+        let flags = ["--k", "50", "--std-mul", "0.5", "--no-returns", policy];
+        let (report, kept) = sor_open3d(&input, &out, &flags);
         assert_eq!(report["sor"]["no_returns"], policy);
         let dropped = if zeros_valid { 0 } else { 400 };
         assert_eq!(report["sor"]["dropped_no_return"], dropped);
-        let gone = removed(policy);
-        let expect: Vec<[u32; 3]> = (0u64..)
-            .zip(all.xyz_m())
-            .filter(|(i, p)| {
-                p.iter().all(|c| c.is_finite())
-                    && (zeros_valid || !p.iter().all(|&c| c == 0.0))
-                    && !gone.contains(i)
-            })
-            .map(|(_, p)| p.map(f32::to_bits))
-            .collect();
-        let (kept, _) = lidarstereo::io::read_cloud(&out).unwrap();
-        let got: Vec<[u32; 3]> = kept.xyz_m().iter().map(|p| p.map(f32::to_bits)).collect();
-        assert_eq!(got, expect, "{policy}");
+        let removed = reference_removed(name, 50, policy);
+        assert_eq!(
+            kept,
+            reference_kept(&input, &removed, zeros_valid),
+            "{policy}"
+        );
     }
-    assert_ne!(removed("keep").len(), removed("drop").len() + 400);
+    let (keep, drop) = (
+        reference_removed(name, 50, "keep"),
+        reference_removed(name, 50, "drop"),
+    );
+    assert_ne!(keep.len(), drop.len() + 400);
     // TSPFA always drops them: the flag is refused there.
     let bad = lidarstereo()
         .args(["cloud", "filter", "--no-returns", "keep", "--in"])
