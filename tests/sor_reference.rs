@@ -8,8 +8,8 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 use lidarstereo::cloud::{
-    NoReturns, SorParams, SorSemantics, statistical_outlier_removal_cloud,
-    statistical_outlier_removal_with, valid_points_with,
+    NoReturns, PointCloud, SorParams, SorSemantics, statistical_outlier_removal_cloud,
+    valid_points_with,
 };
 
 #[test]
@@ -40,7 +40,8 @@ fn kept_sets_equal_open3d_and_pcl() {
         let out = statistical_outlier_removal_cloud(&cloud, &params, no_returns).unwrap();
         if cloud.xyz_f64().is_some() && semantics == SorSemantics::Open3d {
             // The doubles matter here: their f32 rounding keeps another set.
-            let rounded = statistical_outlier_removal_with(cloud.xyz_m(), &params, no_returns);
+            let f32s = PointCloud::from_xyz(cloud.xyz_m().to_vec()).unwrap();
+            let rounded = statistical_outlier_removal_cloud(&f32s, &params, no_returns);
             if rounded.unwrap().keep != out.keep {
                 rounding_differs += 1;
             }

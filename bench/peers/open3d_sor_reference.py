@@ -16,7 +16,8 @@ points' indices (into the file's points) that are *not* kept by
     (filters/impl/statistical_outlier_removal.hpp, after PR #5980: float squared distances,
     double sum of sqrt, float mean distance, sample std, keep d <= mean + a*std).
     python-pcl is not installable for this Python, hence the transcription.
-Open3D gets the file's coordinates as doubles, PCL as floats (what each library reads them into).
+Open3D gets the file's coordinates as its legacy reader gives them (doubles); the PCL
+transcription gets them as floats (PCL's PointXYZ is float; PCL itself is not run here).
 Both get only the valid points (no (0,0,0) no-returns, no NaN/inf), as lidarstereo drops those
 first ("no_returns": "drop"), and again the finite points with the no-returns among them
 ("no_returns": "keep", lidarstereo's `--no-returns keep`: Open3D and PCL filter them as points,

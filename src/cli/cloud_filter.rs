@@ -380,14 +380,12 @@ pub fn run(args: &FilterArgs) -> anyhow::Result<ExitCode> {
         }
     };
     let kept = cloud.select(&keep)?;
-    let is_ply = args
-        .out
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("ply"));
+    let is_ply = io::CloudFormat::from_path(&args.out) == Some(io::CloudFormat::Ply);
     if kept.xyz_f64().is_some() && !is_ply {
         output::warn(&format!(
-            "{} holds coordinates that f32 cannot hold; {} stores their f32 rounding (PCD and \
-             KITTI coordinates are f32 for Open3D's and PCL's readers); write .ply to keep them",
+            "{} holds coordinates that f32 cannot hold; {} stores their f32 rounding (PCD keeps \
+             F4 coordinates, as Open3D 0.20 reads F8 ones as zeros; KITTI .bin is f32); write \
+             .ply to keep them",
             args.input.display(),
             args.out.display()
         ));

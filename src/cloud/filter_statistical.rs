@@ -150,32 +150,17 @@ pub fn statistical_outlier_removal(
     xyz_m: &[[f32; 3]],
     params: &SorParams,
 ) -> Result<SorOutcome, SorError> {
-    statistical_outlier_removal_with(xyz_m, params, NoReturns::Drop)
+    let points = Points {
+        xyz_m,
+        xyz_f64: None,
+    };
+    sor_points(points, params, NoReturns::Drop)
 }
 
-/// [`statistical_outlier_removal`], with the no-returns kept as ordinary points when
-/// `no_returns` is [`NoReturns::Keep`] (as Open3D and PCL treat them).
-///
-/// # Errors
-/// Bad settings ([`SorParams::validate`]) or a k-d tree failure.
-pub fn statistical_outlier_removal_with(
-    xyz_m: &[[f32; 3]],
-    params: &SorParams,
-    no_returns: NoReturns,
-) -> Result<SorOutcome, SorError> {
-    sor_points(
-        Points {
-            xyz_m,
-            xyz_f64: None,
-        },
-        params,
-        no_returns,
-    )
-}
-
-/// [`statistical_outlier_removal_with`] on a cloud: with Open3D's rules, on the file's
-/// double-precision positions when the cloud keeps them ([`PointCloud::xyz_f64`]), as Open3D
-/// computes on doubles; PCL's rules use the `f32` positions, as PCL reads doubles into floats.
+/// [`statistical_outlier_removal`] on a cloud, with the no-returns kept as ordinary points when
+/// `no_returns` is [`NoReturns::Keep`] (as Open3D and PCL treat them). Open3D's rules run on
+/// the file's double-precision positions when the cloud keeps them ([`PointCloud::xyz_f64`]),
+/// as Open3D computes on doubles; PCL's rules on the `f32` positions.
 ///
 /// # Errors
 /// Bad settings ([`SorParams::validate`]) or a k-d tree failure.
@@ -184,18 +169,15 @@ pub fn statistical_outlier_removal_cloud(
     params: &SorParams,
     no_returns: NoReturns,
 ) -> Result<SorOutcome, SorError> {
-    let xyz_f64 = cloud
-        .xyz_f64()
-        .filter(|_| params.semantics == SorSemantics::Open3d);
     let points = Points {
         xyz_m: cloud.xyz_m(),
-        xyz_f64,
+        xyz_f64: cloud.xyz_f64(),
     };
     sor_points(points, params, no_returns)
 }
 
-/// The positions SOR runs on: `f32`, and the doubles they round when Open3D's rules are to use
-/// them (validity is judged on the `f32` positions).
+/// The positions SOR runs on: `f32`, and the file's doubles if any, which only Open3D's rules
+/// use (validity is judged on the `f32` positions).
 #[derive(Clone, Copy)]
 struct Points<'a> {
     xyz_m: &'a [[f32; 3]],

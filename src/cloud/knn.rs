@@ -46,20 +46,10 @@ pub(crate) struct Knn {
 
 /// For each point, the length of the run of consecutive exact copies it belongs to.
 pub(crate) fn copy_runs<T: PartialEq>(points: &[[T; 3]]) -> Vec<u32> {
-    let mut out = vec![1u32; points.len()];
-    let mut start = 0;
-    while start < points.len() {
-        let end = points
-            .get(start..)
-            .unwrap_or_default()
-            .iter()
-            .position(|p| Some(p) != points.get(start))
-            .map_or(points.len(), |n| start + n);
-        let len = u32::try_from(end - start).unwrap_or(u32::MAX);
-        for c in out.get_mut(start..end).unwrap_or_default() {
-            *c = len;
-        }
-        start = end;
+    let mut out = Vec::with_capacity(points.len());
+    for run in points.chunk_by(|a, b| a == b) {
+        let len = u32::try_from(run.len()).unwrap_or(u32::MAX);
+        out.extend(std::iter::repeat_n(len, run.len()));
     }
     out
 }

@@ -10,7 +10,7 @@ mod valid_points;
 
 pub use filter_statistical::{
     SorError, SorOutcome, SorParams, SorPass, SorReport, SorSemantics, statistical_outlier_removal,
-    statistical_outlier_removal_cloud, statistical_outlier_removal_with,
+    statistical_outlier_removal_cloud,
 };
 pub use filter_tspfa::{
     PartReport, TspfaConfig, TspfaError, TspfaOutcome, TspfaReport, tspfa_filter,

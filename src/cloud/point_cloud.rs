@@ -4,9 +4,10 @@
 /// ring, all of one length, and the organised shape `width × height` (height 1 when
 /// unorganised).
 ///
-/// Positions are `f32` so that files round-trip bit-exactly. A file that stores doubles which
-/// `f32` cannot hold exactly also keeps them ([`PointCloud::xyz_f64`]): writers write them back
-/// unchanged and Open3D-rule SOR, which computes on doubles, uses them. Invalid points — NaN coordinates,
+/// Positions are `f32` so that files round-trip bit-exactly. Doubles that `f32` cannot hold
+/// (PLY `double`, PCD F8, long ascii decimals) are also kept ([`PointCloud::xyz_f64`]): PLY
+/// writes them back unchanged and Open3D-rule SOR, which computes on doubles, uses them.
+/// Invalid points — NaN coordinates,
 /// or Livox no-return points at exactly `(0, 0, 0)` — are kept as read: later stages drop and
 /// count them.
 ///

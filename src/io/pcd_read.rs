@@ -330,7 +330,7 @@ fn read_ascii(
             v.push([x.1, y.1, z.1]);
         }
         if let (Some(v), Some(f)) = (intensity.as_mut(), w.intensity) {
-            v.push(both(f)?.0);
+            v.push(value(f)? as f32);
         }
         if let (Some(v), Some(f)) = (time.as_mut(), w.time) {
             v.push(value(f)?);

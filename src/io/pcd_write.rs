@@ -1,6 +1,6 @@
 //! Writing PCD v0.7 files in PCL's header layout: fields `x y z` (F4: the `f32` positions even
 //! of a cloud that keeps its file's doubles, as Open3D's writer does, because Open3D 0.20's
-//! `read_point_cloud` reads F8 coordinates as zeros and PCL's `PointXYZ` takes only F4) then,
+//! `read_point_cloud` reads F8 coordinates as zeros) then,
 //! where the cloud has them, `intensity` (F4), `ring` (U2) and `time` (F8, seconds). Bytes are deterministic.
 
 use std::path::Path;
