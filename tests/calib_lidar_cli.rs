@@ -84,8 +84,12 @@ fn calib_lidar_recovers_the_synthetic_extrinsic_and_gates() {
     assert!(q["board_reprojection_rms_px"].as_f64().unwrap() < 0.5);
     assert!(q["livox_mean_abs_du_px"].as_f64().unwrap() < 3.0);
     assert!(report.join("index.html").is_file() && report.join("overlay_000000.png").is_file());
+    // An existing --out is refused without --force, before any work.
+    let a = run(&["--max-rms-mm", "1"]).assert().code(2);
+    let err = String::from_utf8_lossy(&a.get_output().stderr).into_owned();
+    assert!(err.contains("exists; give --force"), "{err}");
     // The gate: exit 1, the rig still written.
-    run(&["--max-rms-mm", "1"]).assert().code(1);
+    run(&["--max-rms-mm", "1", "--force"]).assert().code(1);
     // Bad input: an empty captures folder, exit 2 naming it.
     let empty = tmp.path().join("empty");
     std::fs::create_dir_all(&empty).unwrap();

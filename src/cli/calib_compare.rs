@@ -47,9 +47,9 @@ pub struct CompareArgs {
     /// Write a heat map of the difference (8 px per grid cell, blue 0 → red at the worst).
     #[arg(long, value_name = "PNG")]
     pub heatmap: Option<PathBuf>,
-    /// Print the JSON report (schema lidarstereo/calib-compare/v1).
-    #[arg(long)]
-    pub json: bool,
+    /// --force, --json, --quiet.
+    #[command(flatten)]
+    pub output: super::flags::OutputFlags,
 }
 
 /// The report of `calib compare --json` (schema `lidarstereo/calib-compare/v1`).
@@ -120,6 +120,7 @@ fn heatmap(d: &ProjectionDiff) -> AnyImage {
 /// # Errors
 /// Unreadable files, a missing right camera, a failed fit.
 pub fn run(args: &CompareArgs) -> anyhow::Result<ExitCode> {
+    super::flags::refuse_existing(args.heatmap.as_deref(), args.output.force)?;
     let a = camera_of(&args.a, args.camera)?;
     let b = camera_of(&args.b, args.camera)?;
     let opts = CompareOptions {
@@ -147,7 +148,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<ExitCode> {
         grid: [d.grid_cols, d.grid_rows],
         diff_px: d.diff_px.clone(),
     };
-    if args.json {
+    if args.output.json {
         output::json(&report)?;
     } else {
         output::line(&format!(

@@ -54,9 +54,9 @@ pub struct ConvertArgs {
     /// pixels; fisheye: balance). Without it a missing rectification is computed with alpha 0.
     #[arg(long)]
     pub alpha: Option<f64>,
-    /// Overwrite --out if it exists.
-    #[arg(long)]
-    pub force: bool,
+    /// --force, --json, --quiet.
+    #[command(flatten)]
+    pub output: super::flags::WriteFlags,
 }
 
 /// The output format from `--to`, else from the extension.
@@ -103,16 +103,11 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
     } else {
         vec![args.out.clone()]
     };
-    if let Some(existing) = targets.iter().find(|t| t.exists()).filter(|_| !args.force) {
-        bail!(
-            "{} exists; give --force to overwrite it",
-            existing.display()
-        );
-    }
+    super::flags::refuse_existing(targets.iter().map(PathBuf::as_path), args.output.force)?;
     let mut inputs = vec![args.input.as_path()];
     inputs.extend(options.lidar_file.as_deref());
     inputs.extend(options.second_file.as_deref());
-    let provenance = Provenance::for_run(std::env::args().collect(), &inputs)?;
+    let provenance = Provenance::for_run(super::flags::command_line(), &inputs)?;
     io::write_calibration(&args.out, &rig, format, provenance)?;
     output::line(&format!(
         "Wrote {} ({} from {})",

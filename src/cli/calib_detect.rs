@@ -21,9 +21,9 @@ pub struct DetectArgs {
     /// Images (PNG or JPEG; colour is converted to gray).
     #[arg(required = true)]
     pub images: Vec<PathBuf>,
-    /// Print a JSON report (schema lidarstereo/calib-detect/v1) instead of a table.
-    #[arg(long)]
-    pub json: bool,
+    /// --force, --json, --quiet.
+    #[command(flatten)]
+    pub output: super::flags::OutputFlags,
     /// Also write one JSON file per image (`<stem>.corners.json`, the report's entry) here.
     #[arg(long, value_name = "DIR")]
     pub out_dir: Option<PathBuf>,
@@ -150,6 +150,9 @@ fn output_names(paths: &[PathBuf]) -> anyhow::Result<Vec<String>> {
 /// # Errors
 /// Unreadable board or image files.
 pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
+    if let Some(dir) = &args.out_dir {
+        super::flags::refuse_nonempty_dir(dir, args.output.force)?;
+    }
     let board = io::read_board(&args.board)?;
     let mut images = Vec::with_capacity(args.images.len());
     for path in &args.images {
@@ -174,7 +177,7 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
         found,
         images,
     };
-    if args.json {
+    if args.output.json {
         output::json(&report)?;
     } else {
         for d in &report.images {

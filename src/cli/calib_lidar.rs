@@ -44,9 +44,9 @@ pub struct CalibLidarArgs {
     /// Quality gate: exit 1 when the point-to-plane RMS exceeds this, mm.
     #[arg(long)]
     pub max_rms_mm: Option<f64>,
-    /// Print the quality block as JSON.
-    #[arg(long)]
-    pub json: bool,
+    /// --force, --json, --quiet.
+    #[command(flatten)]
+    pub output: super::flags::OutputFlags,
 }
 
 /// One capture folder's files.
@@ -94,6 +94,10 @@ fn list_captures(dir: &Path) -> anyhow::Result<(Vec<Capture>, Vec<String>)> {
 /// # Errors
 /// Unreadable rig, board or captures; too few usable or degenerate poses.
 pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
+    super::flags::refuse_existing([a.out.as_path()], a.output.force)?;
+    if let Some(dir) = &a.report {
+        super::flags::refuse_nonempty_dir(dir, a.output.force)?;
+    }
     let rig = io::read_rig(&a.rig)?;
     let board = io::read_board(&a.board)?;
     let initial = match &a.initial {
@@ -161,12 +165,12 @@ pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
             .iter()
             .flat_map(|c| [c.image.as_path(), c.cloud.as_path()]),
     );
-    let provenance = Provenance::for_run(std::env::args().collect(), &inputs_hashed)?;
+    let provenance = Provenance::for_run(super::flags::command_line(), &inputs_hashed)?;
     io::write_rig(&a.out, &out, Some(provenance))?;
     if let Some(dir) = &a.report {
         write_report(dir, &cam, &captures, &inputs, &cal, &quality)?;
     }
-    if a.json {
+    if a.output.json {
         output::json(&quality)?;
     } else {
         let t = cal.solution.left_from_lidar.translation_m();

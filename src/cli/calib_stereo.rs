@@ -90,9 +90,9 @@ pub struct StereoArgs {
     /// Exit 1 when the stereo RMS exceeds this, px (the rig is still written).
     #[arg(long, value_name = "X")]
     pub max_rms_px: Option<f64>,
-    /// Print the JSON report (schema lidarstereo/calib-stereo/v1) instead of a summary.
-    #[arg(long)]
-    pub json: bool,
+    /// --force, --json, --quiet.
+    #[command(flatten)]
+    pub output: super::flags::OutputFlags,
 }
 
 /// A pair left out of the calibration.
@@ -212,6 +212,11 @@ fn explain(err: &crate::calib::StereoCalibError, used: &[(PathBuf, PathBuf)]) ->
 /// # Errors
 /// Unreadable files, too few views, a degenerate view set, no convergence.
 pub fn run(args: &StereoArgs) -> anyhow::Result<ExitCode> {
+    let files = std::iter::once(&args.out).chain(&args.export_opencv);
+    super::flags::refuse_existing(files.map(PathBuf::as_path), args.output.force)?;
+    if let Some(dir) = &args.report {
+        super::flags::refuse_nonempty_dir(dir, args.output.force)?;
+    }
     let board = io::read_board(&args.board)?;
     let left = expand(&args.left, "--left")?;
     let right = expand(&args.right, "--right")?;
@@ -293,7 +298,7 @@ pub fn run(args: &StereoArgs) -> anyhow::Result<ExitCode> {
     let rig = calib.rig(&view_names);
     let mut inputs: Vec<&Path> = vec![args.board.as_path()];
     inputs.extend(used.iter().flat_map(|(l, r)| [l.as_path(), r.as_path()]));
-    let provenance = Provenance::for_run(std::env::args().collect(), &inputs)?;
+    let provenance = Provenance::for_run(super::flags::command_line(), &inputs)?;
     io::write_rig(&args.out, &rig, Some(provenance))?;
     if let Some(yaml) = &args.export_opencv {
         io::write_opencv_stereo(yaml, &rig, calib.rms_px)?;
@@ -328,7 +333,7 @@ pub fn run(args: &StereoArgs) -> anyhow::Result<ExitCode> {
         outlier_count: calib.outliers.len(),
         gate_passed,
     };
-    if args.json {
+    if args.output.json {
         output::json(&report)?;
     } else {
         for d in &report.dropped {

@@ -1,6 +1,5 @@
 //! `lidarstereo capture extract`: a recording (MCAP, ROS 1 bag, Livox LVX) → a captures folder.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -45,28 +44,19 @@ pub struct ExtractArgs {
     /// Keep the good messages of a recording with bad ones and report how many were skipped.
     #[arg(long)]
     pub skip_bad: bool,
-    /// Write into a folder that is not empty.
-    #[arg(long)]
-    pub force: bool,
-    /// Print the report as JSON (schema lidarstereo/capture-extract/v1).
-    #[arg(long)]
-    pub json: bool,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
+    /// --force, --json, --quiet.
+    #[command(flatten)]
+    pub output: super::flags::OutputFlags,
 }
 
-fn progress_bar(quiet: bool) -> Option<indicatif::ProgressBar> {
-    if quiet || !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let bar = indicatif::ProgressBar::new(0);
+fn progress_bar(quiet: bool) -> indicatif::ProgressBar {
+    let bar = super::flags::progress_bar(0, "", quiet);
     if let Ok(style) = indicatif::ProgressStyle::with_template(
         "{msg} [{bar:40}] {bytes}/{total_bytes} {bytes_per_sec} eta {eta}",
     ) {
         bar.set_style(style.progress_chars("=> "));
     }
-    Some(bar)
+    bar
 }
 
 fn print_report(r: &ExtractReport) {
@@ -108,11 +98,11 @@ pub fn run(args: &ExtractArgs) -> anyhow::Result<ExitCode> {
         every_s: args.every_s,
         cloud_only: args.cloud_only,
         skip_bad: args.skip_bad,
-        force: args.force,
-        command_line: std::env::args().collect(),
+        force: args.output.force,
+        command_line: super::flags::command_line(),
     };
-    let report = extract_with_progress_bar(&args.input, &args.out, &opts, args.quiet)?;
-    if args.json {
+    let report = extract_with_progress_bar(&args.input, &args.out, &opts, args.output.quiet)?;
+    if args.output.json {
         output::json(&report)?;
     } else {
         print_report(&report);
@@ -136,20 +126,16 @@ pub(super) fn extract_with_progress_bar(
 ) -> anyhow::Result<ExtractReport> {
     let bar = progress_bar(quiet);
     let mut on_progress = |p: &ExtractProgress| {
-        if let Some(b) = &bar {
-            b.set_length(p.file_len);
-            b.set_position(p.bytes_read);
-            b.set_message(if p.pass == 1 {
-                "planning".to_string()
-            } else {
-                format!("writing ({} captures)", p.captures_written)
-            });
-        }
+        bar.set_length(p.file_len);
+        bar.set_position(p.bytes_read);
+        bar.set_message(if p.pass == 1 {
+            "planning".to_string()
+        } else {
+            format!("writing ({} captures)", p.captures_written)
+        });
     };
     let report = capture_extract_with_progress(input, out, opts, &mut on_progress)
         .context("capture extract")?;
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
+    bar.finish_and_clear();
     Ok(report)
 }

@@ -147,12 +147,9 @@ pub struct FilterArgs {
     /// A TOML file with the flags' names as keys; flags win over it.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Print the report as JSON (schema lidarstereo/cloud-filter/v1).
-    #[arg(long)]
-    pub json: bool,
-    /// Overwrite --out if it exists.
-    #[arg(long)]
-    pub force: bool,
+    /// --force, --json, --quiet.
+    #[command(flatten)]
+    pub output: super::flags::OutputFlags,
 }
 
 /// The report of `cloud filter --json` (schema `lidarstereo/cloud-filter/v1`).
@@ -341,12 +338,7 @@ pub fn run(args: &FilterArgs) -> anyhow::Result<ExitCode> {
         None => FilterSettings::default(),
     };
     let settings = args.settings.clone().or(file);
-    if args.out.exists() && !args.force {
-        bail!(
-            "{} exists; give --force to overwrite it",
-            args.out.display()
-        );
-    }
+    super::flags::refuse_existing([args.out.as_path()], args.output.force)?;
     let (cloud, _) = io::read_cloud(&args.input).context("cloud filter")?;
     let method = settings.method.unwrap_or(MethodArg::Tspfa);
     let mut report = CloudFilterReport {
@@ -391,7 +383,7 @@ pub fn run(args: &FilterArgs) -> anyhow::Result<ExitCode> {
         ));
     }
     io::write_cloud(&args.out, &kept, &CloudWriteOptions::default()).context("cloud filter")?;
-    if args.json {
+    if args.output.json {
         output::json(&report)?;
     } else {
         print_report(&report);

@@ -1,7 +1,6 @@
 //! `lidarstereo dataset build|merge`: stereo training sets from field captures (layout, splits,
 //! manifest in [`crate::dataset`]).
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -52,21 +51,16 @@ pub struct BuildArgs {
     /// A TOML file with the flags' names as keys (`centre-k = 50`); flags win over it.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Overwrite an output built otherwise (or holding other files).
-    #[arg(long)]
-    pub force: bool,
+    /// --force (overwrite an output built otherwise, or holding other files), --json
+    /// (the manifest, schema lidarstereo/dataset/v1), --quiet.
+    #[command(flatten)]
+    pub output: super::flags::OutputFlags,
     /// A bad capture stops the build (exit 2) instead of being skipped.
     #[arg(long)]
     pub strict: bool,
     /// Build only shard K of N (frame k goes to shard k mod N + 1); join with dataset merge.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
-    /// No progress on stderr.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Print the manifest as JSON (schema lidarstereo/dataset/v1).
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// `dataset build --captures FILE`: the flags of `capture extract`.
@@ -108,12 +102,9 @@ pub struct MergeArgs {
     /// The merged dataset.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Write into a non-empty --out.
-    #[arg(long)]
-    pub force: bool,
-    /// Print the manifest as JSON.
-    #[arg(long)]
-    pub json: bool,
+    /// --force (write into a non-empty --out), --json (the manifest), --quiet.
+    #[command(flatten)]
+    pub output: super::flags::OutputFlags,
 }
 
 /// Runs `dataset build` or `dataset merge`.
@@ -141,7 +132,7 @@ fn run_build(a: &BuildArgs) -> anyhow::Result<ExitCode> {
     let start = Instant::now();
     let rig = io::read_rig(&a.rig)?;
     let config = a.settings.over_file(a.config.as_deref())?.config()?;
-    let args: Vec<String> = std::env::args().collect();
+    let args = super::flags::command_line();
     let captures = captures_folder(a, &args)?;
     let req = BuildRequest {
         rig: &rig,
@@ -150,22 +141,22 @@ fn run_build(a: &BuildArgs) -> anyhow::Result<ExitCode> {
         out: &a.out,
         config: &config,
         shard: a.shard,
-        force: a.force,
+        force: a.output.force,
         strict: a.strict,
         command_line: dataset::content_command_line(&args),
     };
-    let show = !a.quiet && std::io::stderr().is_terminal();
+    let bar = super::flags::progress_bar(0, "frame", a.output.quiet);
     let progress = |done: usize, total: usize| {
-        if show {
-            output::progress(&format!("frame {done}/{total}"));
-        }
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
     };
     let outcome = dataset::build(&req, &progress).map_err(exit_error)?;
+    bar.finish_and_clear();
     let m = &outcome.manifest;
     for s in &m.skipped {
         output::warn(&format!("skipped capture {}: {}", s.capture, s.reason));
     }
-    if a.json {
+    if a.output.json {
         output::json(m)?;
     } else {
         output::line(&format!(
@@ -193,7 +184,7 @@ fn captures_folder(a: &BuildArgs, args: &[String]) -> anyhow::Result<PathBuf> {
         a.out.with_file_name(name)
     });
     let holds_captures = std::fs::read_dir(&out).is_ok_and(|mut d| d.next().is_some());
-    if holds_captures && !a.force {
+    if holds_captures && !a.output.force {
         output::warn(&format!(
             "reusing the captures extracted earlier in {} (--force extracts {} again)",
             out.display(),
@@ -210,11 +201,11 @@ fn captures_folder(a: &BuildArgs, args: &[String]) -> anyhow::Result<PathBuf> {
         every_s: r.every_s,
         cloud_only: false,
         skip_bad: r.skip_bad,
-        force: a.force,
+        force: a.output.force,
         command_line: args.to_vec(),
     };
-    let report = extract_with_progress_bar(&a.captures, &out, &opts, a.quiet)?;
-    if !a.quiet {
+    let report = extract_with_progress_bar(&a.captures, &out, &opts, a.output.quiet)?;
+    if !a.output.quiet {
         output::line(&format!(
             "{}: {} captures extracted into {}",
             a.captures.display(),
@@ -226,8 +217,8 @@ fn captures_folder(a: &BuildArgs, args: &[String]) -> anyhow::Result<PathBuf> {
 }
 
 fn run_merge(a: &MergeArgs) -> anyhow::Result<ExitCode> {
-    let m = dataset::merge(&a.shards, &a.out, a.force).map_err(exit_error)?;
-    if a.json {
+    let m = dataset::merge(&a.shards, &a.out, a.output.force).map_err(exit_error)?;
+    if a.output.json {
         output::json(&m)?;
     } else {
         output::line(&format!("{}: {}", a.out.display(), summary(&m)));

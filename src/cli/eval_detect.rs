@@ -58,9 +58,9 @@ pub struct EvalDetectArgs {
     /// stderr): a GT image without a prediction file has no detections.
     #[arg(long)]
     pub allow_missing: bool,
-    /// Print JSON (schema lidarstereo/eval-detect/v1) instead of a table.
-    #[arg(long)]
-    pub json: bool,
+    /// --force, --json, --quiet.
+    #[command(flatten)]
+    pub output: super::flags::OutputFlags,
 }
 
 /// One class's AP.
@@ -251,7 +251,7 @@ pub fn run(args: &EvalDetectArgs) -> anyhow::Result<ExitCode> {
         (Some(dir), Some(r)) => Some((write_curves(dir, &loaded, r)?, dir)),
         _ => None,
     };
-    if args.json {
+    if args.output.json {
         output::json(&rep)?;
     } else {
         print_table(&rep, &loaded);

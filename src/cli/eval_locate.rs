@@ -28,9 +28,9 @@ pub struct EvalLocateArgs {
     /// Match only points of the same class.
     #[arg(long)]
     pub by_class: bool,
-    /// Print JSON (schema lidarstereo/eval-locate/v1) instead of a table.
-    #[arg(long)]
-    pub json: bool,
+    /// --force, --json, --quiet.
+    #[command(flatten)]
+    pub output: super::flags::ReportFlags,
 }
 
 /// A figure per axis, mm.
@@ -125,7 +125,7 @@ pub fn run(args: &EvalLocateArgs) -> anyhow::Result<ExitCode> {
         bias_mm: r.mean_err_mm.map(AxisMm::from),
         mean_3d_mm: r.mean_3d_mm,
     };
-    if args.json {
+    if args.output.json {
         output::json(&report)?;
     } else {
         print_table(&report);

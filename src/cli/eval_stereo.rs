@@ -58,9 +58,9 @@ pub struct EvalStereoArgs {
     /// left out.
     #[arg(long)]
     pub allow_missing: bool,
-    /// Print JSON (schema lidarstereo/eval-stereo/v1) instead of a table.
-    #[arg(long)]
-    pub json: bool,
+    /// --force, --json, --quiet.
+    #[command(flatten)]
+    pub output: super::flags::OutputFlags,
 }
 
 /// The figures of a frame or of all frames; fractions in 0–1, `null` where nothing was scored.
@@ -249,6 +249,9 @@ fn score_frame(
 /// # Errors
 /// Unreadable inputs, or (without `--allow-missing`) unpaired, missing or mismatched files.
 pub fn run(args: &EvalStereoArgs) -> anyhow::Result<ExitCode> {
+    if let Some(dir) = &args.error_maps {
+        super::flags::refuse_nonempty_dir(dir, args.output.force)?;
+    }
     if args.max_disp_px.is_nan() || args.max_disp_px <= 0.0 {
         bail!("--max-disp-px must be positive, got {}", args.max_disp_px);
     }
@@ -294,7 +297,7 @@ pub fn run(args: &EvalStereoArgs) -> anyhow::Result<ExitCode> {
             })
             .collect(),
     };
-    if args.json {
+    if args.output.json {
         output::json(&report)?;
     } else {
         print_table(&report, args);

@@ -22,9 +22,9 @@ pub struct InspectArgs {
     /// The file: a point cloud (.pcd .ply .bin), a calibration (rig.json, OpenCV YAML, ROS
     /// camera_info, KITTI calib.txt), a recording (.mcap, .bag).
     pub file: PathBuf,
-    /// Print JSON instead of a table.
-    #[arg(long)]
-    pub json: bool,
+    /// --force, --json, --quiet.
+    #[command(flatten)]
+    pub output: super::flags::ReportFlags,
     /// How to read a calibration file.
     #[command(flatten)]
     pub calib: CalibInputArgs,
@@ -405,7 +405,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
     match extension(path).as_str() {
         "pcd" | "ply" | "bin" => {
             let report = inspect_cloud(path).context("inspect")?;
-            if args.json {
+            if args.output.json {
                 output::json(&report)?;
             } else {
                 print_cloud(&report, path);
@@ -413,7 +413,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
         }
         "png" | "jpg" | "jpeg" => {
             let report = inspect_image(path).context("inspect")?;
-            if args.json {
+            if args.output.json {
                 output::json(&report)?;
             } else {
                 output::line(&format!(
@@ -430,12 +430,12 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
                 }
             }
         }
-        "lvx" | "lvx2" => super::inspect_lvx::run_lvx(path, args.json)?,
+        "lvx" | "lvx2" => super::inspect_lvx::run_lvx(path, args.output.json)?,
         ext @ ("mcap" | "bag") => {
             let format = if ext == "bag" { "bag" } else { "mcap" };
             let report =
                 super::inspect_recording::inspect_recording(path, format).context("inspect")?;
-            if args.json {
+            if args.output.json {
                 output::json(&report)?;
             } else {
                 super::inspect_recording::print_recording(&report, path);
@@ -450,7 +450,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
                 height: d.height(),
                 stats: disparity_stats(&d),
             };
-            if args.json {
+            if args.output.json {
                 output::json(&report)?;
             } else {
                 output::line(&format!(
@@ -474,7 +474,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
                 })
                 .context("inspect")?;
             let report = inspect_rig(&rig, format.name());
-            if args.json {
+            if args.output.json {
                 output::json(&report)?;
             } else {
                 print_rig(&report, path);

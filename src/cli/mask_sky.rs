@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 
@@ -44,12 +44,9 @@ pub struct SkyArgs {
     /// Canopy components smaller than this become sky, pixels (0: none).
     #[arg(long, default_value_t = SkyMaskParams::default().min_canopy_component_px)]
     pub min_canopy_component_px: u32,
-    /// Print the report as JSON (schema lidarstereo/mask-sky/v1).
-    #[arg(long)]
-    pub json: bool,
-    /// Overwrite the outputs if they exist.
-    #[arg(long)]
-    pub force: bool,
+    /// --force, --json, --quiet.
+    #[command(flatten)]
+    pub output: super::flags::OutputFlags,
 }
 
 /// The report of `mask sky --json` (schema `lidarstereo/mask-sky/v1`).
@@ -78,12 +75,7 @@ pub struct MaskSkyReport {
 /// Runs `mask sky`.
 pub fn run(args: &SkyArgs) -> anyhow::Result<ExitCode> {
     let targets = std::iter::once(&args.out).chain(args.thresholds_out.as_ref());
-    if let Some(existing) = targets.clone().find(|t| t.exists()).filter(|_| !args.force) {
-        bail!(
-            "{} exists; give --force to overwrite it",
-            existing.display()
-        );
-    }
+    super::flags::refuse_existing(targets.clone().map(PathBuf::as_path), args.output.force)?;
     let image = io::read_image(&args.image).context("mask sky")?;
     let luma = LumaWeights::default();
     let gray = gray8(&image, &luma);
@@ -114,7 +106,7 @@ pub fn run(args: &SkyArgs) -> anyhow::Result<ExitCode> {
         sky_px: mask.sky_px,
         sky_fraction: mask.sky_px as f64 / total.max(1) as f64,
     };
-    if args.json {
+    if args.output.json {
         output::json(&report)?;
     } else {
         output::line(&format!(

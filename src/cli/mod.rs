@@ -28,6 +28,7 @@ mod eval_detect_load;
 mod eval_inputs;
 mod eval_locate;
 mod eval_stereo;
+mod flags;
 mod inspect;
 mod inspect_lvx;
 mod inspect_recording;
@@ -47,6 +48,9 @@ use clap::{Parser, Subcommand};
 #[derive(Debug, Parser)]
 #[command(name = "lidarstereo", version, about, long_about = None, propagate_version = true)]
 pub struct Cli {
+    /// Worker threads [default: one per core]. Outputs are byte-identical at any count.
+    #[arg(short = 'j', long, global = true, value_name = "N")]
+    pub threads: Option<std::num::NonZeroUsize>,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -178,6 +182,14 @@ pub enum CalibCommand {
 #[must_use]
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Some(n) = cli.threads
+        && let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n.get())
+            .build_global()
+    {
+        output::error(&anyhow::anyhow!("--threads {n}: {e}"));
+        return ExitCode::from(2);
+    }
     let result = match &cli.command {
         Command::Inspect(args) => inspect::run(args),
         Command::Calib(CalibCommand::Convert(args)) => calib_convert::run(args),

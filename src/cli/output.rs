@@ -29,10 +29,3 @@ pub fn warn(text: &str) {
     let mut e = std::io::stderr().lock();
     let _ = writeln!(e, "lidarstereo: warning: {text}");
 }
-
-/// Rewrites one progress line on stderr (the caller checks that stderr is a terminal).
-pub fn progress(text: &str) {
-    let mut e = std::io::stderr().lock();
-    let _ = write!(e, "\r{text}\x1b[K");
-    let _ = e.flush();
-}

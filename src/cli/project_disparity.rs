@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use clap::Args;
 use serde::Serialize;
 
@@ -61,12 +61,9 @@ pub struct ProjectArgs {
     /// --edge-radius-px) [default: 0; `dataset build`'s recommended preset uses 6].
     #[arg(long)]
     pub edge_radius_mrad: Option<f64>,
-    /// Print the report as JSON (schema lidarstereo/project-disparity/v1).
-    #[arg(long)]
-    pub json: bool,
-    /// Overwrite the outputs if they exist.
-    #[arg(long)]
-    pub force: bool,
+    /// --force, --json, --quiet.
+    #[command(flatten)]
+    pub output: super::flags::OutputFlags,
 }
 
 /// The report of `project disparity --json` (schema `lidarstereo/project-disparity/v1`).
@@ -93,12 +90,7 @@ pub struct ProjectDisparityReport {
 /// Runs `project disparity`.
 pub fn run(args: &ProjectArgs) -> anyhow::Result<ExitCode> {
     let targets = std::iter::once(&args.out).chain(args.out_noc.as_ref());
-    if let Some(existing) = targets.clone().find(|t| t.exists()).filter(|_| !args.force) {
-        bail!(
-            "{} exists; give --force to overwrite it",
-            existing.display()
-        );
-    }
+    super::flags::refuse_existing(targets.clone().map(PathBuf::as_path), args.output.force)?;
     for t in targets {
         io::DisparityFormat::from_path(t)?;
     }
@@ -145,7 +137,7 @@ pub fn run(args: &ProjectArgs) -> anyhow::Result<ExitCode> {
         config,
         report: disparity.report,
     };
-    if args.json {
+    if args.output.json {
         output::json(&report)?;
     } else {
         let r = &report.report;

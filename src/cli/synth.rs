@@ -83,9 +83,9 @@ pub struct CommonArgs {
     /// calibration sets that need only the corners and poses.
     #[arg(long)]
     pub no_dense_truth: bool,
-    /// Write into a non-empty --out (files of the same names are replaced).
-    #[arg(long)]
-    pub force: bool,
+    /// --force (write into a non-empty --out; files of the same names are replaced), --quiet.
+    #[command(flatten)]
+    pub output: super::flags::WriteFlags,
 }
 
 /// A PCD `DATA` word.
@@ -216,8 +216,8 @@ fn run_field(a: &FieldArgs) -> anyhow::Result<ExitCode> {
     };
     opts.lidar.window_s = c.window_s;
     c.apply_render(&mut opts.render)?;
-    prepare_out_dir(&c.out, c.force)?;
-    let provenance = Provenance::for_run(std::env::args().collect(), &inputs(&[&c.rig]))?;
+    prepare_out_dir(&c.out, c.output.force)?;
+    let provenance = Provenance::for_run(super::flags::command_line(), &inputs(&[&c.rig]))?;
     write_rig_file(&c.out, &rig, &provenance)?;
     let orchard = build_orchard(&opts.scene, opts.seed, a.captures, opts.effects.wind)?;
     for k in 0..a.captures {
@@ -250,8 +250,8 @@ fn run_calib(a: &CalibArgs) -> anyhow::Result<ExitCode> {
     };
     opts.lidar.window_s = c.window_s;
     c.apply_render(&mut opts.render)?;
-    prepare_out_dir(&c.out, c.force)?;
-    let provenance = Provenance::for_run(std::env::args().collect(), &inputs(&[&c.rig, &a.board]))?;
+    prepare_out_dir(&c.out, c.output.force)?;
+    let provenance = Provenance::for_run(super::flags::command_line(), &inputs(&[&c.rig, &a.board]))?;
     write_rig_file(&c.out, &rig, &provenance)?;
     for k in 0..a.views {
         write_calib_view(&c.out, &rig, &board, &opts, &provenance, k, &c.files())?;
@@ -294,7 +294,7 @@ mod tests {
             blur_px: Some(0.5),
             pcd_encoding: PcdEncoding::Binary,
             no_dense_truth: true,
-            force: false,
+            output: crate::cli::flags::WriteFlags::default(),
         };
         let mut r = RenderConfig::default();
         c.apply_render(&mut r).unwrap();
