@@ -30,8 +30,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::PointCloud;
+use super::knn::f64::open3d_mean_distances;
 use super::knn::{Dist2F32, Dist2F64, Knn, KnnError};
-use super::knn_f64::open3d_mean_distances;
 use super::valid_points::{NoReturns, valid_points_with};
 
 /// Whose definition of SOR to follow (see the module docs for the exact rules).

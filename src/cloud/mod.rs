@@ -3,7 +3,6 @@
 mod filter_statistical;
 mod filter_tspfa;
 mod knn;
-mod knn_f64;
 mod partition;
 mod point_cloud;
 mod valid_points;

@@ -11,7 +11,7 @@ use std::num::NonZero;
 use kiddo::SquaredEuclidean;
 use rayon::prelude::*;
 
-use super::knn::{KnnError, Tree, copy_runs, morton_order};
+use super::{KnnError, Tree, copy_runs, morton_order};
 
 /// Open3D's `d` for every point of `subset` (indices into `xyz`, in range): the mean distance
 /// to its `k` nearest points of the subset, the point itself included, `k` clipped to the

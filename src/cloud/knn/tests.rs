@@ -1,0 +1,135 @@
+//! Bit-for-bit checks of the grouped search against brute force.
+
+use super::*;
+
+/// xorshift in [0, 1).
+fn rng(seed: u64) -> impl FnMut() -> f32 {
+    let mut s = seed;
+    move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        #[allow(clippy::cast_precision_loss)]
+        let v = (s >> 40) as f32 / (1u64 << 24) as f32;
+        v
+    }
+}
+
+/// Clouds that stress the grouped search: a volume, a noisy plane seen by a scanner (density
+/// falling with range), dense clusters among sparse outliers (Morton jumps, huge boxes),
+/// exact duplicates, and coordinates 1 km from the origin (f32 rounding).
+fn clouds() -> Vec<(&'static str, Vec<[f32; 3]>)> {
+    let mut r = rng(7);
+    let volume: Vec<[f32; 3]> = (0..2500).map(|_| [r(), r(), r()]).collect();
+    let plane: Vec<[f32; 3]> = (0..2500)
+        .map(|_| {
+            let (a, b) = (r() - 0.5, r() - 0.5);
+            let range = 1.0 + 20.0 * r() * r();
+            [range, a * range, b * range * 0.3 + 0.002 * r()]
+        })
+        .collect();
+    let clusters: Vec<[f32; 3]> = (0..2500)
+        .map(|i| {
+            if i % 20 == 0 {
+                [r() * 50.0 - 25.0, r() * 50.0 - 25.0, r() * 50.0]
+            } else {
+                let c = (i % 7) as f32 * 3.0;
+                [c + 0.05 * r(), 0.05 * r(), c + 0.05 * r()]
+            }
+        })
+        .collect();
+    let duplicates: Vec<[f32; 3]> = (0..2000)
+        .map(|i| {
+            let j = (i / 4) as f32;
+            [j * 0.01, (j * 0.37).sin(), 0.0]
+        })
+        .collect();
+    let far: Vec<[f32; 3]> = (0..2500)
+        .map(|_| [1000.0 + r(), -800.0 + r(), 3.0 * r()])
+        .collect();
+    // Runs of exact copies on either side of every k tested (1, 2, 7, 51), 600 no-returns at
+    // the origin, all interleaved with scattered points in input order.
+    let mut copies: Vec<[f32; 3]> = Vec::new();
+    for (n, size) in [1usize, 2, 3, 6, 7, 8, 50, 51, 52, 300, 600]
+        .into_iter()
+        .enumerate()
+    {
+        let at = if size == 600 {
+            [0.0; 3]
+        } else {
+            [n as f32 * 0.3, 0.1, 0.2]
+        };
+        copies.extend(std::iter::repeat_n(at, size));
+    }
+    let spread = copies.len() * 2;
+    for i in 0..spread {
+        let at = (i * 7919) % (copies.len() + 1);
+        copies.insert(at, [r() * 4.0, r() - 0.5, r()]);
+    }
+    vec![
+        ("copies", copies),
+        ("volume", volume),
+        ("plane", plane),
+        ("clusters", clusters),
+        ("duplicates", duplicates),
+        ("far", far),
+    ]
+}
+
+/// The sum (in ascending order), the largest and the count of the k smallest distances,
+/// by sorting all of them.
+fn brute<D: Dist2>(pts: &[[f32; 3]], k: usize) -> Vec<(f64, f64, usize)>
+where
+    D::Out: Into<f64>,
+{
+    pts.iter()
+        .map(|p| {
+            let mut d: Vec<D::Out> = pts.iter().map(|q| D::dist2(p, q)).collect();
+            d.sort_unstable_by(D::cmp);
+            d.truncate(k);
+            summary::<D>(&d)
+        })
+        .collect()
+}
+
+fn summary<D: Dist2>(d: &[D::Out]) -> (f64, f64, usize)
+where
+    D::Out: Into<f64>,
+{
+    let sum = d.iter().fold(0.0, |acc, &v| acc + v.into().sqrt());
+    (sum, d.last().map_or(0.0, |&v| v.into()), d.len())
+}
+
+#[test]
+fn grouped_search_equals_brute_force_bit_for_bit() {
+    for (name, pts) in clouds() {
+        let subset: Vec<usize> = (0..pts.len()).collect();
+        let knn = Knn::new(&pts, &subset).unwrap();
+        for k in [1, 2, 7, 51] {
+            let got = knn.map_neighbours::<Dist2F64, _>(k, summary::<Dist2F64>);
+            assert_eq!(got, brute::<Dist2F64>(&pts, k), "{name} k={k} f64");
+            let got = knn.map_neighbours::<Dist2F32, _>(k, summary::<Dist2F32>);
+            assert_eq!(got, brute::<Dist2F32>(&pts, k), "{name} k={k} f32");
+        }
+    }
+}
+
+#[test]
+fn subsets_and_tiny_clouds() {
+    let pts: Vec<[f32; 3]> = (0..40).map(|i| [i as f32, 0.0, 0.0]).collect();
+    // Every other point: the neighbours come from the subset only, in subset order.
+    let subset: Vec<usize> = (0..40).step_by(2).collect();
+    let knn = Knn::new(&pts, &subset).unwrap();
+    let got = knn.map_neighbours::<Dist2F64, _>(2, |d| d.get(1).copied().unwrap_or(-1.0));
+    assert_eq!(got, vec![4.0; 20]);
+    // k above the subset's size is clipped to it.
+    let got = knn.map_neighbours::<Dist2F64, _>(100, <[f64]>::len);
+    assert_eq!(got, vec![20; 20]);
+    let one = Knn::new(&pts, &[3]).unwrap();
+    assert_eq!(one.map_neighbours::<Dist2F64, _>(5, <[f64]>::len), vec![1]);
+    let none = Knn::new(&pts, &[]).unwrap();
+    assert!(
+        none.map_neighbours::<Dist2F64, _>(5, <[f64]>::len)
+            .is_empty()
+    );
+}
