@@ -43,6 +43,14 @@ fn stereo(c: &mut Criterion) {
     g.bench_function("stereo_metrics_1280x720", |b| {
         b.iter(|| evaluate_stereo_frame(black_box(frame), &cfg).unwrap());
     });
+    // The devkit fill (interpolateBackground over the 5 % missing pixels) on top.
+    let fill = StereoEvalConfig {
+        kitti_fill: true,
+        ..StereoEvalConfig::default()
+    };
+    g.bench_function("stereo_metrics_kitti_fill_1280x720", |b| {
+        b.iter(|| evaluate_stereo_frame(black_box(frame), &fill).unwrap());
+    });
     g.finish();
 }
 

@@ -101,20 +101,14 @@ fn coco_equals_pycocotools() {
             .iter()
             .map(f)
             .collect();
-        assert_eq!(
-            thr,
-            lidarstereo::eval::detection_coco::coco_iou_thresholds().to_vec()
-        );
+        assert_eq!(thr, lidarstereo::eval::coco_iou_thresholds().to_vec());
         let rp: Vec<f64> = exp["recall_points"]
             .as_array()
             .unwrap()
             .iter()
             .map(f)
             .collect();
-        assert_eq!(
-            rp,
-            lidarstereo::eval::detection_coco::coco_recall_points().to_vec()
-        );
+        assert_eq!(rp, lidarstereo::eval::coco_recall_points().to_vec());
 
         let ours = evaluate_coco(&detection_set(case)).expect("evaluates");
         for (i, s) in exp["stats"].as_array().unwrap().iter().enumerate() {

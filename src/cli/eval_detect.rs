@@ -175,7 +175,7 @@ fn report(
 /// pycocotools' `precision[t, :, k, area=all, maxDets=100]` as `(recall, precision)` points.
 fn coco_curve(r: &CocoResult, t: usize, k: usize) -> Option<Vec<(f64, f64)>> {
     let kk = r.per_class.len();
-    let recall = crate::eval::detection_coco::coco_recall_points();
+    let recall = crate::eval::coco_recall_points();
     let pts: Vec<(f64, f64)> = recall
         .iter()
         .enumerate()

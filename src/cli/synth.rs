@@ -251,7 +251,8 @@ fn run_calib(a: &CalibArgs) -> anyhow::Result<ExitCode> {
     opts.lidar.window_s = c.window_s;
     c.apply_render(&mut opts.render)?;
     prepare_out_dir(&c.out, c.output.force)?;
-    let provenance = Provenance::for_run(super::flags::command_line(), &inputs(&[&c.rig, &a.board]))?;
+    let provenance =
+        Provenance::for_run(super::flags::command_line(), &inputs(&[&c.rig, &a.board]))?;
     write_rig_file(&c.out, &rig, &provenance)?;
     for k in 0..a.views {
         write_calib_view(&c.out, &rig, &board, &opts, &provenance, k, &c.files())?;

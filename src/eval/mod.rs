@@ -4,43 +4,39 @@
 //! [`crate::cli`]. Each metric follows one reference tool exactly, and the tests compare against
 //! numbers those tools (or faithful transcriptions of them) computed:
 //!
-//! - [`stereo`]: EPE, bad-t, D1 with the KITTI devkit's rules (`evaluate_scene_flow.cpp`,
+//! - `stereo/`: EPE, bad-t, D1 with the KITTI devkit's rules (`evaluate_scene_flow.cpp`,
 //!   `io_disp.h` `interpolateBackground`), pooled over pixels or averaged per image (GwcNet), and
-//!   Middlebury's `evaldisp` ([`middlebury`]).
-//! - [`detection_coco`]: pycocotools `COCOeval` for boxes; [`detection_ultralytics`]: Ultralytics
-//!   `ap_per_class` / `match_predictions`; [`detection_voc`]: py-faster-rcnn `voc_eval`.
-//! - [`locate`]: predicted 3D points matched to truth per frame (Hungarian with a gate).
+//!   Middlebury's `evaldisp`; error maps and box-region masks.
+//! - `detect/`: pycocotools `COCOeval` for boxes ([`evaluate_coco`]), Ultralytics
+//!   `ap_per_class` / `match_predictions` ([`evaluate_ultralytics`]), py-faster-rcnn `voc_eval`
+//!   ([`evaluate_voc`]).
+//! - `locate`: predicted 3D points matched to truth per frame (Hungarian with a gate).
+//! - `pairing`: predictions matched to ground-truth files by stem (shared by stereo and
+//!   detection).
 //!
 //! Fractions are in 0–1. A figure that has no pixels or boxes to be computed over is `None`,
 //! never NaN.
 
-pub mod boxes;
-pub mod detection_coco;
-pub mod detection_ultralytics;
-pub mod detection_voc;
-pub mod error_map;
+mod detect;
 mod hungarian;
-mod kitti_fill;
-pub mod locate;
-pub mod middlebury;
-pub mod pairing;
-pub mod region_mask;
-pub mod stereo;
-mod stereo_kernel;
+mod locate;
+mod pairing;
+mod stereo;
 
-pub use boxes::{BoxXywh, DetBox, DetectionSet, GtBox};
-pub use detection_coco::{CocoClassAp, CocoResult, evaluate_coco};
-pub use detection_ultralytics::{UltralyticsResult, evaluate_ultralytics};
-pub use detection_voc::{VocMetric, VocResult, evaluate_voc};
-pub use error_map::stereo_error_map;
-pub use kitti_fill::kitti_interpolate_background;
+pub use detect::{
+    BoxXywh, CocoClassAp, CocoResult, DetBox, DetectionSet, GtBox, UltralyticsResult, VocMetric,
+    VocResult, coco_iou_thresholds, coco_recall_points, evaluate_coco, evaluate_ultralytics,
+    evaluate_voc,
+};
 pub use locate::{LocMatch, LocPoint, LocateConfig, LocateResult, evaluate_locate};
-pub use middlebury::{MiddleburyConfig, MiddleburyCounts, middlebury_evaldisp};
 pub use pairing::{Pairing, file_stem, pair_by_stem};
-pub use region_mask::box_region_mask;
 pub use stereo::{
     Aggregation, StereoEvalConfig, StereoFrame, StereoFrameCounts, StereoSummary,
     evaluate_stereo_frame, evaluate_stereo_frames, summarize_stereo,
+};
+pub use stereo::{
+    MiddleburyConfig, MiddleburyCounts, box_region_mask, kitti_interpolate_background,
+    middlebury_evaldisp, stereo_error_map,
 };
 
 /// Why an evaluation could not be computed. Carries the numbers involved.

@@ -9,7 +9,7 @@
 //! reached recall stay 0. Figures are means over the entries that are not −1.
 
 use super::boxes::{DetectionSet, iou_coco};
-use super::{EvalError, mean_present};
+use crate::eval::{EvalError, mean_present};
 
 /// Number of IoU thresholds (0.50:0.05:0.95).
 pub const COCO_IOU_THRESHOLDS: usize = 10;
@@ -451,7 +451,7 @@ fn summarize(r: &CocoResult) -> [Option<f64>; 12] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::eval::boxes::{BoxXywh, DetBox, GtBox};
+    use crate::eval::{BoxXywh, DetBox, GtBox};
 
     fn gt(image: usize, class: usize, b: [f64; 4]) -> GtBox {
         GtBox {

@@ -20,8 +20,8 @@
 //! converters drop it. No confidence threshold, NMS or `max_det` is applied: detections are
 //! scored as given.
 
-use super::EvalError;
 use super::boxes::{DetectionSet, iou_ultralytics};
+use crate::eval::EvalError;
 
 const T: usize = 10;
 
@@ -72,7 +72,7 @@ fn thresholds() -> [f32; T] {
 pub fn evaluate_ultralytics(set: &DetectionSet) -> Result<UltralyticsResult, EvalError> {
     set.validate()?;
     let thr = thresholds();
-    let kept_gt: Vec<&super::GtBox> = set
+    let kept_gt: Vec<&crate::eval::GtBox> = set
         .gt
         .iter()
         .filter(|g| !g.iscrowd && !g.difficult)
@@ -80,13 +80,13 @@ pub fn evaluate_ultralytics(set: &DetectionSet) -> Result<UltralyticsResult, Eva
 
     // (conf as f32, class, correct[10]) in image order, NMS order within an image.
     let mut stats: Vec<(f32, usize, [bool; T])> = Vec::with_capacity(set.dets.len());
-    let mut gt_per_image: Vec<Vec<&super::GtBox>> = vec![Vec::new(); set.num_images];
+    let mut gt_per_image: Vec<Vec<&crate::eval::GtBox>> = vec![Vec::new(); set.num_images];
     for g in &kept_gt {
         if let Some(v) = gt_per_image.get_mut(g.image) {
             v.push(g);
         }
     }
-    let mut det_per_image: Vec<Vec<&super::DetBox>> = vec![Vec::new(); set.num_images];
+    let mut det_per_image: Vec<Vec<&crate::eval::DetBox>> = vec![Vec::new(); set.num_images];
     for d in &set.dets {
         if let Some(v) = det_per_image.get_mut(d.image) {
             v.push(d);
@@ -162,8 +162,8 @@ pub fn evaluate_ultralytics(set: &DetectionSet) -> Result<UltralyticsResult, Eva
 
 /// `BaseValidator.match_predictions` for one image: `correct[d][t]`.
 fn match_predictions(
-    gts: &[&super::GtBox],
-    dets: &[&super::DetBox],
+    gts: &[&crate::eval::GtBox],
+    dets: &[&crate::eval::DetBox],
     thr: &[f32; T],
 ) -> Vec<[bool; T]> {
     let mut correct = vec![[false; T]; dets.len()];

@@ -5,7 +5,7 @@
 //!   (GwcNet `(gt < maxdisp) & (gt > 0)`, PSMNet `gt < maxdisp`: strict `<`, so GT at the
 //!   cap is excluded), restricted to the optional mask.
 //! - **Prediction present**: finite. With `kitti_fill`, also the devkit's test `d >= 0`, and
-//!   missing pixels are filled by [`super::kitti_interpolate_background`]'s rule; pixels it
+//!   missing pixels are filled by [`kitti_interpolate_background`]'s rule; pixels it
 //!   cannot fill are scored with the devkit's invalid value (−1 for a missing pixel, the value
 //!   itself for a negative one), exactly as the devkit scores them.
 //! - **Error** `e = |pred − gt|` in `f32`, as the devkit (`fabs` of floats); bad-t is `e > t`;
@@ -19,12 +19,23 @@
 //! Sums are `f64` per frame in a fixed order (8 interleaved lanes, see the kernel), then summed
 //! in frame order, so results do not depend on the thread count.
 
+mod error_map;
+mod kernel;
+mod kitti_fill;
+mod middlebury;
+mod region_mask;
+
+pub use error_map::stereo_error_map;
+pub use kitti_fill::kitti_interpolate_background;
+pub use middlebury::{MiddleburyConfig, MiddleburyCounts, middlebury_evaldisp};
+pub use region_mask::box_region_mask;
+
 use rayon::prelude::*;
 
-use super::EvalError;
-use super::kitti_fill::fill_devkit;
-use super::stereo_kernel::{self as kernel, Kernel, MAX_THRESHOLDS, f32_above, f32_below};
+use crate::eval::EvalError;
 use crate::image::ImageBuf;
+use kernel::{Kernel, MAX_THRESHOLDS, f32_above, f32_below};
+use kitti_fill::fill_devkit;
 
 /// What to score and how.
 #[derive(Clone, Debug, PartialEq)]
@@ -282,7 +293,7 @@ pub fn summarize_stereo(counts: &[StereoFrameCounts], agg: Aggregation) -> Stere
         Aggregation::PerImage => {
             let per: Vec<StereoSummary> = counts.iter().map(StereoFrameCounts::summary).collect();
             let mean = |f: &dyn Fn(&StereoSummary) -> Option<f64>| {
-                super::mean_present(per.iter().filter_map(f))
+                crate::eval::mean_present(per.iter().filter_map(f))
             };
             StereoSummary {
                 frames: counts.len(),
@@ -533,40 +544,5 @@ mod tests {
             summarize_stereo(&four, Aggregation::Pooled),
         );
         assert_eq!(a.epe_px.map(f64::to_bits), b.epe_px.map(f64::to_bits));
-    }
-
-    /// 400 frames of 1280 × 720 (40 distinct maps, each scored 10 times), with and without the
-    /// devkit fill. `cargo test --release --lib eval::stereo -- --ignored --nocapture`
-    #[test]
-    #[ignore = "timing; run by hand"]
-    fn speed_400_frames_720p() {
-        let maps: Vec<(ImageBuf<f32>, ImageBuf<f32>)> = (0..40)
-            .map(|i| (noisy(1280, 720, i, 0.05), noisy(1280, 720, 1000 + i, 0.6)))
-            .collect();
-        let frames: Vec<StereoFrame<'_>> = (0..400)
-            .map(|i| {
-                let (p, g) = &maps[i % 40];
-                StereoFrame {
-                    pred: p,
-                    gt: g,
-                    mask: None,
-                }
-            })
-            .collect();
-        for fill in [false, true] {
-            let cfg = StereoEvalConfig {
-                kitti_fill: fill,
-                ..StereoEvalConfig::default()
-            };
-            let t = std::time::Instant::now();
-            let c = evaluate_stereo_frames(&frames, &cfg).unwrap();
-            let s = summarize_stereo(&c, Aggregation::Pooled);
-            eprintln!(
-                "kitti_fill={fill}: 400 frames 1280x720 in {:.3} s on {} threads (epe {:?})",
-                t.elapsed().as_secs_f64(),
-                rayon::current_num_threads(),
-                s.epe_px
-            );
-        }
     }
 }

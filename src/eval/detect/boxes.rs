@@ -1,6 +1,6 @@
 //! Boxes, ground truth and detections, and the IoU definitions of the reference tools.
 
-use super::EvalError;
+use crate::eval::EvalError;
 
 /// An axis-aligned box in pixels, COCO convention: top-left corner `(x, y)`, size `w × h`.
 ///

@@ -5,7 +5,7 @@
 //! column by column, rows above the first valid pixel copy it, rows below the last copy it.
 //! A column pass never fills *between* valid pixels, so a row with no valid pixel that lies
 //! between rows with valid pixels stays invalid; the devkit then scores it as its invalid value
-//! −1 (see [`super::stereo`]).
+//! −1 (see [`super`]).
 
 use crate::image::ImageBuf;
 

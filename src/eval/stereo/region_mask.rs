@@ -1,6 +1,6 @@
 //! Region masks from boxes: score disparity only on the fruit (or any labelled structure).
 
-use super::BoxXywh;
+use crate::eval::BoxXywh;
 use crate::image::ImageBuf;
 
 /// The pixels inside any of `boxes`, in pixel-edge coordinates (a box spans `[x, x + w] ×

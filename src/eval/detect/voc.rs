@@ -13,7 +13,7 @@
 //! difficult.
 
 use super::boxes::{DetectionSet, iou_voc};
-use super::{EvalError, mean_present};
+use crate::eval::{EvalError, mean_present};
 
 /// Which VOC AP.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -177,7 +177,7 @@ fn voc_ap(rec: &[f64], prec: &[f64], metric: VocMetric) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::eval::boxes::{BoxXywh, DetBox, GtBox};
+    use crate::eval::{BoxXywh, DetBox, GtBox};
 
     #[test]
     fn voc07_by_hand() {

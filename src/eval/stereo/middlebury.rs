@@ -7,7 +7,7 @@
 //! `> badthresh` (strict). Arithmetic is `f32` as in the C++ (the error sum too, in row-major
 //! order), so the figures equal the tool's to the last bit.
 
-use super::EvalError;
+use crate::eval::EvalError;
 use crate::image::ImageBuf;
 
 /// `evaldisp`'s arguments.
