@@ -82,7 +82,8 @@ pub fn drop_small_components(mask: &ImageBuf<bool>, min_px: u32) -> ImageBuf<boo
             *s += len;
         }
     }
-    let mut out = vec![false; mask.as_slice().len()];
+    let mut img = ImageBuf::filled(mask.width(), mask.height(), false);
+    let out = img.as_mut_slice();
     for (y, rows) in row_start.windows(2).enumerate() {
         for i in rows[0]..rows[1] {
             let root = find(&mut parent, i);
@@ -94,5 +95,5 @@ pub fn drop_small_components(mask: &ImageBuf<bool>, min_px: u32) -> ImageBuf<boo
             }
         }
     }
-    ImageBuf::from_vec(mask.width(), mask.height(), out).unwrap_or_else(|| mask.clone())
+    img
 }

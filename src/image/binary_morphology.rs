@@ -43,8 +43,8 @@ pub fn erode_disk(mask: &ImageBuf<bool>, k: u8) -> ImageBuf<bool> {
     }
     let half = disk_half_widths(u32::from(k));
     let r = usize::from(k);
-    let mut out = vec![false; w * h];
-    for (y, out_row) in out.chunks_mut(w).enumerate() {
+    let mut img = ImageBuf::filled(mask.width(), mask.height(), false);
+    for (y, out_row) in img.as_mut_slice().chunks_mut(w).enumerate() {
         out_row.fill(true);
         for (i, &hw) in half.iter().enumerate() {
             let Some(yy) = (y + i).checked_sub(r).filter(|&yy| yy < h) else {
@@ -57,8 +57,7 @@ pub fn erode_disk(mask: &ImageBuf<bool>, k: u8) -> ImageBuf<bool> {
             }
         }
     }
-    ImageBuf::from_vec(mask.width(), mask.height(), out)
-        .unwrap_or_else(|| ImageBuf::filled(mask.width(), mask.height(), false))
+    img
 }
 
 /// Dilation of the `true` pixels by `disk(k)`: the complement's erosion, complemented.

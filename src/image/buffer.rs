@@ -47,6 +47,28 @@ impl<T: Copy> ImageBuf<T> {
         }
     }
 
+    /// An image whose rows `y` are written in parallel by `fill_row(y, row)` into a buffer sized
+    /// here once, so no row can be missing or extra (the pixels start as `init`).
+    pub fn from_rows_par(
+        width: u32,
+        height: u32,
+        init: T,
+        fill_row: impl Fn(usize, &mut [T]) + Sync,
+    ) -> Self
+    where
+        T: Send + Sync,
+    {
+        use rayon::prelude::*;
+        let mut img = Self::filled(width, height, init);
+        if width > 0 {
+            img.data
+                .par_chunks_mut(width as usize)
+                .enumerate()
+                .for_each(|(y, row)| fill_row(y, row));
+        }
+        img
+    }
+
     /// Width in pixels.
     #[must_use]
     pub fn width(&self) -> u32 {

@@ -10,8 +10,6 @@
 //! `otsu_local_hist`). Rows are independent and run in parallel; the output does not depend
 //! on the thread count.
 
-use rayon::prelude::*;
-
 use super::ImageBuf;
 use super::otsu_local_hist::{MAX_POP, SlidingHistogram, Window, finish};
 
@@ -73,16 +71,13 @@ fn otsu_image<const GAP: bool>(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<
     // The largest window: the disk, or the whole image if smaller.
     let disk_px: u64 = half.iter().map(|&hw| 2 * hw as u64 + 1).sum();
     let wide = disk_px.min(w as u64 * h as u64) >= MAX_POP;
-    let mut out = vec![(0u8, 0u8); w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(y, row_out)| {
+    ImageBuf::from_rows_par(gray.width(), gray.height(), (0, 0), |y, row_out| {
         if wide {
             otsu_row::<_, GAP>(&mut WideHistogram([0; 256]), gray, y, &half, row_out);
         } else {
             otsu_row::<_, GAP>(&mut SlidingHistogram::new(), gray, y, &half, row_out);
         }
-    });
-    ImageBuf::from_vec(gray.width(), gray.height(), out)
-        .unwrap_or_else(|| ImageBuf::filled(gray.width(), gray.height(), (0, 0)))
+    })
 }
 
 /// Row `y` of the thresholds: the histogram starts at `x = 0` and slides right.

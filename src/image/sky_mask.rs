@@ -80,9 +80,9 @@ fn to_gray(mask: &ImageBuf<bool>) -> GrayImage {
 
 #[cfg(test)]
 fn from_gray(img: &GrayImage) -> ImageBuf<bool> {
-    let data = img.as_raw().iter().map(|&v| v > 0).collect();
-    ImageBuf::from_vec(img.width(), img.height(), data)
-        .unwrap_or_else(|| ImageBuf::filled(img.width(), img.height(), false))
+    ImageBuf::from_fn(img.width(), img.height(), |x, y| {
+        img.get_pixel(x, y).0[0] > 0
+    })
 }
 
 /// Sets to `false` the `true` components (8-connected) smaller than `min_px`: imageproc's
@@ -103,12 +103,10 @@ fn drop_small_components_imageproc(mask: &ImageBuf<bool>, min_px: u32) -> ImageB
             *s += 1;
         }
     }
-    let data = labels
-        .as_raw()
-        .iter()
-        .map(|&l| l != 0 && sizes.get(l as usize).is_some_and(|&s| s >= min_px))
-        .collect();
-    ImageBuf::from_vec(mask.width(), mask.height(), data).unwrap_or_else(|| mask.clone())
+    ImageBuf::from_fn(mask.width(), mask.height(), |x, y| {
+        let l = labels.get_pixel(x, y).0[0];
+        l != 0 && sizes.get(l as usize).is_some_and(|&s| s >= min_px)
+    })
 }
 
 fn count(mask: &ImageBuf<bool>) -> u64 {
@@ -131,20 +129,21 @@ pub fn sky_mask(gray: &ImageBuf<u8>, params: &SkyMaskParams) -> SkyMask {
         }
     }
     let global = crate::stats::otsu_bin(&hist);
-    let data = gray
-        .as_slice()
-        .iter()
-        .zip(split.as_slice())
-        .map(|(&g, &(t, gap))| {
-            if gap < params.min_class_gap {
+    // `split` is computed from `gray`: the same size, row for row.
+    debug_assert_eq!(
+        (split.width(), split.height()),
+        (gray.width(), gray.height())
+    );
+    let raw = ImageBuf::from_rows_par(gray.width(), gray.height(), false, |y, row| {
+        let y = y as u32;
+        for ((o, &g), &(t, gap)) in row.iter_mut().zip(gray.row(y)).zip(split.row(y)) {
+            *o = if gap < params.min_class_gap {
                 usize::from(g) > global
             } else {
                 g >= t
-            }
-        })
-        .collect();
-    let raw = ImageBuf::from_vec(gray.width(), gray.height(), data)
-        .unwrap_or_else(|| ImageBuf::filled(gray.width(), gray.height(), false));
+            };
+        }
+    });
     let raw_sky_px = count(&raw);
     // imageproc's open_mut / close_mut with Norm::L2, without its distance transforms.
     let mut sky = raw;

@@ -38,10 +38,12 @@ pub fn project_disparity(
     let mut keep = occ.keep;
     let edge_radius_px = config.edge_radius_at(geometry.fx_px);
     let edge_px = drop_foreground_edges(&pp, &mut keep, config, edge_radius_px);
-    let (mut disparity, verdicts) =
-        averaged_disparity(&pp, &keep, &occ.spacing_px, geometry.fx_b_px_m, config);
+    let averaged = averaged_disparity(&pp, &keep, &occ.spacing_px, geometry.fx_b_px_m, config);
+    let mut disparity = averaged.map(|(d, _)| d);
+    let verdicts = averaged.map(|(_, v)| v);
     let (mut too_large, mut unsupported, mut inconsistent) = (0, 0, 0);
-    for ((d, k), v) in disparity.iter_mut().zip(keep.iter_mut()).zip(&verdicts) {
+    let cells = disparity.as_mut_slice().iter_mut().zip(keep.iter_mut());
+    for ((d, k), v) in cells.zip(verdicts.as_slice()) {
         if *k && d.is_nan() {
             match v {
                 Verdict::Inconsistent => inconsistent += 1,
@@ -58,15 +60,16 @@ pub fn project_disparity(
         &pp,
         &keep,
         &occ.radius_px,
-        &disparity,
+        disparity.as_slice(),
         geometry.fx_b_px_m,
         config,
     );
-    let noc: Vec<f32> = disparity
-        .iter()
-        .zip(&visible)
-        .map(|(&d, &v)| if v { d } else { f32::NAN })
-        .collect();
+    let mut noc = disparity.clone();
+    for (d, &v) in noc.as_mut_slice().iter_mut().zip(&visible) {
+        if !v {
+            *d = f32::NAN;
+        }
+    }
     let valid_px = keep.iter().filter(|&&k| k).count();
     let noc_px = visible.iter().filter(|&&v| v).count();
     let pixels_hit = pp.z_min_m.iter().filter(|z| z.is_finite()).count();
@@ -89,13 +92,9 @@ pub fn project_disparity(
         not_visible_right_px: valid_px - noc_px,
         noc_px,
     };
-    let (w, h) = (geometry.width, geometry.height);
-    let image = |v: Vec<f32>| {
-        ImageBuf::from_vec(w, h, v).unwrap_or_else(|| ImageBuf::filled(w, h, f32::NAN))
-    };
     Ok(ProjectedDisparity {
-        disparity_px: image(disparity),
-        disparity_noc_px: image(noc),
+        disparity_px: disparity,
+        disparity_noc_px: noc,
         report,
     })
 }

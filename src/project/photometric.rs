@@ -57,28 +57,24 @@ pub struct PhotometricPair {
 fn census(gray: &ImageBuf<u8>, r: u32) -> ImageBuf<u64> {
     let (w, h) = (gray.width(), gray.height());
     let r = i64::from(r);
-    let data = (0..h)
-        .flat_map(|y| (0..w).map(move |x| (x, y)))
-        .map(|(x, y)| {
-            let c = gray.get(x, y).unwrap_or(0);
-            let mut code = 0u64;
-            for dy in -r..=r {
-                for dx in -r..=r {
-                    if dx == 0 && dy == 0 {
-                        continue;
-                    }
-                    let n = u32::try_from(i64::from(x) + dx)
-                        .ok()
-                        .zip(u32::try_from(i64::from(y) + dy).ok())
-                        .and_then(|(xx, yy)| gray.get(xx, yy))
-                        .unwrap_or(c);
-                    code = (code << 1) | u64::from(n < c);
+    ImageBuf::from_fn(w, h, |x, y| {
+        let c = gray.get(x, y).unwrap_or(0);
+        let mut code = 0u64;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                if dx == 0 && dy == 0 {
+                    continue;
                 }
+                let n = u32::try_from(i64::from(x) + dx)
+                    .ok()
+                    .zip(u32::try_from(i64::from(y) + dy).ok())
+                    .and_then(|(xx, yy)| gray.get(xx, yy))
+                    .unwrap_or(c);
+                code = (code << 1) | u64::from(n < c);
             }
-            code
-        })
-        .collect();
-    ImageBuf::from_vec(w, h, data).unwrap_or_else(|| ImageBuf::filled(w, h, 0))
+        }
+        code
+    })
 }
 
 impl PhotometricPair {

@@ -12,12 +12,12 @@
 //! surface its neighbours describe.
 
 use nalgebra::{Matrix3, Vector3};
-use rayon::prelude::*;
 
 use super::ProjectionConfig;
 use super::config::SurfaceFit;
 use super::occlusion::clip_box;
 use super::zbuffer::PixelPoints;
+use crate::image::ImageBuf;
 
 /// Why a kept pixel got no disparity.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -119,62 +119,59 @@ fn radius(spacing_px: f32, cfg: &ProjectionConfig) -> usize {
     scaled.max(cfg.smooth_radius_px as usize)
 }
 
-/// Disparity and verdict per pixel (NaN where not kept).
+/// Disparity and verdict per pixel of the grid (NaN where not kept).
 pub(crate) fn averaged_disparity(
     pp: &PixelPoints,
     keep: &[bool],
     spacing_px: &[f32],
     fx_b_px_m: f64,
     cfg: &ProjectionConfig,
-) -> (Vec<f32>, Vec<Verdict>) {
+) -> ImageBuf<(f32, Verdict)> {
     let (w, h) = (pp.width as usize, pp.height as usize);
-    let rows: Vec<Vec<(f32, Verdict)>> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            let mut samples = Vec::new();
-            (0..w)
-                .map(|x| {
-                    let p = y * w + x;
-                    if !keep.get(p).copied().unwrap_or(false) {
-                        return (f32::NAN, Verdict::Empty);
+    ImageBuf::from_rows_par(pp.width, pp.height, (f32::NAN, Verdict::Empty), |y, row| {
+        let mut samples = Vec::new();
+        let mut pixel = |x: usize| -> (f32, Verdict) {
+            let p = y * w + x;
+            if !keep.get(p).copied().unwrap_or(false) {
+                return (f32::NAN, Verdict::Empty);
+            }
+            let z0 = pp.z_min_m.get(p).copied().unwrap_or(f32::INFINITY);
+            let band = cfg.smooth_margin * f64::from(z0);
+            let r = radius(spacing_px.get(p).copied().unwrap_or(1.0), cfg);
+            let (x0, x1, y0, y1) = clip_box(x, y, r, w, h);
+            #[allow(clippy::cast_precision_loss)]
+            let (xc, yc) = (x as f64, y as f64);
+            let mut own = None;
+            samples.clear();
+            for yy in y0..y1 {
+                for xx in x0..x1 {
+                    let q = yy * w + xx;
+                    if !keep.get(q).copied().unwrap_or(false) {
+                        continue;
                     }
-                    let z0 = pp.z_min_m.get(p).copied().unwrap_or(f32::INFINITY);
-                    let band = cfg.smooth_margin * f64::from(z0);
-                    let r = radius(spacing_px.get(p).copied().unwrap_or(1.0), cfg);
-                    let (x0, x1, y0, y1) = clip_box(x, y, r, w, h);
-                    #[allow(clippy::cast_precision_loss)]
-                    let (xc, yc) = (x as f64, y as f64);
-                    let mut own = None;
-                    samples.clear();
-                    for yy in y0..y1 {
-                        for xx in x0..x1 {
-                            let q = yy * w + xx;
-                            if !keep.get(q).copied().unwrap_or(false) {
-                                continue;
+                    for (z, u, v) in pp.points_uv(q) {
+                        let zf = f64::from(z);
+                        if (zf - f64::from(z0)).abs() <= band {
+                            let s = Sample {
+                                du: f64::from(u) - xc,
+                                dv: f64::from(v) - yc,
+                                d: fx_b_px_m / zf,
+                            };
+                            if q == p && z == z0 && own.is_none() {
+                                own = Some(s);
                             }
-                            for (z, u, v) in pp.points_uv(q) {
-                                let zf = f64::from(z);
-                                if (zf - f64::from(z0)).abs() <= band {
-                                    let s = Sample {
-                                        du: f64::from(u) - xc,
-                                        dv: f64::from(v) - yc,
-                                        d: fx_b_px_m / zf,
-                                    };
-                                    if q == p && z == z0 && own.is_none() {
-                                        own = Some(s);
-                                    }
-                                    samples.push(s);
-                                }
-                            }
+                            samples.push(s);
                         }
                     }
-                    let Some(own) = own else {
-                        return (f32::NAN, Verdict::Empty);
-                    };
-                    estimate(&mut samples, own, cfg)
-                })
-                .collect()
-        })
-        .collect();
-    rows.into_iter().flatten().unzip()
+                }
+            }
+            let Some(own) = own else {
+                return (f32::NAN, Verdict::Empty);
+            };
+            estimate(&mut samples, own, cfg)
+        };
+        for (x, out) in row.iter_mut().enumerate() {
+            *out = pixel(x);
+        }
+    })
 }

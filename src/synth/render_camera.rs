@@ -14,7 +14,7 @@ use super::hash::{hash_keys, normal_f64};
 use super::scene::Scene;
 use super::scene_config::Supersample;
 use super::shading::shade;
-use super::truth::{LeftTruth, centre_sample, left_truth_from_pixels};
+use super::truth::{LeftTruth, NO_CENTRE_TRUTH, centre_sample, left_truth_from_pixels};
 use crate::camera::CameraModel;
 use crate::image::ImageBuf;
 
@@ -93,11 +93,6 @@ fn expose(mean: [f32; 3], exposure: &Exposure, x: usize, y: usize) -> [u8; 3] {
     out
 }
 
-fn image_from(w: usize, h: usize, data: Vec<[u8; 3]>) -> ImageBuf<[u8; 3]> {
-    ImageBuf::from_vec(w as u32, h as u32, data)
-        .unwrap_or_else(|| ImageBuf::filled(w as u32, h as u32, [0; 3]))
-}
-
 /// `n × n` samples per pixel over a footprint widened by the blur.
 fn render_grid(
     scene: &Scene,
@@ -106,35 +101,30 @@ fn render_grid(
     exposure: &Exposure,
     n: u32,
 ) -> ImageBuf<[u8; 3]> {
-    let (w, h) = (camera.width as usize, camera.height as usize);
     let n = n.max(1);
     let span = 1.0 + 2.0 * f64::from(exposure.blur_px.max(0.0));
-    let mut data = vec![[0u8; 3]; w * h];
-    data.par_chunks_mut(w.max(1))
-        .enumerate()
-        .for_each(|(y, row)| {
-            for (x, px) in row.iter_mut().enumerate() {
-                let mut acc = [0.0f32; 3];
-                let mut count = 0u32;
-                for j in 0..n {
-                    for i in 0..n {
-                        let du = ((f64::from(i) + 0.5) / f64::from(n) - 0.5) * span;
-                        let dv = ((f64::from(j) + 0.5) / f64::from(n) - 0.5) * span;
-                        let uv = Point2::new(x as f64 + du, y as f64 + dv);
-                        let Some(c) = sample(scene, camera, scene_from_cam, uv) else {
-                            continue;
-                        };
-                        for k in 0..3 {
-                            acc[k] += c[k];
-                        }
-                        count += 1;
+    ImageBuf::from_rows_par(camera.width, camera.height, [0u8; 3], |y, row| {
+        for (x, px) in row.iter_mut().enumerate() {
+            let mut acc = [0.0f32; 3];
+            let mut count = 0u32;
+            for j in 0..n {
+                for i in 0..n {
+                    let du = ((f64::from(i) + 0.5) / f64::from(n) - 0.5) * span;
+                    let dv = ((f64::from(j) + 0.5) / f64::from(n) - 0.5) * span;
+                    let uv = Point2::new(x as f64 + du, y as f64 + dv);
+                    let Some(c) = sample(scene, camera, scene_from_cam, uv) else {
+                        continue;
+                    };
+                    for k in 0..3 {
+                        acc[k] += c[k];
                     }
+                    count += 1;
                 }
-                let inv = if count > 0 { 1.0 / count as f32 } else { 0.0 };
-                *px = expose(acc.map(|a| a * inv), exposure, x, y);
             }
-        });
-    image_from(w, h, data)
+            let inv = if count > 0 { 1.0 / count as f32 } else { 0.0 };
+            *px = expose(acc.map(|a| a * inv), exposure, x, y);
+        }
+    })
 }
 
 /// Quincunx: the corners first (`(w + 1) × (h + 1)`, at `(i − ½, j − ½)`), then each pixel's
@@ -158,50 +148,37 @@ fn render_quincunx(
                 .collect()
         })
         .collect();
-    type Row = (Vec<[u8; 3]>, Vec<(f32, u16, nalgebra::Vector3<f64>)>);
-    let rows: Vec<Row> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            let mut pixels = Vec::with_capacity(w);
-            let mut truth = Vec::with_capacity(if with_truth { w } else { 0 });
-            let (above, below) = (corners.get(y), corners.get(y + 1));
-            for x in 0..w {
-                let c = centre_sample(scene, camera, scene_from_cam, x, y);
-                let mut acc = [0.0f32; 3];
-                let mut weight = 0.0f32;
-                if let Some((hit, dir)) = &c.hit {
-                    let col = shade(scene, hit, &dir.cast::<f32>());
-                    for k in 0..3 {
-                        acc[k] += 0.5 * col[k];
-                    }
-                    weight += 0.5;
+    let init = ([0u8; 3], NO_CENTRE_TRUTH);
+    let both = ImageBuf::from_rows_par(camera.width, camera.height, init, |y, row| {
+        let (above, below) = (corners.get(y), corners.get(y + 1));
+        for (x, px) in row.iter_mut().enumerate() {
+            let c = centre_sample(scene, camera, scene_from_cam, x, y);
+            let mut acc = [0.0f32; 3];
+            let mut weight = 0.0f32;
+            if let Some((hit, dir)) = &c.hit {
+                let col = shade(scene, hit, &dir.cast::<f32>());
+                for k in 0..3 {
+                    acc[k] += 0.5 * col[k];
                 }
-                let four = [above, below]
-                    .into_iter()
-                    .flatten()
-                    .flat_map(|row| [row.get(x), row.get(x + 1)]);
-                for col in four.flatten().flatten() {
-                    for k in 0..3 {
-                        acc[k] += 0.125 * col[k];
-                    }
-                    weight += 0.125;
-                }
-                let inv = if weight > 0.0 { 1.0 / weight } else { 0.0 };
-                pixels.push(expose(acc.map(|a| a * inv), exposure, x, y));
-                if with_truth {
-                    truth.push((c.z_m, c.instance, c.ray_cam));
-                }
+                weight += 0.5;
             }
-            (pixels, truth)
-        })
-        .collect();
-    let mut data = Vec::with_capacity(w * h);
-    let mut truth = Vec::with_capacity(if with_truth { w * h } else { 0 });
-    for (p, t) in rows {
-        data.extend(p);
-        truth.extend(t);
-    }
-    let truth =
-        with_truth.then(|| left_truth_from_pixels(scene, camera.width, camera.height, truth));
-    (image_from(w, h, data), truth)
+            let four = [above, below]
+                .into_iter()
+                .flatten()
+                .flat_map(|row| [row.get(x), row.get(x + 1)]);
+            for col in four.flatten().flatten() {
+                for k in 0..3 {
+                    acc[k] += 0.125 * col[k];
+                }
+                weight += 0.125;
+            }
+            let inv = if weight > 0.0 { 1.0 / weight } else { 0.0 };
+            *px = (
+                expose(acc.map(|a| a * inv), exposure, x, y),
+                (c.z_m, c.instance, c.ray_cam),
+            );
+        }
+    });
+    let truth = with_truth.then(|| left_truth_from_pixels(scene, &both.map(|p| p.1)));
+    (both.map(|p| p.0), truth)
 }

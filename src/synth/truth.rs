@@ -3,7 +3,6 @@
 //! rectified left camera) with its non-occluded version.
 
 use nalgebra::{IsometryMatrix3, Point2, Point3, Vector3};
-use rayon::prelude::*;
 
 use super::raycast::RayHit;
 use super::scene::{ObjectClass, Scene};
@@ -74,31 +73,25 @@ pub(super) fn centre_sample(
     }
 }
 
-/// Assembles the truth from the pixel centres' `(z, instance, ray)`, row-major.
-pub(super) fn left_truth_from_pixels(
-    scene: &Scene,
-    w: u32,
-    h: u32,
-    flat: Vec<(f32, u16, Vector3<f64>)>,
-) -> LeftTruth {
-    let depth = flat.iter().map(|p| p.0).collect();
-    let inst = flat.iter().map(|p| p.1).collect();
-    let sky = flat
-        .iter()
-        .map(|p| {
+/// A pixel centre's truth: `(z, instance, ray)`.
+pub(super) type CentreTruth = (f32, u16, Vector3<f64>);
+
+/// No truth yet (the value a pixel starts from before its ray is cast).
+pub(super) const NO_CENTRE_TRUTH: CentreTruth = (f32::NAN, 0, Vector3::new(0.0, 0.0, 0.0));
+
+/// Assembles the truth from the pixel centres' `(z, instance, ray)`.
+pub(super) fn left_truth_from_pixels(scene: &Scene, pixels: &ImageBuf<CentreTruth>) -> LeftTruth {
+    LeftTruth {
+        depth_m: pixels.map(|p| p.0),
+        instance: pixels.map(|p| p.1),
+        sky_mask: pixels.map(|p| {
             let is_sky = scene
                 .objects
                 .get(usize::from(p.1).wrapping_sub(1))
                 .is_none_or(|o| o.class == ObjectClass::Sky);
             if is_sky { 255 } else { 0 }
-        })
-        .collect();
-    LeftTruth {
-        depth_m: ImageBuf::from_vec(w, h, depth)
-            .unwrap_or_else(|| ImageBuf::filled(w, h, f32::NAN)),
-        instance: ImageBuf::from_vec(w, h, inst).unwrap_or_else(|| ImageBuf::filled(w, h, 0)),
-        sky_mask: ImageBuf::from_vec(w, h, sky).unwrap_or_else(|| ImageBuf::filled(w, h, 255)),
-        rays_cam: flat.into_iter().map(|p| p.2).collect(),
+        }),
+        rays_cam: pixels.as_slice().iter().map(|p| p.2).collect(),
     }
 }
 
@@ -109,20 +102,13 @@ pub fn render_left_truth(
     camera: &CameraModel,
     scene_from_left: &IsometryMatrix3<f64>,
 ) -> LeftTruth {
-    let (w, h) = (camera.width as usize, camera.height as usize);
-    let rows: Vec<Vec<(f32, u16, Vector3<f64>)>> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            (0..w)
-                .map(|x| {
-                    let c = centre_sample(scene, camera, scene_from_left, x, y);
-                    (c.z_m, c.instance, c.ray_cam)
-                })
-                .collect()
-        })
-        .collect();
-    let flat: Vec<_> = rows.into_iter().flatten().collect();
-    left_truth_from_pixels(scene, camera.width, camera.height, flat)
+    let pixels = ImageBuf::from_rows_par(camera.width, camera.height, NO_CENTRE_TRUTH, |y, row| {
+        for (x, px) in row.iter_mut().enumerate() {
+            let c = centre_sample(scene, camera, scene_from_left, x, y);
+            *px = (c.z_m, c.instance, c.ray_cam);
+        }
+    });
+    left_truth_from_pixels(scene, &pixels)
 }
 
 /// Disparity truth in the rectified left frame.
@@ -153,34 +139,25 @@ pub fn render_disparity(
     let r1t = rect.r1.transpose();
     let origin: Point3<f64> = scene_from_left.translation.vector.into();
     let right_centre = scene_from_left * right_centre_left;
-    let rows: Vec<Vec<(f32, f32)>> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            (0..w)
-                .map(|x| {
-                    let ray_rect = Vector3::new((x as f64 - cx) / fx, (y as f64 - cy) / fy, 1.0);
-                    let dir = scene_from_left.rotation * (r1t * ray_rect);
-                    let hit = scene.cast(&origin, &dir, 0.0, f64::INFINITY);
-                    if hit.is_sky() || hit.toi <= 0.0 {
-                        return (f32::NAN, f32::NAN);
-                    }
-                    let d = fb / hit.toi;
-                    let p = origin + dir * hit.toi;
-                    let in_right = x as f64 - d >= -0.5;
-                    let visible =
-                        in_right && !scene.occluded(&right_centre, &p, OCCLUSION_MARGIN_M);
-                    (d as f32, if visible { d as f32 } else { f32::NAN })
-                })
-                .collect()
-        })
-        .collect();
-    let flat: Vec<_> = rows.into_iter().flatten().collect();
-    let (w32, h32) = (w as u32, h as u32);
-    let mk = |v: Vec<f32>| {
-        ImageBuf::from_vec(w32, h32, v).unwrap_or_else(|| ImageBuf::filled(w32, h32, f32::NAN))
-    };
+    let both = ImageBuf::from_rows_par(w as u32, h as u32, (f32::NAN, f32::NAN), |y, row| {
+        for (x, px) in row.iter_mut().enumerate() {
+            *px = {
+                let ray_rect = Vector3::new((x as f64 - cx) / fx, (y as f64 - cy) / fy, 1.0);
+                let dir = scene_from_left.rotation * (r1t * ray_rect);
+                let hit = scene.cast(&origin, &dir, 0.0, f64::INFINITY);
+                if hit.is_sky() || hit.toi <= 0.0 {
+                    continue;
+                }
+                let d = fb / hit.toi;
+                let p = origin + dir * hit.toi;
+                let in_right = x as f64 - d >= -0.5;
+                let visible = in_right && !scene.occluded(&right_centre, &p, OCCLUSION_MARGIN_M);
+                (d as f32, if visible { d as f32 } else { f32::NAN })
+            };
+        }
+    });
     DisparityTruth {
-        disparity_px: mk(flat.iter().map(|p| p.0).collect()),
-        disparity_noc_px: mk(flat.iter().map(|p| p.1).collect()),
+        disparity_px: both.map(|p| p.0),
+        disparity_noc_px: both.map(|p| p.1),
     }
 }
