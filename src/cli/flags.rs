@@ -78,17 +78,18 @@ pub fn refuse_nonempty_dir(dir: &Path, force: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The command line for provenance: this process's arguments without `-j`/`--threads`, which
-/// cannot change an output's bytes (outputs are identical at any thread count), so a file's
-/// provenance does not depend on how many cores built it.
+/// The command line for provenance: this process's arguments, the program named `lidarstereo`
+/// (not the path it was started from) and without `-j`/`--threads`, which cannot change an
+/// output's bytes. So a file's provenance depends neither on where the binary is installed nor
+/// on how many cores built it, and the same inputs give the same bytes on every machine.
 #[must_use]
 pub fn command_line() -> Vec<String> {
     without_threads(std::env::args())
 }
 
 fn without_threads(args: impl IntoIterator<Item = String>) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut it = args.into_iter();
+    let mut out = vec!["lidarstereo".to_owned()];
+    let mut it = args.into_iter().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
             "-j" | "--threads" => {
@@ -131,7 +132,7 @@ mod tests {
     #[test]
     fn thread_flags_are_left_out_of_the_command_line() {
         let got = without_threads(strs(&[
-            "lidarstereo",
+            "/opt/bin/lidarstereo",
             "-j",
             "3",
             "dataset",
