@@ -19,9 +19,9 @@ use std::io::Cursor;
 use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use lidarstereo::io::lvx::LvxReader;
-use lidarstereo::io::mcap_read::read_mcap;
-use lidarstereo::io::recording::ReadOptions;
+use lidarstereo::io::LvxReader;
+use lidarstereo::io::ReadOptions;
+use lidarstereo::io::read_mcap;
 use lidarstereo::io::ros::SensorMsg;
 use lidarstereo::io::{
     KittiOverflow, PcdEncoding, decode_pcd, disparity_from_pfm, encode_pcd, encode_pfm_disparity,

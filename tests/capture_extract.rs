@@ -705,7 +705,7 @@ fn extract_speed() {
     let s = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
     let mut n = 0;
-    for m in lidarstereo::io::mcap_read::read_mcap(&input, None, Default::default()).unwrap() {
+    for m in lidarstereo::io::read_mcap(&input, None, Default::default()).unwrap() {
         let m = m.unwrap();
         if m.topic.name == TOPICS[2] {
             let d = m.topic.decoder().unwrap();

@@ -11,8 +11,8 @@ use std::io::Cursor;
 use std::path::Path;
 
 use assert_cmd::Command;
-use lidarstereo::io::lvx::{LvxFrame, LvxReader, LvxVersion, lvx_summary};
-use lidarstereo::io::recording::ReadOptions;
+use lidarstereo::io::ReadOptions;
+use lidarstereo::io::{LvxFrame, LvxReader, LvxVersion, lvx_summary};
 use lvx_fixtures::{Device, Package, cartesian, cartesian_ext, half_cartesian, lvx_file, mid70};
 use proptest::prelude::*;
 
@@ -400,7 +400,7 @@ fn lvx_decode_speed() {
     let mut points = 0;
     for _ in 0..5 {
         let t = std::time::Instant::now();
-        let r = lidarstereo::io::lvx::read_lvx(&path, ReadOptions::default()).unwrap();
+        let r = lidarstereo::io::read_lvx(&path, ReadOptions::default()).unwrap();
         points = 0;
         for f in r {
             points += f.unwrap().points.len();

@@ -12,9 +12,9 @@ use std::io::Cursor;
 use std::path::Path;
 
 use lidarstereo::image::AnyImage;
-use lidarstereo::io::mcap_read::{mcap_topics, read_mcap};
-use lidarstereo::io::recording::{RawMessage, ReadOptions};
 use lidarstereo::io::ros::SensorMsg;
+use lidarstereo::io::{RawMessage, ReadOptions};
+use lidarstereo::io::{mcap_topics, read_mcap};
 use proptest::prelude::*;
 use recording_fixtures as fx;
 use recording_fixtures::Ser;
@@ -481,7 +481,7 @@ fn a_message_shorter_than_its_definition_names_topic_and_index() {
             .unwrap()
             .decode_sensor(&m.data, f.path(), &m.topic.name)
         {
-            let e = lidarstereo::io::recording::message_error("MCAP", f.path(), &m, &e).to_string();
+            let e = lidarstereo::io::message_error("MCAP", f.path(), &m, &e).to_string();
             assert!(e.contains("topic /cloud_a, message 1"), "{e}");
             assert!(e.contains("field fields[") || e.contains("at byte"), "{e}");
             bad += 1;

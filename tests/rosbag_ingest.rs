@@ -10,9 +10,9 @@ use std::io::Write;
 use std::path::Path;
 
 use lidarstereo::image::AnyImage;
-use lidarstereo::io::recording::ReadOptions;
+use lidarstereo::io::ReadOptions;
 use lidarstereo::io::ros::SensorMsg;
-use lidarstereo::io::rosbag_read::{read_rosbag, rosbag_topics};
+use lidarstereo::io::{read_rosbag, rosbag_topics};
 use proptest::prelude::*;
 use recording_fixtures as fx;
 use recording_fixtures::Ser;

@@ -5,8 +5,8 @@ use std::str::FromStr;
 
 use clap::{Args, ValueEnum};
 
+use crate::io::CalibReadOptions;
 use crate::io::LengthUnit;
-use crate::io::calib_file::CalibReadOptions;
 
 /// An image size given as `WIDTHxHEIGHT` in pixels (`1242x375`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -13,7 +13,7 @@ use super::output;
 use crate::calib::{CompareOptions, ProjectionDiff, projection_diff};
 use crate::camera::CameraModel;
 use crate::image::{AnyImage, ImageBuf};
-use crate::io::{self, calib_file::CalibReadOptions};
+use crate::io::{self, CalibReadOptions};
 
 /// Which camera of the rigs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

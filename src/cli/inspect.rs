@@ -13,8 +13,8 @@ use crate::camera::Rig;
 use crate::geom::Frame;
 use crate::geom::rotation::rodrigues_from_rotation;
 use crate::image::AnyImage;
-use crate::io::rig_file::{CameraFile, RectificationFile, RigFile, TransformFile};
 use crate::io::{self, IoError};
+use crate::io::{CameraFile, RectificationFile, RigFile, TransformFile};
 
 /// Arguments of `inspect`.
 #[derive(Debug, Args)]

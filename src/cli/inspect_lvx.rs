@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use super::output;
 use crate::io::IoError;
-use crate::io::lvx::{LvxCounts, LvxDevice, lvx_summary};
+use crate::io::{LvxCounts, LvxDevice, lvx_summary};
 
 /// `inspect` output for an LVX file (schema `lidarstereo/inspect-lvx/v1`).
 #[derive(Debug, Serialize, schemars::JsonSchema)]

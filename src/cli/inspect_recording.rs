@@ -6,8 +6,8 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::output;
-use crate::io::recording::TopicInfo;
-use crate::io::{IoError, mcap_read, rosbag_read};
+use crate::io::TopicInfo;
+use crate::io::{IoError, mcap_topics, rosbag_topics};
 
 /// `inspect` output for a recording (schema `lidarstereo/inspect-recording/v1`).
 #[derive(Debug, Serialize, schemars::JsonSchema)]
@@ -57,9 +57,9 @@ impl From<TopicInfo> for InspectTopic {
 /// As the readers report: the file, and the byte offset where it is corrupt.
 pub fn inspect_recording(path: &Path, format: &'static str) -> Result<InspectRecording, IoError> {
     let topics = if format == "bag" {
-        rosbag_read::rosbag_topics(path)?
+        rosbag_topics(path)?
     } else {
-        mcap_read::mcap_topics(path)?
+        mcap_topics(path)?
     };
     Ok(InspectRecording {
         kind: "recording",

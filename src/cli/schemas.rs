@@ -19,9 +19,9 @@ use super::project_disparity::ProjectDisparityReport;
 use crate::calib::BoardSpec;
 use crate::calib::ExtrinsicQuality;
 use crate::dataset::Manifest;
+use crate::io::RigFile;
 use crate::io::capture_extract::ExtractReport;
 use crate::io::capture_extract_cloud::CaptureMetaFile;
-use crate::io::rig_file::RigFile;
 use crate::synth::calib_scene::BoardPoseFile;
 use crate::synth::writer::CaptureMeta;
 

@@ -76,7 +76,7 @@ fn config_sha256(config: &BuildConfig) -> Result<String, DatasetError> {
     let json = serde_json::to_string(config)
         .map_err(|e| DatasetError::Config(format!("serialising the settings: {e}")))?;
     Ok(sha256_hex(
-        format!("{}\n{json}", io::provenance::tool_version()).as_bytes(),
+        format!("{}\n{json}", io::tool_version()).as_bytes(),
     ))
 }
 
@@ -111,7 +111,7 @@ fn outputs_intact(out: &Path, rec: &FrameRecord) -> bool {
     rec.variants
         .iter()
         .flat_map(|v| &v.outputs)
-        .all(|o| io::provenance::sha256_file(&under(out, &o.path)).is_ok_and(|h| h == o.sha256))
+        .all(|o| io::sha256_file(&under(out, &o.path)).is_ok_and(|h| h == o.sha256))
 }
 
 /// Checks what can be checked cheaply before anything is written (for `--strict`).
@@ -193,7 +193,7 @@ pub fn build(
     let settings = Settings {
         config: cfg.clone(),
         config_sha256: config_sha256(cfg)?,
-        rig_sha256: io::provenance::sha256_file(req.rig_path)?,
+        rig_sha256: io::sha256_file(req.rig_path)?,
         image_size_px: [geometry.width, geometry.height],
     };
     let provenance = Provenance::for_run(req.command_line.clone(), &[req.rig_path])?;

@@ -60,7 +60,7 @@ pub(crate) fn input_hashes(cap: &Capture) -> Result<Vec<FileHash>, String> {
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            let sha256 = io::provenance::sha256_file(p).map_err(|e| e.to_string())?;
+            let sha256 = io::sha256_file(p).map_err(|e| e.to_string())?;
             Ok(FileHash {
                 path: format!("{}/{name}", cap.name),
                 sha256,

@@ -18,13 +18,13 @@ use super::capture_extract_cloud::{
     CAPTURE_SCHEMA, CaptureCloudSource, CaptureMetaFile, CaptureSourceFile, CloudPiece, accumulate,
     write_capture_meta,
 };
-use super::lvx::{LvxVersion, read_lvx};
-use super::mcap_read::looks_like_mcap;
 use super::provenance::Provenance;
-use super::recording::{ReadOptions, SkipReport};
 use super::recording_pairing::{CloudSpan, PairingOptions, plan_cloud_captures};
-use super::rosbag_read::looks_like_rosbag;
 use super::{CloudWriteOptions, IoError, write_cloud};
+use crate::io::recording::lvx::{LvxVersion, read_lvx};
+use crate::io::recording::mcap_read::looks_like_mcap;
+use crate::io::recording::messages::{ReadOptions, SkipReport};
+use crate::io::recording::rosbag_read::looks_like_rosbag;
 
 /// What `capture extract` does.
 #[derive(Debug, Clone, PartialEq)]
@@ -286,7 +286,7 @@ fn recording_kind(path: &Path) -> Result<Kind, ExtractError> {
         Ok(Kind::Mcap)
     } else if looks_like_rosbag(head) {
         Ok(Kind::Bag)
-    } else if super::lvx::looks_like_lvx(head) {
+    } else if crate::io::recording::lvx::looks_like_lvx(head) {
         Ok(Kind::Lvx)
     } else {
         Err(IoError::UnknownFormat {

@@ -5,10 +5,10 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::lvx_packets::LvxPoints;
 use super::provenance::Provenance;
-use super::ros::LivoxScan;
 use crate::cloud::PointCloud;
+use crate::io::recording::lvx_packets::LvxPoints;
+use crate::io::recording::ros::LivoxScan;
 
 /// Schema id of an extracted capture's `meta.json`.
 pub const CAPTURE_SCHEMA: &str = "lidarstereo/capture/v1";

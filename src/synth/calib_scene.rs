@@ -23,7 +23,7 @@ use super::writer::{
 };
 use crate::calib::BoardSpec;
 use crate::camera::{CameraModel, Rig};
-use crate::io::rig_file::TransformFile;
+use crate::io::TransformFile;
 use crate::io::{self, Provenance};
 
 /// Board thickness, metres.

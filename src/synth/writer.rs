@@ -25,7 +25,7 @@ use super::labels::ObjectLabel;
 use super::truth::{DisparityTruth, LeftTruth};
 use crate::camera::Rig;
 use crate::image::{AnyImage, ImageBuf};
-use crate::io::rig_file::TransformFile;
+use crate::io::TransformFile;
 use crate::io::{self, CloudWriteOptions, FruitRow, PcdEncoding, Provenance, YoloLabel};
 
 /// A fruit or calyx is labelled when at least this fraction of its silhouette is visible.
