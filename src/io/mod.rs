@@ -44,14 +44,14 @@ pub use calib::kitti_object::{
 };
 pub use calib::kitti_raw::{parse_kitti_raw_calib, read_kitti_raw_calib};
 pub use calib::mrcal_cameramodel::{MrcalCamera, parse_mrcal_cameramodel, rig_from_mrcal};
+pub use calib::opencv_nodes::{FsMap, FsMatrix, FsNode, FsScalar};
 pub use calib::opencv_rig::{
     LengthUnit, MAX_BASELINE_M, OpenCvReadOptions, opencv_storage_from_rig, opencv_yaml_from_rig,
     read_opencv_rig, read_opencv_rig_split, rig_from_opencv_storage, write_opencv_rig,
 };
 pub use calib::opencv_stereo_export::{opencv_stereo_yaml, write_opencv_stereo};
 pub use calib::opencv_storage::{
-    FsMap, FsMatrix, FsNode, FsScalar, looks_like_opencv_storage, parse_opencv_storage,
-    read_opencv_storage,
+    looks_like_opencv_storage, parse_opencv_storage, read_opencv_storage,
 };
 pub use calib::opencv_yaml_write::{format_opencv_double, opencv_yaml_from_storage};
 pub use calib::rig_file::{

@@ -9,6 +9,7 @@ pub(super) mod kitti;
 pub(super) mod kitti_object;
 pub(super) mod kitti_raw;
 pub(super) mod mrcal_cameramodel;
+pub(super) mod opencv_nodes;
 pub(super) mod opencv_rig;
 pub(super) mod opencv_stereo_export;
 pub(super) mod opencv_storage;

@@ -27,9 +27,8 @@ use crate::geom::rotation::{FILE_ROTATION_TOL, rotation_from_matrix_checked};
 use crate::geom::{Left, Right, Transform};
 use crate::io::IoError;
 use crate::io::atomic::write_atomic;
-use crate::io::calib::opencv_storage::{
-    FsMap, FsMatrix, FsNode, FsScalar, OPENCV_YAML, read_opencv_storage,
-};
+use crate::io::calib::opencv_nodes::{FsMap, FsMatrix, FsNode, FsScalar, OPENCV_YAML};
+use crate::io::calib::opencv_storage::read_opencv_storage;
 use crate::io::calib::opencv_yaml_write::opencv_yaml_from_storage;
 
 /// A baseline longer than this, read as metres, is almost surely millimetres.

@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use crate::camera::Rig;
+use crate::io::calib::opencv_nodes::{FsNode, FsScalar};
 use crate::io::calib::opencv_rig::opencv_storage_from_rig;
-use crate::io::calib::opencv_storage::{FsNode, FsScalar};
 use crate::io::calib::opencv_yaml_write::{format_opencv_double, opencv_yaml_from_storage};
 use crate::io::{IoError, write_atomic};
 

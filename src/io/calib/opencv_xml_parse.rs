@@ -10,7 +10,7 @@ use std::collections::HashSet;
 use std::path::Path;
 
 use crate::io::IoError;
-use crate::io::calib::opencv_storage::{
+use crate::io::calib::opencv_nodes::{
     FsMap, FsMatrix, FsNode, FsScalar, MAX_NESTING, OPENCV_XML, line_at,
 };
 

@@ -5,7 +5,7 @@
 
 use std::fmt::Write as _;
 
-use crate::io::calib::opencv_storage::{FsMap, FsMatrix, FsNode, FsScalar};
+use crate::io::calib::opencv_nodes::{FsMap, FsMatrix, FsNode, FsScalar};
 
 /// OpenCV wraps a flow list once a line would pass this column.
 const WRAP_MARGIN: usize = 71;

@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Matrix3, Matrix3x4, SMatrix};
 
 use crate::io::IoError;
-use crate::io::calib::opencv_storage::{FsMap, FsMatrix, FsNode, read_calibration_text};
+use crate::io::calib::opencv_nodes::{FsMap, FsMatrix, FsNode};
+use crate::io::calib::opencv_storage::read_calibration_text;
 use crate::io::calib::opencv_yaml_parse::parse_opencv_yaml;
 
 /// Format name used in errors.
