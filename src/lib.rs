@@ -41,6 +41,7 @@
 
 pub mod calib;
 pub mod camera;
+pub mod capture;
 pub mod cli;
 pub mod cloud;
 pub mod dataset;

@@ -13,8 +13,8 @@ use std::io::Cursor;
 use std::path::Path;
 
 use assert_cmd::Command;
+use lidarstereo::capture::{ExtractError, ExtractOptions, capture_extract};
 use lidarstereo::image::AnyImage;
-use lidarstereo::io::capture_extract::{ExtractError, ExtractOptions, capture_extract};
 use lidarstereo::io::{read_cloud, read_image};
 use recording_fixtures as fx;
 use recording_fixtures::Ser;

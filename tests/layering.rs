@@ -36,16 +36,21 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
             ][..],
         ),
         (
+            "capture",
+            &["geom", "stats", "camera", "image", "cloud", "io"][..],
+        ),
+        (
             "dataset",
             &[
                 "geom", "stats", "solve", "camera", "image", "cloud", "calib", "project", "stereo",
-                "detect", "eval", "io",
+                "detect", "eval", "io", "capture",
             ][..],
         ),
         (
             "synth",
             &[
                 "geom", "stats", "solve", "camera", "image", "cloud", "calib", "project", "io",
+                "capture",
             ][..],
         ),
     ])

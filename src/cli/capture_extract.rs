@@ -8,7 +8,7 @@ use anyhow::Context;
 use clap::Args;
 
 use super::output;
-use crate::io::capture_extract::{
+use crate::capture::{
     ExtractOptions, ExtractProgress, ExtractReport, capture_extract_with_progress,
 };
 

@@ -11,9 +11,9 @@ use clap::{Args, Subcommand};
 use super::capture_extract::extract_with_progress_bar;
 use super::dataset_settings::BuildSettings;
 use super::output;
+use crate::capture::ExtractOptions;
 use crate::dataset::{self, BuildRequest, DatasetError, Manifest, Shard};
 use crate::io;
-use crate::io::capture_extract::ExtractOptions;
 
 /// `lidarstereo dataset …`
 #[derive(Debug, Subcommand)]

@@ -18,10 +18,10 @@ use super::mask_sky::MaskSkyReport;
 use super::project_disparity::ProjectDisparityReport;
 use crate::calib::BoardSpec;
 use crate::calib::ExtrinsicQuality;
+use crate::capture::CaptureMetaFile;
+use crate::capture::ExtractReport;
 use crate::dataset::Manifest;
 use crate::io::RigFile;
-use crate::io::capture_extract::ExtractReport;
-use crate::io::capture_extract_cloud::CaptureMetaFile;
 use crate::synth::calib_scene::BoardPoseFile;
 use crate::synth::writer::CaptureMeta;
 

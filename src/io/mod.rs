@@ -7,10 +7,6 @@
 
 mod atomic;
 mod calib;
-pub mod capture_extract;
-mod capture_extract_assembly;
-pub mod capture_extract_cloud;
-mod capture_extract_recording;
 mod cloud;
 mod dir_listing;
 mod error;
@@ -18,7 +14,6 @@ mod image;
 mod labels;
 mod provenance;
 mod recording;
-pub mod recording_pairing;
 
 pub use self::image::disparity_file::{DisparityFormat, read_disparity, write_disparity};
 pub use self::image::disparity_kitti::{
@@ -66,7 +61,6 @@ pub use calib::ros_rig::{
     RosExportError, Side, camera_info_from_rig, read_ros_rig_pair, rig_from_ros_pair,
     rig_from_ros_single, ros_camera_info_from_rig, write_ros_camera_info,
 };
-pub use capture_extract::{ExtractOptions, ExtractReport, capture_extract};
 pub use cloud::file::{
     CloudFileInfo, CloudFormat, CloudWriteOptions, PcdViewpoint, read_cloud, write_cloud,
 };
@@ -107,3 +101,6 @@ pub use recording::messages::{
 /// (`Value`, `MsgHeader`, `Stamp`) are ROS's and would be vague at the top of `io`.
 pub use recording::ros;
 pub use recording::rosbag_read::{BagMessages, looks_like_rosbag, read_rosbag, rosbag_topics};
+// The format names errors use, for `capture` extraction's own errors about the same files.
+pub(crate) use recording::mcap_read::FORMAT as MCAP_FORMAT;
+pub(crate) use recording::rosbag_read::FORMAT as ROSBAG_FORMAT;

@@ -5,19 +5,19 @@ use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::capture_extract::{
-    ExtractError, ExtractOptions, Job, Kind, capture_dir, create_dir, finish_rest,
-};
-use super::capture_extract_assembly::Assembly;
-use super::capture_extract_cloud::{CaptureImageSource, CloudPiece};
-use super::recording_pairing::{
+use crate::capture::accumulate::CloudPiece;
+use crate::capture::extract_assembly::Assembly;
+use crate::capture::extract_job::{Job, Kind, capture_dir, create_dir, finish_rest};
+use crate::capture::extract_options::{ExtractError, ExtractOptions};
+use crate::capture::meta::CaptureImageSource;
+use crate::capture::pairing::{
     CloudSpan, PairingOptions, Stamped, plan_cloud_captures, plan_image_captures,
 };
-use super::{IoError, write_image};
-use crate::io::recording::mcap_read::{McapMessages, mcap_topics, read_mcap};
-use crate::io::recording::messages::{RawMessage, ReadOptions, SkipReport, message_error};
-use crate::io::recording::ros::{SensorKind, SensorMsg, TopicDecoder};
-use crate::io::recording::rosbag_read::{BagMessages, read_rosbag, rosbag_topics};
+use crate::io::ros::{MsgError, SensorKind, SensorMsg, TopicDecoder};
+use crate::io::{
+    BagMessages, IoError, McapMessages, RawMessage, ReadOptions, SkipReport, mcap_topics,
+    message_error, read_mcap, read_rosbag, rosbag_topics, write_image,
+};
 
 /// An MCAP or bag message stream.
 enum Messages {
@@ -108,7 +108,7 @@ impl Topics {
         &mut self,
         msg: &RawMessage,
         report: &mut SkipReport,
-        f: impl FnOnce(&TopicDecoder, &[u8], &Path) -> Result<T, crate::io::recording::ros::MsgError>,
+        f: impl FnOnce(&TopicDecoder, &[u8], &Path) -> Result<T, MsgError>,
     ) -> Result<Option<T>, IoError> {
         let path = self.path.clone();
         let (format, skip_bad) = (self.format, self.skip_bad);
@@ -228,9 +228,9 @@ pub(super) fn extract_recording(
     let topic_list: Vec<String> = names.iter().map(|(_, n)| n.clone()).collect();
     let len = file_len(path)?;
     let container = if kind == Kind::Bag {
-        crate::io::recording::rosbag_read::FORMAT
+        crate::io::ROSBAG_FORMAT
     } else {
-        crate::io::recording::mcap_read::FORMAT
+        crate::io::MCAP_FORMAT
     };
     let mut topics = Topics {
         names: names.clone(),
@@ -334,9 +334,7 @@ pub(super) fn extract_recording(
                 let image = topics.decode(&msg, &mut skips, |d, data, src| {
                     match d.decode_sensor(data, src, &topic)? {
                         SensorMsg::Image(h, img) => Ok((h.stamp.ns(), img)),
-                        _ => Err(crate::io::recording::ros::MsgError::Invalid(
-                            "not an image".into(),
-                        )),
+                        _ => Err(MsgError::Invalid("not an image".into())),
                     }
                 })?;
                 let Some((stamp_ns, img)) = image else {
@@ -384,9 +382,7 @@ pub(super) fn extract_recording(
                     match d.decode_sensor(data, src, &topic)? {
                         SensorMsg::Cloud(h, c) => Ok(CloudPiece::from_cloud(&c, h.stamp.ns())),
                         SensorMsg::Livox(scan) => Ok(CloudPiece::from_livox(&scan)),
-                        _ => Err(crate::io::recording::ros::MsgError::Invalid(
-                            "not a point cloud".into(),
-                        )),
+                        _ => Err(MsgError::Invalid("not a point cloud".into())),
                     }
                 })?;
                 a.add_cloud(ordinal, piece.map(Arc::new))

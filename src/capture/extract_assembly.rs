@@ -4,8 +4,9 @@
 use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
-use super::capture_extract_cloud::{CaptureImageSource, CloudPiece};
-use super::recording_pairing::{CapturePlan, PlannedCapture};
+use crate::capture::accumulate::CloudPiece;
+use crate::capture::meta::CaptureImageSource;
+use crate::capture::pairing::{CapturePlan, PlannedCapture};
 
 /// What the second pass has gathered for one capture.
 #[derive(Default)]

@@ -1,0 +1,28 @@
+//! The capture folder: `NNNNNN/left.png right.png cloud.pcd meta.json`, with one `meta.json`
+//! schema for every writer (synth, extraction) and reader (dataset build); the pairing of image
+//! and cloud stamps; the accumulation of clouds over a window; and the extraction of captures
+//! from a recording (MCAP, ROS 1 bag, Livox LVX).
+//!
+//! It sits above `io`: it reads recordings and writes files through `io`, and `io` knows
+//! nothing of captures.
+
+mod accumulate;
+mod extract;
+mod extract_assembly;
+mod extract_job;
+mod extract_options;
+mod extract_recording;
+mod meta;
+mod pairing;
+
+pub use accumulate::{CloudPiece, accumulate};
+pub use extract::{capture_extract, capture_extract_with_progress};
+pub use extract_options::{ExtractError, ExtractOptions, ExtractProgress, ExtractReport};
+pub use meta::{
+    CAPTURE_SCHEMA, CaptureCloudSource, CaptureImageSource, CaptureMetaFile, CaptureSourceFile,
+    write_capture_meta,
+};
+pub use pairing::{
+    CapturePlan, CloudSpan, PairingOptions, PlannedCapture, Stamped, pair_by_stamp,
+    plan_cloud_captures, plan_image_captures, thin_every, window_around,
+};
