@@ -291,14 +291,18 @@ fn check_captures(out: &Path) {
             serde_json::from_slice(&std::fs::read(dir.join("meta.json")).unwrap()).unwrap();
         assert_eq!(meta["schema"], "lidarstereo/capture/v1");
         assert_eq!(meta["stamp_ns"], *stamp);
-        assert_eq!(meta["left"]["topic"], TOPICS[0]);
+        assert_eq!(meta["extraction"]["left"]["topic"], TOPICS[0]);
         assert_eq!(
             meta["right"]["stamp_ns"],
             T0 + k * 100 * MS + 4 * MS + jitter(k + 11)
         );
         assert_eq!(meta["stereo_skew_ns"], 4 * MS + jitter(k + 11) - jitter(*k));
         assert_eq!(meta["cloud"]["points"], pts.len());
-        assert_eq!(meta["cloud"]["window_ns"][0], stamp - 500 * MS);
+        assert_eq!(meta["cloud"]["time_origin_ns"], *stamp);
+        assert_eq!(
+            meta["extraction"]["cloud"]["window_ns"][0],
+            stamp - 500 * MS
+        );
         assert!(
             meta["provenance"]["inputs"][0]["sha256"]
                 .as_str()
@@ -331,7 +335,7 @@ fn mcap_captures_are_the_expected_pairs_and_clouds() {
     // The left images' indices are their positions on the topic.
     let meta: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("000001/meta.json")).unwrap()).unwrap();
-    assert_eq!(meta["left"]["message_index"], expected()[1].0);
+    assert_eq!(meta["extraction"]["left"]["message_index"], expected()[1].0);
 }
 
 #[test]

@@ -56,7 +56,8 @@ fn field_writes_the_layout_and_refuses_a_non_empty_out() {
     let meta: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("captures/000001/meta.json")).unwrap())
             .unwrap();
-    assert_eq!(meta["schema"], "lidarstereo/synth-capture/v1");
+    assert_eq!(meta["schema"], "lidarstereo/capture/v1");
+    assert_eq!(meta["synth"]["kind"], "field");
     assert!(
         meta["provenance"]["tool"]
             .as_str()
@@ -64,7 +65,7 @@ fn field_writes_the_layout_and_refuses_a_non_empty_out() {
             .starts_with("lidarstereo")
     );
     // The cloud has the 0.05 s × 100 000 points/s of the window.
-    assert_eq!(meta["cloud_points"][0], 5000);
+    assert_eq!(meta["cloud"]["points"], 5000);
     bin().args(args).assert().code(2);
     bin().args(args).arg("--force").assert().success();
 }

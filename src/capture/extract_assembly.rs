@@ -5,14 +5,14 @@ use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
 use crate::capture::accumulate::CloudPiece;
-use crate::capture::meta::CaptureImageSource;
+use crate::capture::meta::{CaptureImage, CaptureImageSource};
 use crate::capture::pairing::{CapturePlan, PlannedCapture};
 
 /// What the second pass has gathered for one capture.
 #[derive(Default)]
 pub(super) struct Pending {
-    pub(super) left: Option<CaptureImageSource>,
-    pub(super) right: Option<CaptureImageSource>,
+    pub(super) left: Option<(CaptureImage, CaptureImageSource)>,
+    pub(super) right: Option<(CaptureImage, CaptureImageSource)>,
     pub(super) pieces: HashMap<u64, Arc<CloudPiece>>,
     pub(super) clouds_left: usize,
     pub(super) dropped: bool,

@@ -9,7 +9,8 @@ use crate::capture::extract_options::{
     ExtractError, ExtractOptions, ExtractProgress, ExtractReport,
 };
 use crate::capture::meta::{
-    CAPTURE_SCHEMA, CaptureCloudSource, CaptureMetaFile, CaptureSourceFile, write_capture_meta,
+    CAPTURE_SCHEMA, CaptureCloud, CaptureCloudSource, CaptureExtraction, CaptureMeta,
+    CaptureSourceFile, write_capture_meta,
 };
 use crate::io::{CloudWriteOptions, IoError, Provenance, write_cloud};
 
@@ -81,14 +82,12 @@ impl Job<'_> {
         write_cloud(&cloud_path, &cloud, &CloudWriteOptions::default())?;
         let no_return = cloud.xyz_m().iter().filter(|q| **q == [0.0; 3]).count() as u64;
         self.report.points += cloud.len() as u64;
-        let meta = CaptureMetaFile {
+        let (left, left_source) = left.unzip();
+        let (right, right_source) = right.unzip();
+        let meta: CaptureMeta = CaptureMeta {
             schema: CAPTURE_SCHEMA.into(),
             provenance: self.provenance.clone(),
             capture: u32::try_from(k).unwrap_or(u32::MAX),
-            source: CaptureSourceFile {
-                path: self.input.display().to_string(),
-                format: self.format.into(),
-            },
             stamp_ns: c.stamp_ns,
             stereo_skew_ns: c
                 .left
@@ -96,16 +95,28 @@ impl Job<'_> {
                 .map(|(l, r)| r.stamp_ns.saturating_sub(l.stamp_ns)),
             left,
             right,
-            cloud: CaptureCloudSource {
+            cloud: CaptureCloud {
                 file: "cloud.pcd".into(),
-                topic: cloud_topic.map(str::to_string),
-                type_name: cloud_type.into(),
-                window_ns: c.window_ns,
-                message_indices: c.clouds.clone(),
+                // accumulate() writes times as seconds after the capture's stamp.
+                time_origin_ns: c.stamp_ns,
                 points: cloud.len() as u64,
                 no_return_points: no_return,
-                time_field: "seconds after stamp_ns".into(),
             },
+            extraction: Some(CaptureExtraction {
+                source: CaptureSourceFile {
+                    path: self.input.display().to_string(),
+                    format: self.format.into(),
+                },
+                left: left_source,
+                right: right_source,
+                cloud: CaptureCloudSource {
+                    topic: cloud_topic.map(str::to_string),
+                    type_name: cloud_type.into(),
+                    window_ns: c.window_ns,
+                    message_indices: c.clouds.clone(),
+                },
+            }),
+            synth: None,
         };
         // meta.json last: its presence says the capture is whole.
         write_capture_meta(&dir.join("meta.json"), &meta)?;

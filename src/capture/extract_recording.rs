@@ -9,7 +9,7 @@ use crate::capture::accumulate::CloudPiece;
 use crate::capture::extract_assembly::Assembly;
 use crate::capture::extract_job::{Job, Kind, capture_dir, create_dir, finish_rest};
 use crate::capture::extract_options::{ExtractError, ExtractOptions};
-use crate::capture::meta::CaptureImageSource;
+use crate::capture::meta::{CaptureImage, CaptureImageSource};
 use crate::capture::pairing::{
     CloudSpan, PairingOptions, Stamped, plan_cloud_captures, plan_image_captures,
 };
@@ -356,14 +356,18 @@ pub(super) fn extract_recording(
                 let dir = capture_dir(job.out, k);
                 create_dir(&dir)?;
                 write_image(&dir.join(file), &img)?;
-                let src = CaptureImageSource {
-                    file: file.into(),
-                    topic: msg.topic.name.clone(),
-                    type_name: msg.topic.type_name.clone(),
-                    message_index: ordinal,
-                    stamp_ns,
-                    size_px: [img.width(), img.height()],
-                };
+                let src = (
+                    CaptureImage {
+                        file: file.into(),
+                        stamp_ns,
+                        size_px: [img.width(), img.height()],
+                    },
+                    CaptureImageSource {
+                        topic: msg.topic.name.clone(),
+                        type_name: msg.topic.type_name.clone(),
+                        message_index: ordinal,
+                    },
+                );
                 if let Some(p) = a.pending.get_mut(k) {
                     if role == Role::Left {
                         p.left = Some(src);

@@ -19,8 +19,9 @@ pub use accumulate::{CloudPiece, accumulate};
 pub use extract::{capture_extract, capture_extract_with_progress};
 pub use extract_options::{ExtractError, ExtractOptions, ExtractProgress, ExtractReport};
 pub use meta::{
-    CAPTURE_SCHEMA, CaptureCloudSource, CaptureImageSource, CaptureMetaFile, CaptureSourceFile,
-    write_capture_meta,
+    CAPTURE_SCHEMA, CaptureCloud, CaptureCloudSource, CaptureExtraction, CaptureImage,
+    CaptureImageSource, CaptureMeta, CaptureSourceFile, OLD_SYNTH_CAPTURE_SCHEMA,
+    capture_meta_from_json, read_capture_meta, write_capture_meta,
 };
 pub use pairing::{
     CapturePlan, CloudSpan, PairingOptions, PlannedCapture, Stamped, pair_by_stamp,

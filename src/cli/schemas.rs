@@ -18,12 +18,11 @@ use super::mask_sky::MaskSkyReport;
 use super::project_disparity::ProjectDisparityReport;
 use crate::calib::BoardSpec;
 use crate::calib::ExtrinsicQuality;
-use crate::capture::CaptureMetaFile;
 use crate::capture::ExtractReport;
 use crate::dataset::Manifest;
 use crate::io::RigFile;
 use crate::synth::calib_scene::BoardPoseFile;
-use crate::synth::writer::CaptureMeta;
+use crate::synth::writer::SynthCaptureMeta;
 
 fn schema_of<T: JsonSchema>(id: &str) -> Schema {
     let mut s = SchemaGenerator::default().into_root_schema_for::<T>();
@@ -67,10 +66,6 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "inspect-recording.v1.json",
             schema_of::<InspectRecording>("lidarstereo/inspect-recording/v1"),
-        ),
-        (
-            "synth-capture.v1.json",
-            schema_of::<CaptureMeta>("lidarstereo/synth-capture/v1"),
         ),
         (
             "board-pose.v1.json",
@@ -118,7 +113,7 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         ),
         (
             "capture.v1.json",
-            schema_of::<CaptureMetaFile>("lidarstereo/capture/v1"),
+            schema_of::<SynthCaptureMeta>("lidarstereo/capture/v1"),
         ),
         (
             "capture-extract.v1.json",

@@ -18,8 +18,8 @@ use super::scene_config::{Effects, LidarConfig, RenderConfig, Supersample};
 use super::shape::Shape;
 use super::truth::{render_disparity, render_left_truth};
 use super::writer::{
-    CAPTURE_SCHEMA, CaptureMeta, WriteOptions, capture_dirs, run_write_jobs, sensor_write_jobs,
-    transform_file, truth_image_jobs, write_json,
+    SynthCaptureInfo, WriteOptions, capture_dirs, run_write_jobs, sensor_write_jobs,
+    synth_capture_meta, transform_file, truth_image_jobs, write_json, write_meta,
 };
 use crate::calib::BoardSpec;
 use crate::camera::{CameraModel, Rig};
@@ -354,20 +354,19 @@ pub fn write_calib_view(
     let disp = render_disparity(&scene, rect, &room_from_left, &poses.right_centre_left);
 
     let (cap_dir, truth_dir) = capture_dirs(out, k)?;
-    let no_return = cloud.xyz_m().iter().filter(|p| **p == [0.0; 3]).count();
-    let meta = CaptureMeta {
-        schema: CAPTURE_SCHEMA.into(),
-        provenance: provenance.clone(),
-        kind: "calib".into(),
-        capture: k,
-        camera_time_s: 0.0,
-        lidar_window_s: [0.0, opts.lidar.window_s],
-        scene_from_left: transform_file(&room_from_left),
-        image_size_px: [rig.left.width, rig.left.height],
-        cloud_points: [cloud.len(), no_return],
-        field: None,
-        calib: Some(opts.clone()),
-    };
+    let meta = synth_capture_meta(
+        provenance,
+        k,
+        [rig.left.width, rig.left.height],
+        &cloud,
+        SynthCaptureInfo {
+            kind: "calib".into(),
+            lidar_window_s: [0.0, opts.lidar.window_s],
+            scene_from_left: transform_file(&room_from_left),
+            field: None,
+            calib: Some(opts.clone()),
+        },
+    );
     let mut jobs = sensor_write_jobs(&cap_dir, &left, &right_img, &cloud, files.pcd);
     jobs.extend(truth_image_jobs(
         &truth_dir,
@@ -375,7 +374,7 @@ pub fn write_calib_view(
         &disp,
         files.dense_truth,
     ));
-    jobs.push(Box::new(|| write_json(&cap_dir.join("meta.json"), &meta)));
+    jobs.push(Box::new(|| write_meta(&cap_dir, &meta)));
     run_write_jobs(jobs)?;
     let right_from_board = right_from_left.isometry() * left_from_board;
     io::write_atomic(

@@ -24,6 +24,7 @@ use super::field::{FieldCapture, FieldOptions};
 use super::labels::ObjectLabel;
 use super::truth::{DisparityTruth, LeftTruth};
 use crate::camera::Rig;
+use crate::capture::{CAPTURE_SCHEMA, CaptureCloud, CaptureImage, CaptureMeta, write_capture_meta};
 use crate::image::{AnyImage, ImageBuf};
 use crate::io::TransformFile;
 use crate::io::{self, CloudWriteOptions, FruitRow, PcdEncoding, Provenance, YoloLabel};
@@ -31,36 +32,60 @@ use crate::io::{self, CloudWriteOptions, FruitRow, PcdEncoding, Provenance, Yolo
 /// A fruit or calyx is labelled when at least this fraction of its silhouette is visible.
 pub const MIN_VISIBLE_FRACTION: f64 = 0.1;
 
-/// Schema id of `meta.json`.
-pub const CAPTURE_SCHEMA: &str = "lidarstereo/synth-capture/v1";
-
-/// `captures/NNNNNN/meta.json` of a synthetic capture.
+/// The `synth` section of a synthetic capture's `meta.json` (schema `lidarstereo/capture/v1`).
 #[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
-pub struct CaptureMeta {
-    /// Always `lidarstereo/synth-capture/v1`.
-    pub schema: String,
-    /// Where it came from.
-    pub provenance: Provenance,
+pub struct SynthCaptureInfo {
     /// `field` or `calib`.
     pub kind: String,
-    /// Capture number.
-    pub capture: u32,
-    /// Time of the camera exposure on the LiDAR's clock, seconds (the truth is at this time).
-    pub camera_time_s: f64,
-    /// The LiDAR window `[start, end]`, seconds (the cloud's `time` field).
+    /// The LiDAR window `[start, end]`, seconds on the cloud's `time` clock (the camera
+    /// exposes at 0).
     pub lidar_window_s: [f64; 2],
     /// Pose of the left camera in the scene frame (z up, ground at z = 0).
     pub scene_from_left: TransformFile,
-    /// Left/right image size `[width, height]`, pixels.
-    pub image_size_px: [u32; 2],
-    /// Points in the cloud, and how many are no-returns (0, 0, 0).
-    pub cloud_points: [usize; 2],
     /// The options of the run (field captures).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub field: Option<FieldOptions>,
     /// The options of the run (calibration captures).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub calib: Option<super::calib_scene::CalibOptions>,
+}
+
+/// A synthetic capture's `meta.json`.
+pub type SynthCaptureMeta = CaptureMeta<SynthCaptureInfo>;
+
+/// The `meta.json` of synthetic capture `capture`: both images and the truth at time 0, the
+/// cloud's `time` field in seconds from 0 (synth writes `left.png right.png cloud.pcd`).
+#[must_use]
+pub fn synth_capture_meta(
+    provenance: &Provenance,
+    capture: u32,
+    image_size_px: [u32; 2],
+    cloud: &crate::cloud::PointCloud,
+    info: SynthCaptureInfo,
+) -> SynthCaptureMeta {
+    let no_return = cloud.xyz_m().iter().filter(|p| **p == [0.0; 3]).count();
+    let image = |file: &str| CaptureImage {
+        file: file.into(),
+        stamp_ns: 0,
+        size_px: image_size_px,
+    };
+    CaptureMeta {
+        schema: CAPTURE_SCHEMA.into(),
+        provenance: provenance.clone(),
+        capture,
+        stamp_ns: 0,
+        stereo_skew_ns: Some(0),
+        left: Some(image("left.png")),
+        right: Some(image("right.png")),
+        cloud: CaptureCloud {
+            file: "cloud.pcd".into(),
+            time_origin_ns: 0,
+            points: cloud.len() as u64,
+            no_return_points: no_return as u64,
+        },
+        extraction: None,
+        synth: Some(info),
+    }
 }
 
 /// The file form of a pose.
@@ -108,6 +133,15 @@ pub fn capture_dirs(out: &Path, k: u32) -> Result<(PathBuf, PathBuf), SynthError
 /// [`SynthError::Io`].
 pub fn write_rig_file(out: &Path, rig: &Rig, provenance: &Provenance) -> Result<(), SynthError> {
     io::write_rig(&out.join("rig.json"), rig, Some(provenance.clone()))?;
+    Ok(())
+}
+
+/// Writes `cap_dir/meta.json`.
+///
+/// # Errors
+/// [`SynthError::Io`].
+pub fn write_meta(cap_dir: &Path, meta: &SynthCaptureMeta) -> Result<(), SynthError> {
+    write_capture_meta(&cap_dir.join("meta.json"), meta)?;
     Ok(())
 }
 
@@ -237,20 +271,19 @@ pub fn write_field_capture(
     files: &WriteOptions,
 ) -> Result<(), SynthError> {
     let (cap_dir, truth_dir) = capture_dirs(out, cap.index)?;
-    let no_return = cap.cloud.xyz_m().iter().filter(|p| **p == [0.0; 3]).count();
-    let meta = CaptureMeta {
-        schema: CAPTURE_SCHEMA.into(),
-        provenance: provenance.clone(),
-        kind: "field".into(),
-        capture: cap.index,
-        camera_time_s: 0.0,
-        lidar_window_s: [0.0, opts.lidar.window_s],
-        scene_from_left: transform_file(&cap.scene_from_left),
-        image_size_px: [rig.left.width, rig.left.height],
-        cloud_points: [cap.cloud.len(), no_return],
-        field: Some(opts.clone()),
-        calib: None,
-    };
+    let meta = synth_capture_meta(
+        provenance,
+        cap.index,
+        [rig.left.width, rig.left.height],
+        &cap.cloud,
+        SynthCaptureInfo {
+            kind: "field".into(),
+            lidar_window_s: [0.0, opts.lidar.window_s],
+            scene_from_left: transform_file(&cap.scene_from_left),
+            field: Some(opts.clone()),
+            calib: None,
+        },
+    );
     let mut jobs = sensor_write_jobs(&cap_dir, &cap.left, &cap.right, &cap.cloud, files.pcd);
     jobs.extend(truth_image_jobs(
         &truth_dir,
@@ -258,7 +291,7 @@ pub fn write_field_capture(
         &cap.disparity,
         files.dense_truth,
     ));
-    jobs.push(Box::new(|| write_json(&cap_dir.join("meta.json"), &meta)));
+    jobs.push(Box::new(|| write_meta(&cap_dir, &meta)));
     jobs.push(Box::new(|| {
         write_labels(
             &truth_dir,
