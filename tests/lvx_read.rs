@@ -1,4 +1,4 @@
-//! Livox LVX v1.1 and LVX2 files built byte for byte, read back through `io::lvx`: positions
+//! Livox LVX v1.1 and LVX2 files built byte for byte, read back through `io::LvxReader`: positions
 //! to the nearest f32 of the stored millimetres, spherical records on their axes, dual returns,
 //! IMU packages skipped, GPS time, per-point times; truncation at every byte and random
 //! corruption give an error or frames, never a panic; `inspect FILE.lvx --json`.

@@ -1,5 +1,5 @@
 //! MCAP recordings written with the `mcap` crate's writer (ROS 2 CDR and ROS 1 messages) read
-//! back through `io::mcap_read` and `io::ros`: floats bit for bit, images exactly, header
+//! back through `io::read_mcap` and `io::ros`: floats bit for bit, images exactly, header
 //! stamps kept, topics listed from the summary or by streaming; corrupt and truncated files give
 //! errors naming the file and the position, never a panic.
 

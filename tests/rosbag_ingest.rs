@@ -1,5 +1,5 @@
 //! ROS 1 bags (format 2.0) built byte for byte, with `none`, `bz2` and `lz4` chunks, read back
-//! through `io::rosbag_read` and decoded with the connection records' definitions; corrupt and
+//! through `io::read_rosbag` and decoded with the connection records' definitions; corrupt and
 //! truncated bags give errors naming the file and byte offset, never a panic.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
