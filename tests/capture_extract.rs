@@ -13,8 +13,8 @@ use std::io::Cursor;
 use std::path::Path;
 
 use assert_cmd::Command;
+use lidarstereo::capture::{ExtractError, ExtractOptions, capture_extract};
 use lidarstereo::image::AnyImage;
-use lidarstereo::io::capture_extract::{ExtractError, ExtractOptions, capture_extract};
 use lidarstereo::io::{read_cloud, read_image};
 use recording_fixtures as fx;
 use recording_fixtures::Ser;
@@ -291,14 +291,18 @@ fn check_captures(out: &Path) {
             serde_json::from_slice(&std::fs::read(dir.join("meta.json")).unwrap()).unwrap();
         assert_eq!(meta["schema"], "lidarstereo/capture/v1");
         assert_eq!(meta["stamp_ns"], *stamp);
-        assert_eq!(meta["left"]["topic"], TOPICS[0]);
+        assert_eq!(meta["extraction"]["left"]["topic"], TOPICS[0]);
         assert_eq!(
             meta["right"]["stamp_ns"],
             T0 + k * 100 * MS + 4 * MS + jitter(k + 11)
         );
         assert_eq!(meta["stereo_skew_ns"], 4 * MS + jitter(k + 11) - jitter(*k));
         assert_eq!(meta["cloud"]["points"], pts.len());
-        assert_eq!(meta["cloud"]["window_ns"][0], stamp - 500 * MS);
+        assert_eq!(meta["cloud"]["time_origin_ns"], *stamp);
+        assert_eq!(
+            meta["extraction"]["cloud"]["window_ns"][0],
+            stamp - 500 * MS
+        );
         assert!(
             meta["provenance"]["inputs"][0]["sha256"]
                 .as_str()
@@ -331,7 +335,7 @@ fn mcap_captures_are_the_expected_pairs_and_clouds() {
     // The left images' indices are their positions on the topic.
     let meta: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("000001/meta.json")).unwrap()).unwrap();
-    assert_eq!(meta["left"]["message_index"], expected()[1].0);
+    assert_eq!(meta["extraction"]["left"]["message_index"], expected()[1].0);
 }
 
 #[test]
@@ -705,7 +709,7 @@ fn extract_speed() {
     let s = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
     let mut n = 0;
-    for m in lidarstereo::io::mcap_read::read_mcap(&input, None, Default::default()).unwrap() {
+    for m in lidarstereo::io::read_mcap(&input, None, Default::default()).unwrap() {
         let m = m.unwrap();
         if m.topic.name == TOPICS[2] {
             let d = m.topic.decoder().unwrap();
