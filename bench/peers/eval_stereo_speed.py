@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Speed of `lidarstereo eval stereo` on the issue's benchmark: 400 frames of 1280x720 KITTI
+"""Speed of `lidarstereo eval stereo` on a KITTI-sized benchmark: 400 frames of 1280x720 KITTI
 16-bit PNG pairs (prediction dense, GT sparse as LiDAR-projected GT is), target <= 10 s on
 2 cores. Also checks that the JSON is byte-identical at 1 and 2 threads.
 

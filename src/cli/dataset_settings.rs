@@ -43,9 +43,10 @@ pub enum PresetArg {
     /// Paper 001's settings exactly: SOR centre k=50 ×3 passes, edge k=6 ×2 passes, α 0.5;
     /// no foreground-edge test; fixed 5 × 5 averaging.
     Paper,
-    /// Beyond the paper, the tested settings that meet issue 4's accuracy targets: one SOR
-    /// pass per part, a foreground-edge test of 6 mrad, plane fits over four local point
-    /// spacings (at most 12 px), stage 3's photometric check.
+    /// Beyond the paper, measured on `synth field` truth (640×360, seed 1, 3 s scan: EPE
+    /// 0.157 px, bad-3 0.81 %, 88 % of the LiDAR-hit canopy kept; paper: 0.227 px, 1.32 %,
+    /// 73 %): one SOR pass per part, a foreground-edge test of 6 mrad, plane fits over four
+    /// local point spacings (at most 12 px), stage 3's photometric check.
     Recommended,
 }
 

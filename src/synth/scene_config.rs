@@ -1,4 +1,4 @@
-//! The knobs of the synthetic captures, with documented defaults (the numbers of issue 3 and
+//! The knobs of the synthetic captures, with documented defaults (the field geometry of
 //! paper 001: canopy about 1.7 m high, sensors about 1 m below it, tilted up to 30°; fruit about
 //! 60 mm long and 50 mm wide; Livox Mid-70: 70.4° circular field, about 100 000 points/s, 3 s
 //! integration, 2 cm range noise).

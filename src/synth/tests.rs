@@ -1,4 +1,5 @@
-//! Checks of the generator against its own truth (issue 3's "Checks in tests").
+//! Checks of the generator against its own truth: rendered pixels, depth, disparity, labels
+//! and LiDAR points agree with the scene they came from.
 
 use std::path::Path;
 

@@ -1,4 +1,4 @@
-//! Writes captures in the fixed layout of issue 3:
+//! Writes captures in the fixed `synth` layout:
 //!
 //! ```text
 //! DIR/rig.json                                   the true rig (with its rectification block)
