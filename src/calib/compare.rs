@@ -7,7 +7,7 @@
 
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, Vector3};
 
-use super::mono_error::CalibError;
+use super::camera::CalibError;
 use crate::camera::CameraModel;
 
 /// How to compare.

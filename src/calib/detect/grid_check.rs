@@ -5,7 +5,7 @@
 
 use nalgebra::Point2;
 
-use super::gray_image::GrayF32;
+use crate::calib::gray_image::GrayF32;
 
 /// How far (fraction of a square) the pattern's extrapolated outer edge may lie outside the
 /// image.

@@ -7,16 +7,16 @@
 
 use nalgebra::{Point2, Point3, Vector3};
 
-use super::board::BoardSpec;
-use super::lidar_board_edges::{ScanOrder, board_edge_points};
-use super::lidar_board_rect::{Rect2, fit_rect};
-use super::lidar_board_search::{BoardPrior, BoardSearchConfig, find_board, to_2d, to_3d};
-use super::lidar_error::LidarCalibError;
-use super::lidar_extrinsic::{
+use super::board_edges::{ScanOrder, board_edge_points};
+use super::board_rect::{Rect2, fit_rect};
+use super::board_search::{BoardPrior, BoardSearchConfig, find_board, to_2d, to_3d};
+use super::error::LidarCalibError;
+use super::extrinsic::{
     DroppedPose, ExtrinsicOptions, ExtrinsicPose, ExtrinsicSolution, estimate_left_from_lidar,
 };
-use super::lidar_extrinsic_problem::PoseObservation;
-use super::lidar_view_pose::board_pose_from_corners;
+use super::extrinsic_problem::PoseObservation;
+use super::view_pose::board_pose_from_corners;
+use crate::calib::board::BoardSpec;
 use crate::camera::CameraModel;
 use crate::cloud::PointCloud;
 use crate::geom::{Left, Lidar, Transform};

@@ -5,8 +5,8 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-use super::lidar_board_plane::Plane;
-use super::lidar_error::LidarCalibError;
+use super::board_plane::Plane;
+use super::error::LidarCalibError;
 use crate::geom::{Left, Lidar, Transform};
 
 /// Smallest eigenvalue of the normals' scatter `Σ n nᵀ / N` below which the poses are

@@ -8,7 +8,7 @@
 
 use nalgebra::{DVector, Matrix3, Point2, Point3, Vector3};
 
-use super::lidar_view_pose::corner_residual;
+use super::view_pose::corner_residual;
 use crate::camera::{CameraModel, d_point_d_pose};
 use crate::geom::rotation::rotation_from_rodrigues;
 use crate::solve::{LeastSquares, NormalEquations, RobustLoss, SolveError};

@@ -4,13 +4,13 @@
 
 use nalgebra::{DVector, Point2};
 
-use super::board::BoardSpec;
 use super::homography::homography_from_plane;
 use super::mono_calibrate::{observations, view_pose};
 use super::mono_error::CalibError;
 use super::mono_problem::{BoardProblem, Layout, set_camera, set_pose};
 use super::mono_solve::{fit_board, rms_and_mean};
 use super::zhang::{ZhangIntrinsics, zhang_pose};
+use crate::calib::board::BoardSpec;
 use crate::camera::CameraModel;
 use crate::geom::rotation::rodrigues_from_rotation;
 use crate::geom::{Board, Left, Transform};

@@ -4,7 +4,7 @@
 
 use nalgebra::Vector2;
 
-use super::gray_image::GrayF32;
+use crate::calib::gray_image::GrayF32;
 
 /// Samples around the ring.
 const RING_SAMPLES: usize = 48;

@@ -6,7 +6,6 @@
 
 use nalgebra::{DVector, Matrix3, Point2, Point3, Rotation3, Vector3};
 
-use super::board::BoardSpec;
 use super::mono_calibrate::{
     calibrate_mono, camera_fixed, intrinsics_std, observations, outliers, view_pose,
 };
@@ -16,6 +15,7 @@ use super::mono_problem::{BoardProblem, Layout, camera_at, set_camera, set_pose}
 use super::mono_solve::{fit_board, per_view_rms, rms_and_mean};
 use super::stereo_epipolar::epipolar_rms_px;
 use super::stereo_result::{StereoCalibration, StereoViewQuality};
+use crate::calib::board::BoardSpec;
 use crate::camera::{Rig, RigQuality};
 use crate::geom::rotation::rodrigues_from_rotation;
 use crate::geom::{Left, Right, Transform};

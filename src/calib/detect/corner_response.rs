@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use super::gray_image::GrayF32;
+use crate::calib::gray_image::GrayF32;
 
 /// A local maximum of the saddle response.
 #[derive(Clone, Copy, Debug, PartialEq)]

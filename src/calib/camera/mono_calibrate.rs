@@ -8,7 +8,6 @@
 
 use nalgebra::{DVector, Point2, Point3};
 
-use super::board::BoardSpec;
 use super::homography::homography_from_plane;
 use super::init_error::CalibInitError;
 use super::mono_config::CalibConfig;
@@ -17,6 +16,7 @@ use super::mono_problem::{BoardProblem, Layout, Observation, camera_at, set_came
 use super::mono_result::{CornerOutlier, IntrinsicsStd, MonoCalibration};
 use super::mono_solve::{BoardFit, fit_board, per_view_rms, rms_and_mean};
 use super::zhang::{zhang_intrinsics, zhang_pose};
+use crate::calib::board::BoardSpec;
 use crate::camera::{CameraModel, Distortion};
 use crate::geom::rotation::rodrigues_from_rotation;
 use crate::geom::{Board, Left, Transform};

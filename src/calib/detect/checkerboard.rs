@@ -5,16 +5,16 @@
 use nalgebra::Point2;
 use rayon::prelude::*;
 
-use super::board::BoardSpec;
 use super::corner_refine::{Refined, refine_corner};
 use super::corner_response::candidates;
 use super::corner_ring::{ring_test, ring_test_loose};
 use super::detect_config::DetectConfig;
 use super::detect_error::DetectError;
-use super::gray_image::GrayF32;
 use super::grid_check::{Beyond, beyond_grid};
 use super::grid_grow::{CornerCandidate, Grid, GridGrower};
 use super::grid_order::{OrderError, colour_agreement, order_grid};
+use crate::calib::board::BoardSpec;
+use crate::calib::gray_image::GrayF32;
 use crate::image::ImageBuf;
 
 /// How well one corner was refined.

@@ -11,7 +11,7 @@
 
 use nalgebra::{Matrix2, Point2, Vector2};
 
-use super::gray_image::GrayF32;
+use crate::calib::gray_image::GrayF32;
 
 /// The outcome of refining one corner.
 #[derive(Clone, Copy, Debug, PartialEq)]

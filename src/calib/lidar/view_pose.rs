@@ -4,9 +4,9 @@
 
 use nalgebra::{DVector, Point2, Point3, Vector3};
 
-use super::board::BoardSpec;
-use super::lidar_error::LidarCalibError;
-use super::view_pose::refine_view_pose;
+use super::error::LidarCalibError;
+use crate::calib::board::BoardSpec;
+use crate::calib::camera::refine_view_pose;
 use crate::camera::{CameraModel, d_point_d_pose};
 use crate::geom::rotation::rodrigues_from_rotation;
 use crate::geom::{Board, Left, Transform};

@@ -166,7 +166,7 @@ pub fn zhang_pose(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::homography::homography_from_plane;
+    use crate::calib::camera::homography::homography_from_plane;
     use crate::camera::CameraModel;
     use nalgebra::{Point2, Point3};
 

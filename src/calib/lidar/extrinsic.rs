@@ -1,6 +1,6 @@
 //! The LiDAR–camera extrinsic `left_from_lidar` from board poses seen by both sensors: the
-//! closed-form start ([`super::lidar_extrinsic_init`]), then the joint robust
-//! Levenberg–Marquardt ([`super::lidar_extrinsic_problem`]); poses whose LiDAR board disagrees
+//! closed-form start ([`super::extrinsic_init`]), then the joint robust
+//! Levenberg–Marquardt ([`super::extrinsic_problem`]); poses whose LiDAR board disagrees
 //! with the camera's are dropped one at a time and reported; the noise levels are re-estimated
 //! from the residuals and the problem solved again, so the covariance `(JᵀWJ)⁻¹` is in the
 //! data's own units; then leave-poses-out cross-validation.
@@ -8,14 +8,14 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Point2, Point3, Vector3};
 use serde::Serialize;
 
-use super::board::BoardSpec;
-use super::lidar_board_plane::{Plane, fit_plane};
-use super::lidar_error::LidarCalibError;
-use super::lidar_extrinsic_init::closed_form_left_from_lidar;
-use super::lidar_extrinsic_problem::{
+use super::board_plane::{Plane, fit_plane};
+use super::error::LidarCalibError;
+use super::extrinsic_init::closed_form_left_from_lidar;
+use super::extrinsic_problem::{
     JointProblem, NoiseLevels, PoseFrame, PoseObservation, outline_distance, rotation_derivatives,
 };
-use super::lidar_view_pose::{BoardViewPose, pose_from_params, pose_params};
+use super::view_pose::{BoardViewPose, pose_from_params, pose_params};
+use crate::calib::board::BoardSpec;
 use crate::camera::CameraModel;
 use crate::geom::{Left, Lidar, Transform};
 use crate::solve::{LmConfig, covariance, levenberg_marquardt};

@@ -10,9 +10,9 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use nalgebra::{Point2, Point3, Vector3};
 
-use super::board::BoardSpec;
-use super::lidar_board_plane::{Plane, fit_plane, ransac_plane};
-use super::lidar_board_rect::{Rect2, min_area_rect};
+use super::board_plane::{Plane, fit_plane, ransac_plane};
+use super::board_rect::{Rect2, min_area_rect};
+use crate::calib::board::BoardSpec;
 
 /// Where the board is expected, in the LiDAR frame.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 
 use nalgebra::{Point3, Vector3};
 
-use super::lidar_board_search::{LidarBoard, to_2d};
+use super::board_search::{LidarBoard, to_2d};
 use crate::cloud::PointCloud;
 
 /// How the scan lines were found.
