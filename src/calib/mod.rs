@@ -8,9 +8,9 @@ mod board;
 mod camera;
 mod compare;
 mod detect;
-mod gray_image;
 mod lidar;
 
+pub use crate::image::GrayF32;
 pub use board::{BOARD_SCHEMA, BoardError, BoardKind, BoardSpec};
 pub use camera::{
     CalibConfig, CalibError, CalibFixes, CalibInitError, CornerOutlier, IntrinsicsStd, MIN_VIEWS,
@@ -23,7 +23,6 @@ pub use detect::{
     BoardDetection, CornerQuality, DetectConfig, DetectError, detect_checkerboard,
     detect_checkerboard_f32,
 };
-pub use gray_image::GrayF32;
 pub use lidar::{
     BoardEdges, BoardPrior, BoardSearch, BoardSearchConfig, BoardViewPose, CrossValidation,
     DroppedPose, ExtrinsicOptions, ExtrinsicPose, ExtrinsicQuality, ExtrinsicSolution, FoldResult,

@@ -14,7 +14,7 @@ use super::grid_check::{Beyond, beyond_grid};
 use super::grid_grow::{CornerCandidate, Grid, GridGrower};
 use super::grid_order::{OrderError, colour_agreement, order_grid};
 use crate::calib::board::BoardSpec;
-use crate::calib::gray_image::GrayF32;
+use crate::image::GrayF32;
 use crate::image::ImageBuf;
 
 /// How well one corner was refined.
@@ -110,13 +110,11 @@ pub fn detect_checkerboard_f32(
         });
     }
     let (cols, rows) = (board.cols as usize, board.rows as usize);
-    if gray.width < 16 || gray.height < 16 || gray.data.len() != gray.width * gray.height {
-        return Err(DetectError::ImageTooSmall {
-            width: gray.width,
-            height: gray.height,
-        });
+    let (width, height) = (gray.width() as usize, gray.height() as usize);
+    if width < 16 || height < 16 {
+        return Err(DetectError::ImageTooSmall { width, height });
     }
-    let smooth = gray.gaussian(config.smooth_sigma_px);
+    let smooth = gray.gaussian_blur(config.smooth_sigma_px);
     let cands = candidates(
         gray,
         &config.response_sigmas_px,
@@ -185,7 +183,7 @@ pub fn detect_checkerboard_f32(
             response: 0.0,
         })
     };
-    let mut grower = GridGrower::new(corners, gray.width, gray.height, &rescue);
+    let mut grower = GridGrower::new(corners, width, height, &rescue);
     let max_side = cols.max(rows) + 1;
     let mut in_grid = vec![false; n_candidates];
     let mut best_failure: Option<(usize, DetectError)> = None;

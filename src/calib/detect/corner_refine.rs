@@ -11,7 +11,7 @@
 
 use nalgebra::{Matrix2, Point2, Vector2};
 
-use crate::calib::gray_image::GrayF32;
+use crate::image::GrayF32;
 
 /// The outcome of refining one corner.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,8 +58,8 @@ pub fn refine_corner(
         let (cx, cy) = (q.x.round() as isize, q.y.round() as isize);
         if cx - reach < 1
             || cy - reach < 1
-            || cx + reach + 1 >= img.width as isize
-            || cy + reach + 1 >= img.height as isize
+            || cx + reach + 1 >= img.width() as isize
+            || cy + reach + 1 >= img.height() as isize
         {
             return None;
         }
@@ -184,17 +184,13 @@ mod tests {
                 (acc / 64.0) as f32
             })
             .collect();
-        GrayF32 {
-            width: w,
-            height: h,
-            data,
-        }
+        GrayF32::from_vec(w as u32, h as u32, data).unwrap()
     }
 
     #[test]
     fn converges_to_a_skewed_corner() {
         let c = Vector2::new(20.37, 19.71);
-        let img = junction(c, 0.4, 1.4).gaussian(1.0);
+        let img = junction(c, 0.4, 1.4).gaussian_blur(1.0);
         let r = refine_corner(&img, Point2::new(21.0, 19.0), 6.0, 0.001, 50).unwrap();
         assert!(r.converged);
         // Sampling a sharp edge aliases: the sampled image is not exactly point-symmetric about
@@ -211,13 +207,14 @@ mod tests {
 
     #[test]
     fn refuses_a_straight_edge() {
-        let img = GrayF32 {
-            width: 30,
-            height: 30,
-            data: (0..900)
+        let img = GrayF32::from_vec(
+            30,
+            30,
+            (0..900)
                 .map(|i| if i % 30 < 15 { 20.0 } else { 200.0 })
                 .collect(),
-        };
+        )
+        .unwrap();
         assert!(refine_corner(&img, Point2::new(15.0, 15.0), 5.0, 0.001, 50).is_none());
     }
 }

@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use crate::calib::gray_image::GrayF32;
+use crate::image::GrayF32;
 
 /// A local maximum of the saddle response.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,21 +27,19 @@ pub struct Candidate {
 /// (zero on the one-pixel border).
 #[must_use]
 pub fn saddle_response(img: &GrayF32, sigma_px: f64) -> GrayF32 {
-    let s = img.gaussian(sigma_px);
-    let (w, h) = (s.width, s.height);
+    let s = img.gaussian_blur(sigma_px);
+    let (w, h) = (s.width() as usize, s.height() as usize);
     let norm = (sigma_px * sigma_px * sigma_px * sigma_px) as f32;
-    let mut data = vec![0.0f32; w * h];
+    let mut resp = GrayF32::filled(s.width(), s.height(), 0.0);
     if w >= 3 && h >= 3 {
-        data.par_chunks_mut(w)
+        resp.as_mut_slice()
+            .par_chunks_mut(w)
             .enumerate()
             .skip(1)
             .take(h - 2)
             .for_each(|(y, out)| {
-                let row = |yy: usize| s.data.get(yy * w..(yy + 1) * w).unwrap_or(&[]);
+                let row = |yy: usize| s.row(yy as u32);
                 let (up, mid, down) = (row(y - 1), row(y), row(y + 1));
-                if up.len() != w || mid.len() != w || down.len() != w {
-                    return;
-                }
                 for x in 1..w - 1 {
                     let ixx = mid[x + 1] - 2.0 * mid[x] + mid[x - 1];
                     let iyy = down[x] - 2.0 * mid[x] + up[x];
@@ -50,11 +48,7 @@ pub fn saddle_response(img: &GrayF32, sigma_px: f64) -> GrayF32 {
                 }
             });
     }
-    GrayF32 {
-        width: w,
-        height: h,
-        data,
-    }
+    resp
 }
 
 /// Local maxima of `resp` over a `(2r+1)²` window above `threshold`, `r = ⌈σ⌉ + 1`, away from
@@ -62,12 +56,13 @@ pub fn saddle_response(img: &GrayF32, sigma_px: f64) -> GrayF32 {
 /// result does not depend on the thread count.
 #[must_use]
 pub fn local_maxima(resp: &GrayF32, sigma_px: f64, threshold: f32) -> Vec<Candidate> {
-    let (w, h) = (resp.width, resp.height);
+    let (w, h) = (resp.width() as usize, resp.height() as usize);
     let r = (sigma_px.ceil() as usize).max(1) + 1;
     if w <= 2 * r + 2 || h <= 2 * r + 2 {
         return Vec::new();
     }
-    let at = |x: usize, y: usize| resp.data.get(y * w + x).copied().unwrap_or(0.0);
+    // Callers index only inside the image.
+    let at = |x: usize, y: usize| resp.as_slice()[y * w + x];
     (r + 1..h - r - 1)
         .into_par_iter()
         .flat_map_iter(|y| {
@@ -124,8 +119,8 @@ pub fn candidates(
                 local_maxima(&saddle_response(h, s / 2.0), s / 2.0, threshold)
                     .into_iter()
                     .map(|c| Candidate {
-                        x: (2 * c.x + 1).min(img.width.saturating_sub(1)),
-                        y: (2 * c.y + 1).min(img.height.saturating_sub(1)),
+                        x: (2 * c.x + 1).min((img.width() as usize).saturating_sub(1)),
+                        y: (2 * c.y + 1).min((img.height() as usize).saturating_sub(1)),
                         sigma_px: s,
                         ..c
                     }),
@@ -146,19 +141,11 @@ pub fn candidates(
 
 /// The image at half resolution (2×2 box means; an odd last row or column is dropped).
 fn halve(img: &GrayF32) -> GrayF32 {
-    let (w, h) = (img.width / 2, img.height / 2);
-    let at = |x: usize, y: usize| img.data.get(y * img.width + x).copied().unwrap_or(0.0);
-    let data = (0..w * h)
-        .map(|i| {
-            let (x, y) = (2 * (i % w), 2 * (i / w));
-            0.25 * (at(x, y) + at(x + 1, y) + at(x, y + 1) + at(x + 1, y + 1))
-        })
-        .collect();
-    GrayF32 {
-        width: w,
-        height: h,
-        data,
-    }
+    let at = |x: u32, y: u32| img.as_slice()[y as usize * img.width() as usize + x as usize];
+    GrayF32::from_fn(img.width() / 2, img.height() / 2, |hx, hy| {
+        let (x, y) = (2 * hx, 2 * hy);
+        0.25 * (at(x, y) + at(x + 1, y) + at(x, y + 1) + at(x + 1, y + 1))
+    })
 }
 
 #[cfg(test)]
@@ -174,11 +161,7 @@ mod tests {
                 if (x > 0.0) == (y > 0.0) { 50.0 } else { 150.0 }
             })
             .collect();
-        GrayF32 {
-            width: w,
-            height: h,
-            data,
-        }
+        GrayF32::from_vec(w as u32, h as u32, data).unwrap()
     }
 
     #[test]
@@ -198,19 +181,16 @@ mod tests {
 
     #[test]
     fn flat_and_edge_images_have_no_candidates() {
-        let flat = GrayF32 {
-            width: 30,
-            height: 30,
-            data: vec![80.0; 900],
-        };
+        let flat = GrayF32::from_vec(30, 30, vec![80.0; 900]).unwrap();
         assert!(candidates(&flat, &[1.5, 3.0], 12.0, 10).is_empty());
-        let edge = GrayF32 {
-            width: 30,
-            height: 30,
-            data: (0..900)
+        let edge = GrayF32::from_vec(
+            30,
+            30,
+            (0..900)
                 .map(|i| if i % 30 < 15 { 20.0 } else { 200.0 })
                 .collect(),
-        };
+        )
+        .unwrap();
         assert!(candidates(&edge, &[1.5], 12.0, 10).is_empty());
     }
 }

@@ -4,7 +4,7 @@
 
 use nalgebra::Vector2;
 
-use crate::calib::gray_image::GrayF32;
+use crate::image::GrayF32;
 
 /// Samples around the ring.
 const RING_SAMPLES: usize = 48;
@@ -161,12 +161,9 @@ mod tests {
                 }
             })
             .collect();
-        GrayF32 {
-            width: w,
-            height: h,
-            data,
-        }
-        .gaussian(1.0)
+        GrayF32::from_vec(w as u32, h as u32, data)
+            .unwrap()
+            .gaussian_blur(1.0)
     }
 
     #[test]
@@ -183,10 +180,10 @@ mod tests {
     #[test]
     fn rejects_an_l_corner_and_low_contrast() {
         let (w, h) = (31usize, 31usize);
-        let l = GrayF32 {
-            width: w,
-            height: h,
-            data: (0..w * h)
+        let l = GrayF32::from_vec(
+            w as u32,
+            h as u32,
+            (0..w * h)
                 .map(|i| {
                     if i % w > 15 && i / w > 15 {
                         200.0
@@ -195,7 +192,8 @@ mod tests {
                     }
                 })
                 .collect(),
-        };
+        )
+        .unwrap();
         assert!(ring_test(&l, 15.5, 15.5, 5.0, 12.0).is_none());
         let img = junction(0.0, 1.5);
         assert!(ring_test(&img, 15.2, 14.9, 5.0, 500.0).is_none());

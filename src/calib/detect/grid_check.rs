@@ -5,7 +5,7 @@
 
 use nalgebra::Point2;
 
-use crate::calib::gray_image::GrayF32;
+use crate::image::GrayF32;
 
 /// How far (fraction of a square) the pattern's extrapolated outer edge may lie outside the
 /// image.
@@ -67,7 +67,10 @@ pub fn beyond_grid(
     // The pattern's outer edge may leave the image by a little: the extrapolation is not exact
     // under perspective and lens distortion, and nothing is hidden there that could be a
     // further row of corners (a corner that close to the border could not be detected anyway).
-    let (wmax, hmax) = (smooth.width as f64 - 1.0, smooth.height as f64 - 1.0);
+    let (wmax, hmax) = (
+        f64::from(smooth.width()) - 1.0,
+        f64::from(smooth.height()) - 1.0,
+    );
     let inside = |p: Point2<f64>, spacing: f64| {
         let tol = OUT_OF_VIEW_TOLERANCE * spacing;
         p.x >= -tol && p.y >= -tol && p.x <= wmax + tol && p.y <= hmax + tol

@@ -13,7 +13,7 @@
 
 use nalgebra::Point2;
 
-use crate::calib::gray_image::GrayF32;
+use crate::image::GrayF32;
 
 /// The labelled corners.
 #[derive(Clone, Debug, PartialEq)]
