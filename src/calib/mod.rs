@@ -25,10 +25,10 @@ pub use detect::{
 };
 pub use lidar::{
     BoardEdges, BoardPrior, BoardSearch, BoardSearchConfig, BoardViewPose, CrossValidation,
-    DroppedPose, ExtrinsicOptions, ExtrinsicPose, ExtrinsicQuality, ExtrinsicSolution, FoldResult,
-    LidarBoard, LidarCalibError, LidarCalibInput, LidarCalibration, MAX_PLANE_POINTS,
+    DropReason, DroppedPose, ExtrinsicOptions, ExtrinsicPose, ExtrinsicQuality, ExtrinsicSolution,
+    FoldResult, LidarBoard, LidarCalibError, LidarCalibInput, LidarCalibration, MAX_PLANE_POINTS,
     MIN_NORMAL_SPREAD_EIGENVALUE, NoiseLevels, NoiseReport, Plane, PoseObservation, PoseResidual,
-    PreparedPose, Rect2, ScanOrder, board_edge_points, board_pose_from_corners, calibrate_lidar,
-    check_normal_spread, closed_form_left_from_lidar, estimate_left_from_lidar, find_board,
-    fit_plane, fit_rect, min_area_rect, ransac_plane, to_2d, to_3d,
+    PreparedPose, Rect2, ScanOrder, StdSource, board_edge_points, board_pose_from_corners,
+    calibrate_lidar, check_normal_spread, closed_form_left_from_lidar, estimate_left_from_lidar,
+    find_board, fit_plane, fit_rect, min_area_rect, ransac_plane, to_2d, to_3d,
 };

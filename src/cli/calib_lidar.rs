@@ -146,7 +146,7 @@ pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
     for m in missing {
         quality.dropped.push(crate::calib::DroppedPose {
             name: m,
-            reason: "bad-input".into(),
+            reason: crate::calib::DropReason::BadInput,
             message: "the folder lacks left.png or cloud.pcd|ply|bin".into(),
         });
     }

@@ -15,6 +15,7 @@ use super::extrinsic::{
     DroppedPose, ExtrinsicOptions, ExtrinsicPose, ExtrinsicSolution, estimate_left_from_lidar,
 };
 use super::extrinsic_problem::PoseObservation;
+use super::report_codes::DropReason;
 use super::view_pose::board_pose_from_corners;
 use crate::calib::board::BoardSpec;
 use crate::camera::CameraModel;
@@ -94,17 +95,17 @@ fn prepare(
     input: &LidarCalibInput,
     prior: Option<&Transform<Left, Lidar>>,
 ) -> Result<PreparedPose, DroppedPose> {
-    let drop = |reason: &str, message: String| DroppedPose {
+    let drop = |reason: DropReason, message: String| DroppedPose {
         name: input.name.clone(),
-        reason: reason.into(),
+        reason,
         message,
     };
     let corners = input
         .corners_px
         .as_ref()
-        .map_err(|m| drop("no-corners", m.clone()))?;
+        .map_err(|m| drop(DropReason::NoCorners, m.clone()))?;
     let view = board_pose_from_corners(camera, board, corners)
-        .map_err(|e| drop("no-corners", e.to_string()))?;
+        .map_err(|e| drop(DropReason::NoCorners, e.to_string()))?;
     let rings = cloud_has_rings(&input.cloud);
     let cfg = BoardSearchConfig {
         ring_gap_rad: rings.then_some(0.045),
@@ -125,7 +126,7 @@ fn prepare(
     }
     let Some(found) = search.board else {
         return Err(drop(
-            "board-not-found",
+            DropReason::BoardNotFound,
             format!(
                 "no planar patch of the board's size ({:.2} x {:.2} m) in {} points{}; patches refused: {}",
                 board.board_width_m,

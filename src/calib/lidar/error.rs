@@ -1,5 +1,6 @@
 //! Errors of the LiDAR–camera extrinsic calibration.
 
+use crate::calib::camera::CalibError;
 use crate::solve::SolveError;
 
 /// The LiDAR–camera calibration failed.
@@ -7,11 +8,14 @@ use crate::solve::SolveError;
 #[non_exhaustive]
 pub enum LidarCalibError {
     /// The board pose could not be found from a view's corners.
-    #[error("board pose from the corners: {reason}")]
-    ViewPose {
-        /// Why.
-        reason: String,
-    },
+    #[error("board pose from the corners: {0}")]
+    ViewPose(#[source] CalibError),
+    /// The board pose puts a corner behind the camera.
+    #[error("board pose from the corners: a corner projects behind the camera")]
+    CornerBehindCamera,
+    /// The SVD of the closed-form rotation's normal correlation did not converge.
+    #[error("closed-form rotation: SVD of the board normals failed")]
+    NormalsSvd,
     /// Too few usable poses.
     #[error("{found} usable board poses, at least {needed} needed")]
     TooFewPoses {

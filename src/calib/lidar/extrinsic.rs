@@ -14,6 +14,7 @@ use super::extrinsic_init::closed_form_left_from_lidar;
 use super::extrinsic_problem::{
     JointProblem, NoiseLevels, PoseFrame, PoseObservation, outline_distance, rotation_derivatives,
 };
+use super::report_codes::{DropReason, StdSource};
 use super::view_pose::{BoardViewPose, pose_from_params, pose_params};
 use crate::calib::board::BoardSpec;
 use crate::camera::CameraModel;
@@ -90,7 +91,8 @@ pub struct DroppedPose {
     /// The pose's name.
     pub name: String,
     /// Kebab-case code: `no-corners`, `board-not-found`, `disagrees`, `bad-input`.
-    pub reason: String,
+    #[schemars(with = "String")]
+    pub reason: DropReason,
     /// The reason in words, with its numbers.
     pub message: String,
 }
@@ -148,7 +150,8 @@ pub struct ExtrinsicQuality {
     pub translation_std_mm: [f64; 3],
     /// The standard deviations come from: `jackknife` (leave-one-pose-out, when it exceeds the
     /// formal covariance, as per-pose systematic errors make it do) or `formal` (`(JᵀWJ)⁻¹`).
-    pub std_source: String,
+    #[schemars(with = "String")]
+    pub std_source: StdSource,
     /// The formal covariance's rotation standard deviations, degrees.
     pub formal_rotation_std_deg: [f64; 3],
     /// The formal covariance's translation standard deviations, mm.
@@ -478,7 +481,7 @@ pub fn estimate_left_from_lidar(
         active.remove(worst);
         dropped.push(DroppedPose {
             name: poses.get(idx).map(|p| p.name.clone()).unwrap_or_default(),
-            reason: "disagrees".into(),
+            reason: DropReason::Disagrees,
             message: msg,
         });
         params = solve(
@@ -568,9 +571,9 @@ pub fn estimate_left_from_lidar(
         rotation_std_deg,
         translation_std_mm,
         std_source: if jack.is_some_and(|j| j.trace() > formal.trace()) {
-            "jackknife".into()
+            StdSource::Jackknife
         } else {
-            "formal".into()
+            StdSource::Formal
         },
         formal_rotation_std_deg,
         formal_translation_std_mm,

@@ -63,9 +63,7 @@ pub fn closed_form_left_from_lidar(
         .sum();
     let svd = h.svd(true, true);
     let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
-        return Err(LidarCalibError::ViewPose {
-            reason: "SVD of the normals failed".into(),
-        });
+        return Err(LidarCalibError::NormalsSvd);
     };
     let v = v_t.transpose();
     let d = (v * u.transpose()).determinant().signum();

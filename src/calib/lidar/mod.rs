@@ -11,6 +11,7 @@ mod error;
 mod extrinsic;
 mod extrinsic_init;
 mod extrinsic_problem;
+mod report_codes;
 mod view_pose;
 
 pub use board_edges::{BoardEdges, ScanOrder, board_edge_points};
@@ -31,4 +32,5 @@ pub use extrinsic_init::{
     MIN_NORMAL_SPREAD_EIGENVALUE, check_normal_spread, closed_form_left_from_lidar,
 };
 pub use extrinsic_problem::{NoiseLevels, PoseObservation};
+pub use report_codes::{DropReason, StdSource};
 pub use view_pose::{BoardViewPose, board_pose_from_corners};

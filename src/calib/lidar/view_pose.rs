@@ -71,14 +71,14 @@ pub(crate) fn pose_from_params<A: crate::geom::Frame, B: crate::geom::Frame>(
 ///
 /// # Errors
 /// [`LidarCalibError::ViewPose`] when the corner count does not match the board, a corner
-/// cannot be undistorted, or the closed form or the refinement fails.
+/// cannot be undistorted, or the closed form or the refinement fails;
+/// [`LidarCalibError::CornerBehindCamera`] when the pose puts a corner behind the camera.
 pub fn board_pose_from_corners(
     camera: &CameraModel,
     board: &BoardSpec,
     corners_px: &[Point2<f64>],
 ) -> Result<BoardViewPose, LidarCalibError> {
-    let fail = |reason: String| LidarCalibError::ViewPose { reason };
-    let view = refine_view_pose(camera, board, corners_px).map_err(|e| fail(e.to_string()))?;
+    let view = refine_view_pose(camera, board, corners_px).map_err(LidarCalibError::ViewPose)?;
     let left_from_board = view.camera_from_board;
     let residuals_px: Vec<f64> = board
         .corners_board_m()
@@ -91,7 +91,7 @@ pub fn board_pose_from_corners(
         })
         .collect();
     if residuals_px.iter().any(|r| !r.is_finite()) {
-        return Err(fail("a corner projects behind the camera".into()));
+        return Err(LidarCalibError::CornerBehindCamera);
     }
     Ok(BoardViewPose {
         left_from_board,
