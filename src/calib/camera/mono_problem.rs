@@ -46,7 +46,12 @@ impl Layout {
     }
     /// First parameter of `right_from_left` (two cameras only).
     pub fn extrinsic_offset(&self) -> Option<usize> {
-        (self.n_cameras == 2).then(|| 2 * self.intrinsics_len())
+        (self.n_cameras == 2).then(|| self.stereo_extrinsic_offset())
+    }
+    /// First parameter of `right_from_left` in a two-camera layout (the caller built it so).
+    pub fn stereo_extrinsic_offset(&self) -> usize {
+        debug_assert_eq!(self.n_cameras, 2);
+        2 * self.intrinsics_len()
     }
     /// First parameter of view `v`'s pose.
     pub fn view_offset(&self, v: usize) -> usize {

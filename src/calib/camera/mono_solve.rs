@@ -208,11 +208,8 @@ pub(crate) fn fit_board(
         // Views with too few corners left in a camera lose that camera's corners.
         let counts = view_counts(&problem);
         for (a, o) in problem.active.iter_mut().zip(problem.obs) {
-            let kept = counts
-                .get(o.view)
-                .and_then(|c| c.get(o.camera))
-                .copied()
-                .unwrap_or(0);
+            // `view_counts` has an entry per view of the layout, each observation's among them.
+            let kept = counts[o.view][o.camera];
             if kept < MIN_VIEW_CORNERS {
                 *a = false;
             }

@@ -121,7 +121,7 @@ pub fn calibrate_stereo(
     let mut start = DVector::zeros(layout.param_count());
     set_camera(&mut start, layout.camera_offset(0), &mono_l.camera);
     set_camera(&mut start, layout.camera_offset(1), &mono_r.camera);
-    let ext_at = layout.extrinsic_offset().unwrap_or(0);
+    let ext_at = layout.stereo_extrinsic_offset();
     set_pose(
         &mut start,
         ext_at,

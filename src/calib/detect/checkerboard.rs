@@ -192,7 +192,7 @@ pub fn detect_checkerboard_f32(
         if seeds_tried >= config.max_seeds {
             break;
         }
-        if in_grid.get(s).copied().unwrap_or(true) {
+        if in_grid[s] {
             continue;
         }
         seeds_tried += 1;

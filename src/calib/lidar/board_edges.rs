@@ -88,11 +88,8 @@ fn scan_lines(cloud: &PointCloud, rings: bool, scale: f64) -> Vec<Vec<usize>> {
     let mut order: Vec<usize> = (0..n).collect();
     if let Some(t) = cloud.time_s() {
         order.sort_by(|&a, &b| {
-            let (ta, tb) = (
-                t.get(a).copied().unwrap_or(0.0),
-                t.get(b).copied().unwrap_or(0.0),
-            );
-            ta.total_cmp(&tb).then(a.cmp(&b))
+            // `PointCloud` checks once that every column has one value per point.
+            t[a].total_cmp(&t[b]).then(a.cmp(&b))
         });
     }
     vec![order]

@@ -13,9 +13,10 @@ pub enum LidarCalibError {
     /// The board pose puts a corner behind the camera.
     #[error("board pose from the corners: a corner projects behind the camera")]
     CornerBehindCamera,
-    /// The SVD of the closed-form rotation's normal correlation did not converge.
-    #[error("closed-form rotation: SVD of the board normals failed")]
-    NormalsSvd,
+    /// The closed-form start failed numerically: the SVD of the normals' correlation did not
+    /// converge, or their scatter could not be solved for the translation.
+    #[error("closed-form start: the board normals gave no rotation or translation")]
+    ClosedFormFailed,
     /// Too few usable poses.
     #[error("{found} usable board poses, at least {needed} needed")]
     TooFewPoses {

@@ -15,7 +15,7 @@ use super::extrinsic_problem::{
     JointProblem, NoiseLevels, PoseFrame, PoseObservation, outline_distance, rotation_derivatives,
 };
 use super::report_codes::{DropReason, StdSource};
-use super::view_pose::{BoardViewPose, pose_from_params, pose_params};
+use super::view_pose::{BoardViewPose, params6, pose_from_params, pose_params};
 use crate::calib::board::BoardSpec;
 use crate::camera::CameraModel;
 use crate::geom::{Left, Lidar, Transform};
@@ -342,7 +342,7 @@ fn left_frame_rotation_jacobian(r: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 fn ext_of(params: &DVector<f64>) -> [f64; 6] {
-    std::array::from_fn(|i| params.get(i).copied().unwrap_or(0.0))
+    params6(params, 0)
 }
 
 fn diff(a: &[f64; 6], b: &[f64; 6]) -> (f64, f64) {
@@ -475,12 +475,10 @@ pub fn estimate_left_from_lidar(
         if dropped.len() >= max_drops {
             break;
         }
-        let Some(idx) = active.get(worst).copied() else {
-            break;
-        };
-        active.remove(worst);
+        // `worst` indexes the residuals of the active poses, and `active` the poses.
+        let idx = active.remove(worst);
         dropped.push(DroppedPose {
-            name: poses.get(idx).map(|p| p.name.clone()).unwrap_or_default(),
+            name: poses[idx].name.clone(),
             reason: DropReason::Disagrees,
             message: msg,
         });
@@ -499,7 +497,7 @@ pub fn estimate_left_from_lidar(
     for _ in 0..2 {
         noise = noise_from(&residuals(&s, &act, &params), noise, act.len());
         let starts: Vec<[f64; 6]> = (0..act.len())
-            .map(|i| std::array::from_fn(|k| params.get(6 + 6 * i + k).copied().unwrap_or(0.0)))
+            .map(|i| params6(&params, 6 + 6 * i))
             .collect();
         let (p, j) = solve(&s, &act, &ext_of(&params), &starts, noise)?;
         params = p;
@@ -513,7 +511,8 @@ pub fn estimate_left_from_lidar(
     j6.fixed_view_mut::<3, 3>(0, 0).copy_from(&g);
     j6.fixed_view_mut::<3, 3>(3, 3)
         .copy_from(&Matrix3::identity());
-    let c6 = Matrix6::from_fn(|r, c| cov.get((r, c)).copied().unwrap_or(0.0));
+    // The covariance is of all parameters, the extrinsic's six first.
+    let c6: Matrix6<f64> = cov.fixed_view::<6, 6>(0, 0).into_owned();
     let formal = j6 * c6 * j6.transpose();
     let jack = if opts.jackknife {
         jackknife(&s, &act, &params, noise)?
@@ -543,10 +542,8 @@ pub fn estimate_left_from_lidar(
             du_all.push(du);
             dv_all.push(dv);
         }
-        let empty = Vec::new();
-        let pl = res.plane_m.get(i).unwrap_or(&empty);
-        let ed = res.edge_m.get(i).unwrap_or(&empty);
-        let co = res.corner_px.get(i).unwrap_or(&empty);
+        // `residuals` gives one entry per pose of `act`.
+        let (pl, ed, co) = (&res.plane_m[i], &res.edge_m[i], &res.corner_px[i]);
         per_pose.push(PoseResidual {
             name: p.name.clone(),
             plane_points: pl.len(),
@@ -619,10 +616,7 @@ fn jackknife(
     for leave in 0..n {
         let kept: Vec<usize> = (0..n).filter(|&i| i != leave).collect();
         let sub: Vec<&ExtrinsicPose> = kept.iter().filter_map(|&i| act.get(i).copied()).collect();
-        let starts: Vec<[f64; 6]> = kept
-            .iter()
-            .map(|&i| std::array::from_fn(|c| params.get(6 + 6 * i + c).copied().unwrap_or(0.0)))
-            .collect();
+        let starts: Vec<[f64; 6]> = kept.iter().map(|&i| params6(params, 6 + 6 * i)).collect();
         let (p, _) = solve(s, &sub, &full, &starts, noise)?;
         let t: Transform<Left, Lidar> = pose_from_params(&p, 0);
         let w = crate::geom::rotation::rodrigues_from_rotation(
@@ -662,10 +656,7 @@ fn cross_validate(
             continue;
         }
         let sub: Vec<&ExtrinsicPose> = kept.iter().filter_map(|&i| act.get(i).copied()).collect();
-        let starts: Vec<[f64; 6]> = kept
-            .iter()
-            .map(|&i| std::array::from_fn(|c| params.get(6 + 6 * i + c).copied().unwrap_or(0.0)))
-            .collect();
+        let starts: Vec<[f64; 6]> = kept.iter().map(|&i| params6(params, 6 + 6 * i)).collect();
         let Ok((p, _)) = solve(s, &sub, &full, &starts, noise) else {
             continue;
         };

@@ -63,7 +63,7 @@ pub fn closed_form_left_from_lidar(
         .sum();
     let svd = h.svd(true, true);
     let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
-        return Err(LidarCalibError::NormalsSvd);
+        return Err(LidarCalibError::ClosedFormFailed);
     };
     let v = v_t.transpose();
     let d = (v * u.transpose()).determinant().signum();
@@ -76,7 +76,9 @@ pub fn closed_form_left_from_lidar(
         .iter()
         .map(|(c, l)| c.normal * (c.offset_m - l.offset_m))
         .sum();
-    let t = a.lu().solve(&b).unwrap_or_else(Vector3::zeros);
+    // The spread check above bounds the scatter's smallest eigenvalue away from zero, so the
+    // solve succeeds; were it to fail, a zero translation would be a silent wrong start.
+    let t = a.lu().solve(&b).ok_or(LidarCalibError::ClosedFormFailed)?;
     Ok(Transform::new(Rotation3::from_matrix_unchecked(r), t))
 }
 

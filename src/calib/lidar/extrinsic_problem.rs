@@ -8,7 +8,7 @@
 
 use nalgebra::{DVector, Matrix3, Point2, Point3, Vector3};
 
-use super::view_pose::corner_residual;
+use super::view_pose::{corner_residual, params6};
 use crate::camera::{CameraModel, d_point_d_pose};
 use crate::geom::rotation::rotation_from_rodrigues;
 use crate::solve::{LeastSquares, NormalEquations, RobustLoss, SolveError};
@@ -81,16 +81,15 @@ pub(crate) struct PoseFrame {
 
 impl PoseFrame {
     pub(crate) fn new(params: &DVector<f64>, pose: usize) -> Self {
-        let v = |i: usize| params.get(i).copied().unwrap_or(0.0);
-        let re = Vector3::new(v(0), v(1), v(2));
-        let base = 6 + 6 * pose;
-        let rp = Vector3::new(v(base), v(base + 1), v(base + 2));
+        let (e, p) = (params6(params, 0), params6(params, 6 + 6 * pose));
+        let re = Vector3::new(e[0], e[1], e[2]);
+        let rp = Vector3::new(p[0], p[1], p[2]);
         Self {
             r_ext: *rotation_from_rodrigues(&re).matrix(),
-            t_ext: Vector3::new(v(3), v(4), v(5)),
+            t_ext: Vector3::new(e[3], e[4], e[5]),
             a_ext: rotation_derivatives(&re),
             r_pose_t: rotation_from_rodrigues(&rp).matrix().transpose(),
-            t_pose: Vector3::new(v(base + 3), v(base + 4), v(base + 5)),
+            t_pose: Vector3::new(p[3], p[4], p[5]),
             b_pose: rotation_derivatives(&-rp),
         }
     }
@@ -171,10 +170,10 @@ impl LeastSquares for JointProblem<'_> {
         let huber = RobustLoss::Huber { delta: self.huber };
         for (i, obs) in self.poses.iter().enumerate() {
             let base = 6 + 6 * i;
-            let v = |k: usize| params.get(base + k).copied().unwrap_or(0.0);
+            let v = params6(params, base);
             let (rv, tv) = (
-                Vector3::new(v(0), v(1), v(2)),
-                Vector3::new(v(3), v(4), v(5)),
+                Vector3::new(v[0], v[1], v[2]),
+                Vector3::new(v[3], v[4], v[5]),
             );
             let pose_cols: [usize; 6] = std::array::from_fn(|k| base + k);
             let s_px = 1.0 / self.noise.corner_px;

@@ -53,15 +53,28 @@ pub(crate) fn pose_params<A: crate::geom::Frame, B: crate::geom::Frame>(
     [r.x, r.y, r.z, tr.x, tr.y, tr.z]
 }
 
+/// The 6 parameters `(rvec, t)` starting at `at`. The joint problem's vectors are laid out
+/// once, by its solve (extrinsic, then 6 per pose), and the solver keeps their length: a
+/// shorter vector is a bug, not data, and indexing past it panics rather than reading zeros.
+pub(crate) fn params6(p: &DVector<f64>, at: usize) -> [f64; 6] {
+    debug_assert!(
+        at + 6 <= p.len(),
+        "parameters {at}..{} of {}",
+        at + 6,
+        p.len()
+    );
+    std::array::from_fn(|i| p[at + i])
+}
+
 /// The pose of 6 parameters starting at `at`.
 pub(crate) fn pose_from_params<A: crate::geom::Frame, B: crate::geom::Frame>(
     p: &DVector<f64>,
     at: usize,
 ) -> Transform<A, B> {
-    let g = |i: usize| p.get(at + i).copied().unwrap_or(0.0);
+    let g = params6(p, at);
     Transform::from_rodrigues(
-        Vector3::new(g(0), g(1), g(2)),
-        Vector3::new(g(3), g(4), g(5)),
+        Vector3::new(g[0], g[1], g[2]),
+        Vector3::new(g[3], g[4], g[5]),
     )
 }
 
