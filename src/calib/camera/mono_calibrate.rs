@@ -222,12 +222,8 @@ pub fn calibrate_mono(
     };
     let fixed = camera_fixed(&layout, 0, config);
     let fit = fit_staged(problem, start, &fixed, &layout, config)?;
-    let camera =
-        camera_at(&fit.params, &layout, 0, size, config.fixes.fy_over_fx).ok_or_else(|| {
-            CalibError::Solve {
-                reason: "non-finite camera parameters".into(),
-            }
-        })?;
+    let camera = camera_at(&fit.params, &layout, 0, size, config.fixes.fy_over_fx)
+        .ok_or(CalibError::NonFiniteCamera)?;
     let n = layout.intrinsics_len();
     let (rms_px, mean_error_px) = rms_and_mean(&obs, &fit, None);
     Ok(MonoCalibration {

@@ -1,5 +1,7 @@
 //! Errors of mono and stereo calibration.
 
+use crate::solve::SolveError;
+
 /// A calibration that could not be done.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -35,11 +37,11 @@ pub enum CalibError {
         final_cost: f64,
     },
     /// The solver failed (singular normal equations, non-finite values).
-    #[error("solver failed: {reason}")]
-    Solve {
-        /// Why.
-        reason: String,
-    },
+    #[error("solver failed: {0}")]
+    Solve(#[source] SolveError),
+    /// The solved parameters give no valid camera (non-finite values).
+    #[error("solver failed: non-finite camera parameters")]
+    NonFiniteCamera,
     /// The inputs disagree with each other.
     #[error("bad input: {reason}")]
     BadInput {

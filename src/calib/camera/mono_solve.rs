@@ -166,11 +166,8 @@ pub(crate) fn fit_board(
             fixed: fixed_all.clone(),
             ..LmConfig::default()
         };
-        let sol = levenberg_marquardt(&problem, params.clone(), &config).map_err(|e| {
-            CalibError::Solve {
-                reason: e.to_string(),
-            }
-        })?;
+        let sol =
+            levenberg_marquardt(&problem, params.clone(), &config).map_err(CalibError::Solve)?;
         iterations += sol.report.iterations;
         if !sol.report.converged {
             return Err(CalibError::NotConverged {
@@ -183,9 +180,9 @@ pub(crate) fn fit_board(
             break (sol, fixed_all);
         };
         round += 1;
-        let cams = problem.cameras(&params).ok_or_else(|| CalibError::Solve {
-            reason: "non-finite camera parameters".into(),
-        })?;
+        let cams = problem
+            .cameras(&params)
+            .ok_or(CalibError::NonFiniteCamera)?;
         let norms: Vec<f64> = problem
             .obs
             .iter()
@@ -219,9 +216,9 @@ pub(crate) fn fit_board(
             break (sol, fixed_all);
         }
     };
-    let cams = problem.cameras(&params).ok_or_else(|| CalibError::Solve {
-        reason: "non-finite camera parameters".into(),
-    })?;
+    let cams = problem
+        .cameras(&params)
+        .ok_or(CalibError::NonFiniteCamera)?;
     let residuals: Vec<Option<[f64; 2]>> = problem
         .obs
         .iter()

@@ -158,11 +158,7 @@ pub fn calibrate_stereo(
         config.max_iterations,
     )
     .map_err(joint)?;
-    let bad = || {
-        joint(CalibError::Solve {
-            reason: "non-finite camera parameters".into(),
-        })
-    };
+    let bad = || joint(CalibError::NonFiniteCamera);
     let cam_l =
         camera_at(&fit.params, &layout, 0, left_size, config.fixes.fy_over_fx).ok_or_else(bad)?;
     let cam_r =
