@@ -6,7 +6,6 @@
 
 use nalgebra::{DVector, Matrix3, Point2, Point3, Rotation3, Vector3};
 
-use super::board::BoardSpec;
 use super::mono_calibrate::{
     calibrate_mono, camera_fixed, intrinsics_std, observations, outliers, view_pose,
 };
@@ -16,6 +15,7 @@ use super::mono_problem::{BoardProblem, Layout, camera_at, set_camera, set_pose}
 use super::mono_solve::{fit_board, per_view_rms, rms_and_mean};
 use super::stereo_epipolar::epipolar_rms_px;
 use super::stereo_result::{StereoCalibration, StereoViewQuality};
+use crate::calib::board::BoardSpec;
 use crate::camera::{Rig, RigQuality};
 use crate::geom::rotation::rodrigues_from_rotation;
 use crate::geom::{Left, Right, Transform};
@@ -121,7 +121,7 @@ pub fn calibrate_stereo(
     let mut start = DVector::zeros(layout.param_count());
     set_camera(&mut start, layout.camera_offset(0), &mono_l.camera);
     set_camera(&mut start, layout.camera_offset(1), &mono_r.camera);
-    let ext_at = layout.extrinsic_offset().unwrap_or(0);
+    let ext_at = layout.stereo_extrinsic_offset();
     set_pose(
         &mut start,
         ext_at,
@@ -158,11 +158,7 @@ pub fn calibrate_stereo(
         config.max_iterations,
     )
     .map_err(joint)?;
-    let bad = || {
-        joint(CalibError::Solve {
-            reason: "non-finite camera parameters".into(),
-        })
-    };
+    let bad = || joint(CalibError::NonFiniteCamera);
     let cam_l =
         camera_at(&fit.params, &layout, 0, left_size, config.fixes.fy_over_fx).ok_or_else(bad)?;
     let cam_r =

@@ -166,11 +166,8 @@ pub(crate) fn fit_board(
             fixed: fixed_all.clone(),
             ..LmConfig::default()
         };
-        let sol = levenberg_marquardt(&problem, params.clone(), &config).map_err(|e| {
-            CalibError::Solve {
-                reason: e.to_string(),
-            }
-        })?;
+        let sol =
+            levenberg_marquardt(&problem, params.clone(), &config).map_err(CalibError::Solve)?;
         iterations += sol.report.iterations;
         if !sol.report.converged {
             return Err(CalibError::NotConverged {
@@ -183,9 +180,9 @@ pub(crate) fn fit_board(
             break (sol, fixed_all);
         };
         round += 1;
-        let cams = problem.cameras(&params).ok_or_else(|| CalibError::Solve {
-            reason: "non-finite camera parameters".into(),
-        })?;
+        let cams = problem
+            .cameras(&params)
+            .ok_or(CalibError::NonFiniteCamera)?;
         let norms: Vec<f64> = problem
             .obs
             .iter()
@@ -208,11 +205,8 @@ pub(crate) fn fit_board(
         // Views with too few corners left in a camera lose that camera's corners.
         let counts = view_counts(&problem);
         for (a, o) in problem.active.iter_mut().zip(problem.obs) {
-            let kept = counts
-                .get(o.view)
-                .and_then(|c| c.get(o.camera))
-                .copied()
-                .unwrap_or(0);
+            // `view_counts` has an entry per view of the layout, each observation's among them.
+            let kept = counts[o.view][o.camera];
             if kept < MIN_VIEW_CORNERS {
                 *a = false;
             }
@@ -222,9 +216,9 @@ pub(crate) fn fit_board(
             break (sol, fixed_all);
         }
     };
-    let cams = problem.cameras(&params).ok_or_else(|| CalibError::Solve {
-        reason: "non-finite camera parameters".into(),
-    })?;
+    let cams = problem
+        .cameras(&params)
+        .ok_or(CalibError::NonFiniteCamera)?;
     let residuals: Vec<Option<[f64; 2]>> = problem
         .obs
         .iter()

@@ -1,6 +1,6 @@
 //! The LiDAR–camera extrinsic `left_from_lidar` from board poses seen by both sensors: the
-//! closed-form start ([`super::lidar_extrinsic_init`]), then the joint robust
-//! Levenberg–Marquardt ([`super::lidar_extrinsic_problem`]); poses whose LiDAR board disagrees
+//! closed-form start ([`super::extrinsic_init`]), then the joint robust
+//! Levenberg–Marquardt ([`super::extrinsic_problem`]); poses whose LiDAR board disagrees
 //! with the camera's are dropped one at a time and reported; the noise levels are re-estimated
 //! from the residuals and the problem solved again, so the covariance `(JᵀWJ)⁻¹` is in the
 //! data's own units; then leave-poses-out cross-validation.
@@ -8,14 +8,15 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Point2, Point3, Vector3};
 use serde::Serialize;
 
-use super::board::BoardSpec;
-use super::lidar_board_plane::{Plane, fit_plane};
-use super::lidar_error::LidarCalibError;
-use super::lidar_extrinsic_init::closed_form_left_from_lidar;
-use super::lidar_extrinsic_problem::{
+use super::board_plane::{Plane, fit_plane};
+use super::error::LidarCalibError;
+use super::extrinsic_init::closed_form_left_from_lidar;
+use super::extrinsic_problem::{
     JointProblem, NoiseLevels, PoseFrame, PoseObservation, outline_distance, rotation_derivatives,
 };
-use super::lidar_view_pose::{BoardViewPose, pose_from_params, pose_params};
+use super::report_codes::{DropReason, StdSource};
+use super::view_pose::{BoardViewPose, params6, pose_from_params, pose_params};
+use crate::calib::board::BoardSpec;
 use crate::camera::CameraModel;
 use crate::geom::{Left, Lidar, Transform};
 use crate::solve::{LmConfig, covariance, levenberg_marquardt};
@@ -90,7 +91,8 @@ pub struct DroppedPose {
     /// The pose's name.
     pub name: String,
     /// Kebab-case code: `no-corners`, `board-not-found`, `disagrees`, `bad-input`.
-    pub reason: String,
+    #[schemars(with = "String")]
+    pub reason: DropReason,
     /// The reason in words, with its numbers.
     pub message: String,
 }
@@ -148,7 +150,8 @@ pub struct ExtrinsicQuality {
     pub translation_std_mm: [f64; 3],
     /// The standard deviations come from: `jackknife` (leave-one-pose-out, when it exceeds the
     /// formal covariance, as per-pose systematic errors make it do) or `formal` (`(JᵀWJ)⁻¹`).
-    pub std_source: String,
+    #[schemars(with = "String")]
+    pub std_source: StdSource,
     /// The formal covariance's rotation standard deviations, degrees.
     pub formal_rotation_std_deg: [f64; 3],
     /// The formal covariance's translation standard deviations, mm.
@@ -339,7 +342,7 @@ fn left_frame_rotation_jacobian(r: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 fn ext_of(params: &DVector<f64>) -> [f64; 6] {
-    std::array::from_fn(|i| params.get(i).copied().unwrap_or(0.0))
+    params6(params, 0)
 }
 
 fn diff(a: &[f64; 6], b: &[f64; 6]) -> (f64, f64) {
@@ -472,13 +475,11 @@ pub fn estimate_left_from_lidar(
         if dropped.len() >= max_drops {
             break;
         }
-        let Some(idx) = active.get(worst).copied() else {
-            break;
-        };
-        active.remove(worst);
+        // `worst` indexes the residuals of the active poses, and `active` the poses.
+        let idx = active.remove(worst);
         dropped.push(DroppedPose {
-            name: poses.get(idx).map(|p| p.name.clone()).unwrap_or_default(),
-            reason: "disagrees".into(),
+            name: poses[idx].name.clone(),
+            reason: DropReason::Disagrees,
             message: msg,
         });
         params = solve(
@@ -496,7 +497,7 @@ pub fn estimate_left_from_lidar(
     for _ in 0..2 {
         noise = noise_from(&residuals(&s, &act, &params), noise, act.len());
         let starts: Vec<[f64; 6]> = (0..act.len())
-            .map(|i| std::array::from_fn(|k| params.get(6 + 6 * i + k).copied().unwrap_or(0.0)))
+            .map(|i| params6(&params, 6 + 6 * i))
             .collect();
         let (p, j) = solve(&s, &act, &ext_of(&params), &starts, noise)?;
         params = p;
@@ -510,7 +511,8 @@ pub fn estimate_left_from_lidar(
     j6.fixed_view_mut::<3, 3>(0, 0).copy_from(&g);
     j6.fixed_view_mut::<3, 3>(3, 3)
         .copy_from(&Matrix3::identity());
-    let c6 = Matrix6::from_fn(|r, c| cov.get((r, c)).copied().unwrap_or(0.0));
+    // The covariance is of all parameters, the extrinsic's six first.
+    let c6: Matrix6<f64> = cov.fixed_view::<6, 6>(0, 0).into_owned();
     let formal = j6 * c6 * j6.transpose();
     let jack = if opts.jackknife {
         jackknife(&s, &act, &params, noise)?
@@ -540,10 +542,8 @@ pub fn estimate_left_from_lidar(
             du_all.push(du);
             dv_all.push(dv);
         }
-        let empty = Vec::new();
-        let pl = res.plane_m.get(i).unwrap_or(&empty);
-        let ed = res.edge_m.get(i).unwrap_or(&empty);
-        let co = res.corner_px.get(i).unwrap_or(&empty);
+        // `residuals` gives one entry per pose of `act`.
+        let (pl, ed, co) = (&res.plane_m[i], &res.edge_m[i], &res.corner_px[i]);
         per_pose.push(PoseResidual {
             name: p.name.clone(),
             plane_points: pl.len(),
@@ -568,9 +568,9 @@ pub fn estimate_left_from_lidar(
         rotation_std_deg,
         translation_std_mm,
         std_source: if jack.is_some_and(|j| j.trace() > formal.trace()) {
-            "jackknife".into()
+            StdSource::Jackknife
         } else {
-            "formal".into()
+            StdSource::Formal
         },
         formal_rotation_std_deg,
         formal_translation_std_mm,
@@ -616,10 +616,7 @@ fn jackknife(
     for leave in 0..n {
         let kept: Vec<usize> = (0..n).filter(|&i| i != leave).collect();
         let sub: Vec<&ExtrinsicPose> = kept.iter().filter_map(|&i| act.get(i).copied()).collect();
-        let starts: Vec<[f64; 6]> = kept
-            .iter()
-            .map(|&i| std::array::from_fn(|c| params.get(6 + 6 * i + c).copied().unwrap_or(0.0)))
-            .collect();
+        let starts: Vec<[f64; 6]> = kept.iter().map(|&i| params6(params, 6 + 6 * i)).collect();
         let (p, _) = solve(s, &sub, &full, &starts, noise)?;
         let t: Transform<Left, Lidar> = pose_from_params(&p, 0);
         let w = crate::geom::rotation::rodrigues_from_rotation(
@@ -659,10 +656,7 @@ fn cross_validate(
             continue;
         }
         let sub: Vec<&ExtrinsicPose> = kept.iter().filter_map(|&i| act.get(i).copied()).collect();
-        let starts: Vec<[f64; 6]> = kept
-            .iter()
-            .map(|&i| std::array::from_fn(|c| params.get(6 + 6 * i + c).copied().unwrap_or(0.0)))
-            .collect();
+        let starts: Vec<[f64; 6]> = kept.iter().map(|&i| params6(params, 6 + 6 * i)).collect();
         let Ok((p, _)) = solve(s, &sub, &full, &starts, noise) else {
             continue;
         };

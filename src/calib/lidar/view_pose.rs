@@ -4,9 +4,9 @@
 
 use nalgebra::{DVector, Point2, Point3, Vector3};
 
-use super::board::BoardSpec;
-use super::lidar_error::LidarCalibError;
-use super::view_pose::refine_view_pose;
+use super::error::LidarCalibError;
+use crate::calib::board::BoardSpec;
+use crate::calib::camera::refine_view_pose;
 use crate::camera::{CameraModel, d_point_d_pose};
 use crate::geom::rotation::rodrigues_from_rotation;
 use crate::geom::{Board, Left, Transform};
@@ -53,15 +53,28 @@ pub(crate) fn pose_params<A: crate::geom::Frame, B: crate::geom::Frame>(
     [r.x, r.y, r.z, tr.x, tr.y, tr.z]
 }
 
+/// The 6 parameters `(rvec, t)` starting at `at`. The joint problem's vectors are laid out
+/// once, by its solve (extrinsic, then 6 per pose), and the solver keeps their length: a
+/// shorter vector is a bug, not data, and indexing past it panics rather than reading zeros.
+pub(crate) fn params6(p: &DVector<f64>, at: usize) -> [f64; 6] {
+    debug_assert!(
+        at + 6 <= p.len(),
+        "parameters {at}..{} of {}",
+        at + 6,
+        p.len()
+    );
+    std::array::from_fn(|i| p[at + i])
+}
+
 /// The pose of 6 parameters starting at `at`.
 pub(crate) fn pose_from_params<A: crate::geom::Frame, B: crate::geom::Frame>(
     p: &DVector<f64>,
     at: usize,
 ) -> Transform<A, B> {
-    let g = |i: usize| p.get(at + i).copied().unwrap_or(0.0);
+    let g = params6(p, at);
     Transform::from_rodrigues(
-        Vector3::new(g(0), g(1), g(2)),
-        Vector3::new(g(3), g(4), g(5)),
+        Vector3::new(g[0], g[1], g[2]),
+        Vector3::new(g[3], g[4], g[5]),
     )
 }
 
@@ -71,14 +84,14 @@ pub(crate) fn pose_from_params<A: crate::geom::Frame, B: crate::geom::Frame>(
 ///
 /// # Errors
 /// [`LidarCalibError::ViewPose`] when the corner count does not match the board, a corner
-/// cannot be undistorted, or the closed form or the refinement fails.
+/// cannot be undistorted, or the closed form or the refinement fails;
+/// [`LidarCalibError::CornerBehindCamera`] when the pose puts a corner behind the camera.
 pub fn board_pose_from_corners(
     camera: &CameraModel,
     board: &BoardSpec,
     corners_px: &[Point2<f64>],
 ) -> Result<BoardViewPose, LidarCalibError> {
-    let fail = |reason: String| LidarCalibError::ViewPose { reason };
-    let view = refine_view_pose(camera, board, corners_px).map_err(|e| fail(e.to_string()))?;
+    let view = refine_view_pose(camera, board, corners_px).map_err(LidarCalibError::ViewPose)?;
     let left_from_board = view.camera_from_board;
     let residuals_px: Vec<f64> = board
         .corners_board_m()
@@ -91,7 +104,7 @@ pub fn board_pose_from_corners(
         })
         .collect();
     if residuals_px.iter().any(|r| !r.is_finite()) {
-        return Err(fail("a corner projects behind the camera".into()));
+        return Err(LidarCalibError::CornerBehindCamera);
     }
     Ok(BoardViewPose {
         left_from_board,

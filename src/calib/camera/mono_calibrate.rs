@@ -8,7 +8,6 @@
 
 use nalgebra::{DVector, Point2, Point3};
 
-use super::board::BoardSpec;
 use super::homography::homography_from_plane;
 use super::init_error::CalibInitError;
 use super::mono_config::CalibConfig;
@@ -17,6 +16,7 @@ use super::mono_problem::{BoardProblem, Layout, Observation, camera_at, set_came
 use super::mono_result::{CornerOutlier, IntrinsicsStd, MonoCalibration};
 use super::mono_solve::{BoardFit, fit_board, per_view_rms, rms_and_mean};
 use super::zhang::{zhang_intrinsics, zhang_pose};
+use crate::calib::board::BoardSpec;
 use crate::camera::{CameraModel, Distortion};
 use crate::geom::rotation::rodrigues_from_rotation;
 use crate::geom::{Board, Left, Transform};
@@ -222,12 +222,8 @@ pub fn calibrate_mono(
     };
     let fixed = camera_fixed(&layout, 0, config);
     let fit = fit_staged(problem, start, &fixed, &layout, config)?;
-    let camera =
-        camera_at(&fit.params, &layout, 0, size, config.fixes.fy_over_fx).ok_or_else(|| {
-            CalibError::Solve {
-                reason: "non-finite camera parameters".into(),
-            }
-        })?;
+    let camera = camera_at(&fit.params, &layout, 0, size, config.fixes.fy_over_fx)
+        .ok_or(CalibError::NonFiniteCamera)?;
     let n = layout.intrinsics_len();
     let (rms_px, mean_error_px) = rms_and_mean(&obs, &fit, None);
     Ok(MonoCalibration {
