@@ -7,8 +7,9 @@
 
 use std::path::PathBuf;
 
+use lidarstereo::camera::Side;
 use lidarstereo::io::{
-    LengthUnit, OpenCvReadOptions, Side, read_opencv_rig, write_opencv_rig, write_ros_camera_info,
+    LengthUnit, OpenCvReadOptions, read_opencv_rig, write_opencv_rig, write_ros_camera_info,
 };
 
 fn main() -> anyhow::Result<()> {

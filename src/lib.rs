@@ -42,7 +42,6 @@
 pub mod calib;
 pub mod camera;
 pub mod capture;
-pub mod cli;
 pub mod cloud;
 pub mod dataset;
 pub mod eval;

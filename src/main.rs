@@ -1,5 +1,8 @@
-//! The `lidarstereo` command-line tool; everything lives in [`lidarstereo::cli`].
+//! The `lidarstereo` command-line tool: a thin shell over the library (flags, printing,
+//! progress); everything it runs lives in the `lidarstereo` crate.
+
+mod cli;
 
 fn main() -> std::process::ExitCode {
-    lidarstereo::cli::main()
+    cli::main()
 }

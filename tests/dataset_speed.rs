@@ -7,12 +7,13 @@
 use std::time::Instant;
 
 use assert_cmd::Command;
+use lidarstereo::camera::Side;
 use lidarstereo::cloud::{TspfaConfig, tspfa_filter};
 use lidarstereo::dataset::{BuildConfig, BuildRequest, build};
 use lidarstereo::image::{LumaWeights, SkyMaskParams, gray8, sky_mask};
 use lidarstereo::io;
 use lidarstereo::project::{
-    PairRectifier, ProjectionConfig, RectifiedGeometry, Side, apply_sky_mask, project_disparity,
+    PairRectifier, ProjectionConfig, RectifiedGeometry, apply_sky_mask, project_disparity,
 };
 
 #[test]

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// DESIGN.md's "may use" column (plus `error`-free modules). `io` may use the algorithm
-/// modules' types; `cli` may use everything.
+/// modules' types; `cli` belongs to the binary and reaches the library as `lidarstereo::`.
 fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
     BTreeMap::from([
         ("geom", &[][..]),
@@ -27,12 +27,13 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
         ),
         ("stereo", &["image", "camera", "stats"][..]),
         ("detect", &["image", "stats"][..]),
+        ("locate", &["geom", "camera", "image", "stats"][..]),
         ("eval", &["geom", "image", "stats"][..]),
         (
             "io",
             &[
                 "geom", "stats", "solve", "camera", "image", "cloud", "calib", "project", "stereo",
-                "detect", "eval",
+                "detect", "locate", "eval",
             ][..],
         ),
         (
@@ -51,6 +52,14 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
             &[
                 "geom", "stats", "solve", "camera", "image", "cloud", "calib", "project", "io",
                 "capture",
+            ][..],
+        ),
+        // The full loop over captures: composition of everything above, nothing of the cli.
+        (
+            "runner",
+            &[
+                "geom", "stats", "solve", "camera", "image", "cloud", "calib", "project", "stereo",
+                "detect", "locate", "eval", "io", "capture", "dataset", "synth",
             ][..],
         ),
     ])
@@ -133,5 +142,22 @@ fn modules_use_only_lower_layers() {
         violations.is_empty(),
         "layering violations:\n{}",
         violations.join("\n")
+    );
+}
+
+#[test]
+fn the_library_does_not_export_the_command_line() {
+    let lib =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/lib.rs")).unwrap();
+    assert!(
+        !lib.lines()
+            .any(|l| l.trim_start().starts_with("pub mod cli")),
+        "src/lib.rs exports cli: clap types would be library API"
+    );
+    let main =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/main.rs")).unwrap();
+    assert!(
+        main.lines().any(|l| l.trim() == "mod cli;"),
+        "src/main.rs owns cli"
     );
 }

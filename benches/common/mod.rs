@@ -10,9 +10,10 @@ use std::time::Duration;
 
 use criterion::Criterion;
 
+use lidarstereo::camera::Side;
 use lidarstereo::camera::{Rectification, Rig};
 use lidarstereo::image::{AnyImage, ImageBuf, LumaWeights, gray8};
-use lidarstereo::project::{PairRectifier, RectifiedGeometry, Side};
+use lidarstereo::project::{PairRectifier, RectifiedGeometry};
 use lidarstereo::synth::rig_size::rig_for_render;
 use lidarstereo::synth::{FieldCapture, FieldOptions, build_orchard, render_field_capture};
 

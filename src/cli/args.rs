@@ -5,8 +5,8 @@ use std::str::FromStr;
 
 use clap::{Args, ValueEnum};
 
-use crate::io::CalibReadOptions;
-use crate::io::LengthUnit;
+use lidarstereo::io::CalibReadOptions;
+use lidarstereo::io::LengthUnit;
 
 /// An image size given as `WIDTHxHEIGHT` in pixels (`1242x375`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -94,7 +94,7 @@ impl CalibInputArgs {
 pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> anyhow::Result<T> {
     use anyhow::Context;
     let text = std::fs::read_to_string(path)
-        .map_err(|e| crate::io::IoError::os("read", path, e))
+        .map_err(|e| lidarstereo::io::IoError::os("read", path, e))
         .context("config")?;
     toml::from_str(&text).with_context(|| format!("config {}", path.display()))
 }

@@ -1,6 +1,6 @@
 //! `lidarstereo calib compare A B [--camera left|right] [--heatmap PNG] [--json]`: the
 //! projection difference of one camera of two calibrations, mrcal's way (see
-//! [`crate::calib::projection_diff`]).
+//! [`lidarstereo::calib::projection_diff`]).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -10,10 +10,10 @@ use clap::{Args, ValueEnum};
 use serde::Serialize;
 
 use super::output;
-use crate::calib::{CompareOptions, ProjectionDiff, projection_diff};
-use crate::camera::CameraModel;
-use crate::image::{AnyImage, ImageBuf};
-use crate::io::{self, CalibReadOptions};
+use lidarstereo::calib::{CompareOptions, ProjectionDiff, projection_diff};
+use lidarstereo::camera::CameraModel;
+use lidarstereo::image::{AnyImage, ImageBuf};
+use lidarstereo::io::{self, CalibReadOptions};
 
 /// Which camera of the rigs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

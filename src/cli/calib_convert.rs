@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 
 use super::args::CalibInputArgs;
 use super::output;
-use crate::io::{self, CalibFormat, Provenance};
+use lidarstereo::io::{self, CalibFormat, Provenance};
 
 /// Output formats of `calib convert`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

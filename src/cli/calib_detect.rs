@@ -9,8 +9,8 @@ use clap::Args;
 use serde::Serialize;
 
 use super::output;
-use crate::calib::{DetectConfig, GrayF32, detect_checkerboard_f32};
-use crate::io;
+use lidarstereo::calib::{DetectConfig, GrayF32, detect_checkerboard_f32};
+use lidarstereo::io;
 
 /// Arguments of `calib detect`.
 #[derive(Debug, Args)]
@@ -79,7 +79,10 @@ pub struct ImageDetection {
     pub corner_residuals_px: Vec<f64>,
 }
 
-fn detect_one(path: &Path, board: &crate::calib::BoardSpec) -> anyhow::Result<ImageDetection> {
+fn detect_one(
+    path: &Path,
+    board: &lidarstereo::calib::BoardSpec,
+) -> anyhow::Result<ImageDetection> {
     let img = io::read_image(path)?;
     let gray = GrayF32::from_any(&img);
     let result = detect_checkerboard_f32(&gray, board, &DetectConfig::default());

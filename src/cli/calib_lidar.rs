@@ -12,11 +12,11 @@ use nalgebra::Point2;
 
 use super::calib_lidar_report::write_report;
 use super::output;
-use crate::calib::{
+use lidarstereo::calib::{
     DetectConfig, ExtrinsicOptions, GrayF32, LidarCalibInput, calibrate_lidar,
     detect_checkerboard_f32,
 };
-use crate::io::{self, Provenance};
+use lidarstereo::io::{self, Provenance};
 
 /// Arguments of `calib lidar`.
 #[derive(Debug, Args)]
@@ -148,9 +148,9 @@ pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
     .context("calibrating the LiDAR")?;
     let mut quality = cal.solution.quality.clone();
     for m in missing {
-        quality.dropped.push(crate::calib::DroppedPose {
+        quality.dropped.push(lidarstereo::calib::DroppedPose {
             name: m,
-            reason: crate::calib::DropReason::BadInput,
+            reason: lidarstereo::calib::DropReason::BadInput,
             message: "the folder lacks left.png or cloud.pcd|ply|bin".into(),
         });
     }

@@ -9,10 +9,10 @@ use nalgebra::Point3;
 
 use super::calib_lidar::Capture;
 use super::pr_curve_svg::escape;
-use crate::calib::{ExtrinsicQuality, LidarCalibInput, LidarCalibration};
-use crate::camera::CameraModel;
-use crate::image::{AnyImage, ImageBuf, LumaWeights, gray8};
-use crate::io;
+use lidarstereo::calib::{ExtrinsicQuality, LidarCalibInput, LidarCalibration};
+use lidarstereo::camera::CameraModel;
+use lidarstereo::image::{AnyImage, ImageBuf, LumaWeights, gray8};
+use lidarstereo::io;
 
 /// Depth colour ramp (blue near, red far) over `[near, far]` metres.
 fn ramp(depth_m: f64, near: f64, far: f64) -> [u8; 3] {

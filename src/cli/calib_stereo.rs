@@ -13,12 +13,12 @@ use serde::Serialize;
 
 use super::calib_stereo_report::{ReportInput, write_report};
 use super::output;
-use crate::calib::{
+use lidarstereo::calib::{
     BoardSpec, CalibConfig, CalibError, CalibFixes, DetectConfig, GrayF32, MIN_VIEWS,
     StereoCalibration, calibrate_stereo, detect_checkerboard_f32,
 };
-use crate::camera::ModelKind;
-use crate::io::{self, Provenance};
+use lidarstereo::camera::ModelKind;
+use lidarstereo::io::{self, Provenance};
 
 /// Lens models on the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -183,7 +183,7 @@ fn names(pair: (&PathBuf, &PathBuf)) -> String {
 }
 
 /// The calibration error in words, naming the images of the view at fault.
-fn explain(err: &crate::calib::StereoCalibError, used: &[(PathBuf, PathBuf)]) -> String {
+fn explain(err: &lidarstereo::calib::StereoCalibError, used: &[(PathBuf, PathBuf)]) -> String {
     let side = err
         .camera
         .map(|c| format!("{c} camera: "))

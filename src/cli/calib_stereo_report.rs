@@ -9,10 +9,10 @@ use std::path::{Path, PathBuf};
 use nalgebra::Point2;
 
 use super::pr_curve_svg::{escape, svg_open};
-use crate::calib::{BoardSpec, IntrinsicsStd, StereoCalibration};
-use crate::camera::{CameraModel, rectification_maps};
-use crate::image::{AnyImage, ImageBuf, LumaWeights, gray8, remap_bilinear};
-use crate::io;
+use lidarstereo::calib::{BoardSpec, IntrinsicsStd, StereoCalibration};
+use lidarstereo::camera::{CameraModel, rectification_maps};
+use lidarstereo::image::{AnyImage, ImageBuf, LumaWeights, gray8, remap_bilinear};
+use lidarstereo::io;
 
 const LEFT_COLOUR: &str = "#1f77b4";
 const RIGHT_COLOUR: &str = "#ff7f0e";

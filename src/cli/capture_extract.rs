@@ -7,7 +7,7 @@ use anyhow::Context;
 use clap::Args;
 
 use super::output;
-use crate::capture::{
+use lidarstereo::capture::{
     ExtractOptions, ExtractProgress, ExtractReport, capture_extract_with_progress,
 };
 

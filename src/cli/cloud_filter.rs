@@ -14,11 +14,11 @@ use clap::{Args, ValueEnum};
 use serde::{Deserialize, Serialize};
 
 use super::output;
-use crate::cloud::{
+use lidarstereo::cloud::{
     Axis, NoReturns, PartitionMode, SorParams, SorReport, SorSemantics, TspfaConfig, TspfaReport,
     statistical_outlier_removal_cloud, tspfa_filter,
 };
-use crate::io::{self, CloudWriteOptions};
+use lidarstereo::io::{self, CloudWriteOptions};
 
 /// The filter to run.
 #[derive(
@@ -289,7 +289,7 @@ fn read_settings(path: &Path) -> anyhow::Result<FilterSettings> {
     super::args::read_toml(path)
 }
 
-fn print_passes(name: &str, passes: &[crate::cloud::SorPass]) {
+fn print_passes(name: &str, passes: &[lidarstereo::cloud::SorPass]) {
     let f = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |x| format!("{:.4}", x * 1e3));
     for (i, p) in passes.iter().enumerate() {
         output::line(&format!(

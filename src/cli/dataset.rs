@@ -1,5 +1,5 @@
 //! `lidarstereo dataset build|merge`: stereo training sets from field captures (layout, splits,
-//! manifest in [`crate::dataset`]).
+//! manifest in [`lidarstereo::dataset`]).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -10,9 +10,9 @@ use clap::{Args, Subcommand};
 use super::capture_extract::extract_with_progress_bar;
 use super::dataset_settings::BuildSettings;
 use super::output;
-use crate::capture::ExtractOptions;
-use crate::dataset::{self, BuildRequest, DatasetError, Manifest, Shard};
-use crate::io;
+use lidarstereo::capture::ExtractOptions;
+use lidarstereo::dataset::{self, BuildRequest, DatasetError, Manifest, Shard};
+use lidarstereo::io;
 
 /// `lidarstereo dataset …`
 #[derive(Debug, Subcommand)]

@@ -11,9 +11,9 @@ use clap::Args;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::cloud::{Axis, PartitionMode, SorSemantics};
-use crate::dataset::{BuildConfig, Layout, SplitRatio, Variant};
-use crate::project::{PhotometricConfig, SurfaceFit};
+use lidarstereo::cloud::{Axis, PartitionMode, SorSemantics};
+use lidarstereo::dataset::{BuildConfig, Layout, SplitRatio, Variant};
+use lidarstereo::project::{PhotometricConfig, SurfaceFit};
 
 /// A clap parser for an enum through its serde names (`boresight`, `open3d`, `plane`).
 fn serde_enum<T: serde::de::DeserializeOwned>(s: &str) -> Result<T, String> {

@@ -14,8 +14,8 @@ use super::eval_detect_load::{Loaded, load};
 use super::eval_inputs::Problems;
 use super::output;
 use super::pr_curve_svg::{Curve, pr_curves_svg};
-use crate::eval::{CocoResult, VocMetric, evaluate_coco, evaluate_ultralytics, evaluate_voc};
-use crate::io;
+use lidarstereo::eval::{CocoResult, VocMetric, evaluate_coco, evaluate_ultralytics, evaluate_voc};
+use lidarstereo::io;
 
 /// Which reference the figures follow.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize, JsonSchema)]
@@ -175,7 +175,7 @@ fn report(
 /// pycocotools' `precision[t, :, k, area=all, maxDets=100]` as `(recall, precision)` points.
 fn coco_curve(r: &CocoResult, t: usize, k: usize) -> Option<Vec<(f64, f64)>> {
     let kk = r.per_class.len();
-    let recall = crate::eval::coco_recall_points();
+    let recall = lidarstereo::eval::coco_recall_points();
     let pts: Vec<(f64, f64)> = recall
         .iter()
         .enumerate()

@@ -12,7 +12,7 @@
 //!   COCO/VOC ground truth's size for that image, else the image file's header (found beside
 //!   the labels, or in the `images` folder next to a `labels` folder, as Ultralytics lays them
 //!   out). VOC's inclusive corners give `x = xmin`, `w = xmax − xmin` (see
-//!   [`crate::eval::BoxXywh`]).
+//!   [`lidarstereo::eval::BoxXywh`]).
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -21,8 +21,8 @@ use anyhow::{Context, bail};
 
 use super::args::ImageSize;
 use super::eval_inputs::{Problems, file_name};
-use crate::eval::{BoxXywh, DetBox, DetectionSet, GtBox, file_stem, pair_by_stem};
-use crate::io::{self, CocoGt};
+use lidarstereo::eval::{BoxXywh, DetBox, DetectionSet, GtBox, file_stem, pair_by_stem};
+use lidarstereo::io::{self, CocoGt};
 
 /// How a class is named by a source.
 #[derive(Clone, Debug, PartialEq)]

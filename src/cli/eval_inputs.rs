@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use anyhow::bail;
 
 use super::output;
-use crate::io;
+use lidarstereo::io;
 
 /// A file's name as text (lossy for non-UTF-8 names).
 pub fn file_name(path: &Path) -> String {

@@ -1,5 +1,5 @@
 //! `lidarstereo eval locate`: predicted fruit positions matched to true ones per frame
-//! (Hungarian on 3D distance with a gate, [`crate::eval::evaluate_locate`]); error per axis, mm.
+//! (Hungarian on 3D distance with a gate, [`lidarstereo::eval::evaluate_locate`]); error per axis, mm.
 
 use std::collections::BTreeSet;
 use std::path::PathBuf;
@@ -10,8 +10,8 @@ use clap::Args;
 use serde::Serialize;
 
 use super::output;
-use crate::eval::{LocPoint, LocateConfig, evaluate_locate};
-use crate::io::{self, FruitRow};
+use lidarstereo::eval::{LocPoint, LocateConfig, evaluate_locate};
+use lidarstereo::io::{self, FruitRow};
 
 /// Arguments of `eval locate`.
 #[derive(Debug, Args)]

@@ -1,5 +1,5 @@
 //! `lidarstereo eval stereo`: EPE, bad-N, D1 and density of predicted disparity maps against
-//! ground truth, with the KITTI devkit's rules (see [`crate::eval::stereo`]).
+//! ground truth, with the KITTI devkit's rules (see [`lidarstereo::eval::stereo`]).
 //!
 //! Frames are read, scored and dropped one at a time on rayon's pool (decoding dominates), so
 //! memory stays at a few frames whatever the count; results are per frame and summed in name
@@ -15,13 +15,13 @@ use serde::Serialize;
 
 use super::eval_inputs::{Problems, disparity_files, file_name};
 use super::output;
-use crate::eval::{
+use lidarstereo::eval::{
     Aggregation, BoxXywh, StereoEvalConfig, StereoFrame, StereoFrameCounts, StereoSummary,
     box_region_mask, evaluate_stereo_frame, kitti_interpolate_background, pair_by_stem,
     stereo_error_map,
 };
-use crate::image::{AnyImage, ImageBuf};
-use crate::io;
+use lidarstereo::image::{AnyImage, ImageBuf};
+use lidarstereo::io;
 
 /// Arguments of `eval stereo`.
 #[derive(Debug, Args)]
@@ -288,7 +288,7 @@ pub fn run(args: &EvalStereoArgs) -> anyhow::Result<ExitCode> {
     let report = EvalStereoReport {
         schema: "lidarstereo/eval-stereo/v1",
         frames: scored.len(),
-        summary: figures(&crate::eval::summarize_stereo(&counts, agg)),
+        summary: figures(&lidarstereo::eval::summarize_stereo(&counts, agg)),
         per_frame: scored
             .iter()
             .map(|(name, c)| StereoFrameFigures {
@@ -316,7 +316,8 @@ fn frame_files(args: &EvalStereoArgs, problems: &mut Problems) -> anyhow::Result
     if single {
         // One file each: paired whatever their names.
         frames.push(FrameFiles {
-            name: crate::eval::file_stem(&gt_names.first().cloned().unwrap_or_default()).to_owned(),
+            name: lidarstereo::eval::file_stem(&gt_names.first().cloned().unwrap_or_default())
+                .to_owned(),
             pred: pred.first().cloned(),
             gt: args.gt.clone(),
             mask: None,
@@ -339,7 +340,7 @@ fn frame_files(args: &EvalStereoArgs, problems: &mut Problems) -> anyhow::Result
                         pairing
                             .only_second
                             .iter()
-                            .any(|s| s == crate::eval::file_stem(n))
+                            .any(|s| s == lidarstereo::eval::file_stem(n))
                     })
                     .map(|(g, _)| (g, None)),
             );
@@ -350,7 +351,7 @@ fn frame_files(args: &EvalStereoArgs, problems: &mut Problems) -> anyhow::Result
                 continue;
             };
             frames.push(FrameFiles {
-                name: crate::eval::file_stem(gt_name).to_owned(),
+                name: lidarstereo::eval::file_stem(gt_name).to_owned(),
                 pred: p.and_then(|p| pred.get(p).cloned()),
                 gt: gt_path.clone(),
                 mask: None,

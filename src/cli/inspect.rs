@@ -9,12 +9,12 @@ use serde::Serialize;
 
 use super::args::CalibInputArgs;
 use super::output;
-use crate::camera::Rig;
-use crate::geom::Frame;
-use crate::geom::rotation::rodrigues_from_rotation;
-use crate::image::AnyImage;
-use crate::io::{self, IoError};
-use crate::io::{CameraFile, RectificationFile, RigFile, TransformFile};
+use lidarstereo::camera::Rig;
+use lidarstereo::geom::Frame;
+use lidarstereo::geom::rotation::rodrigues_from_rotation;
+use lidarstereo::image::AnyImage;
+use lidarstereo::io::{self, IoError};
+use lidarstereo::io::{CameraFile, RectificationFile, RigFile, TransformFile};
 
 /// Arguments of `inspect`.
 #[derive(Debug, Args)]
@@ -80,7 +80,7 @@ pub struct InspectTransform {
 }
 
 fn inspect_transform<A: Frame, B: Frame>(
-    t: &crate::geom::Transform<A, B>,
+    t: &lidarstereo::geom::Transform<A, B>,
     file: Option<&TransformFile>,
 ) -> Option<InspectTransform> {
     let file = file?.clone();
@@ -218,7 +218,7 @@ pub struct DisparityStats {
     pub mean_px: Option<f64>,
 }
 
-fn disparity_stats(d: &crate::image::ImageBuf<f32>) -> DisparityStats {
+fn disparity_stats(d: &lidarstereo::image::ImageBuf<f32>) -> DisparityStats {
     let valid: Vec<f64> = d
         .as_slice()
         .iter()
@@ -232,7 +232,7 @@ fn disparity_stats(d: &crate::image::ImageBuf<f32>) -> DisparityStats {
         density: valid.len() as f64 / total as f64,
         min_px: valid.iter().copied().reduce(f64::min),
         max_px: valid.iter().copied().reduce(f64::max),
-        mean_px: crate::stats::mean(&valid),
+        mean_px: lidarstereo::stats::mean(&valid),
     }
 }
 

@@ -6,8 +6,8 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::output;
-use crate::io::IoError;
-use crate::io::{LvxCounts, LvxDevice, lvx_summary};
+use lidarstereo::io::IoError;
+use lidarstereo::io::{LvxCounts, LvxDevice, lvx_summary};
 
 /// `inspect` output for an LVX file (schema `lidarstereo/inspect-lvx/v1`).
 #[derive(Debug, Serialize, schemars::JsonSchema)]

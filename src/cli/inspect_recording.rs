@@ -6,8 +6,8 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::output;
-use crate::io::TopicInfo;
-use crate::io::{IoError, mcap_topics, rosbag_topics};
+use lidarstereo::io::TopicInfo;
+use lidarstereo::io::{IoError, mcap_topics, rosbag_topics};
 
 /// `inspect` output for a recording (schema `lidarstereo/inspect-recording/v1`).
 #[derive(Debug, Serialize, schemars::JsonSchema)]

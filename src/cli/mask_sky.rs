@@ -9,8 +9,8 @@ use clap::Args;
 use serde::Serialize;
 
 use super::output;
-use crate::image::{AnyImage, LumaWeights, SkyMaskParams, gray8, sky_mask};
-use crate::io;
+use lidarstereo::image::{AnyImage, LumaWeights, SkyMaskParams, gray8, sky_mask};
+use lidarstereo::io;
 
 /// Arguments of `mask sky`.
 #[derive(Debug, Args)]

@@ -36,7 +36,8 @@ mod mask_sky;
 mod output;
 mod pr_curve_svg;
 mod project_disparity;
-pub mod schemas;
+#[cfg(test)]
+mod schemas;
 mod synth;
 
 use std::process::ExitCode;

@@ -10,10 +10,10 @@ use clap::Args;
 use serde::Serialize;
 
 use super::output;
-use crate::image::{LumaWeights, SkyMaskParams, gray8, sky_mask};
-use crate::io::{self, KittiOverflow};
-use crate::project::{
-    PairRectifier, ProjectionConfig, ProjectionReport, RectifiedGeometry, Side, apply_sky_mask,
+use lidarstereo::image::{LumaWeights, SkyMaskParams, gray8, sky_mask};
+use lidarstereo::io::{self, KittiOverflow};
+use lidarstereo::project::{
+    PairRectifier, ProjectionConfig, ProjectionReport, RectifiedGeometry, apply_sky_mask,
     project_disparity,
 };
 
@@ -115,7 +115,7 @@ pub fn run(args: &ProjectArgs) -> anyhow::Result<ExitCode> {
     if let Some(path) = &args.image {
         let image = io::read_image(path)?;
         let rectified = PairRectifier::new(&rig, &rect)?
-            .rectify(&image, Side::Left)
+            .rectify(&image, lidarstereo::camera::Side::Left)
             .with_context(|| path.display().to_string())?;
         let mask = sky_mask(
             &gray8(&rectified, &LumaWeights::default()),

@@ -16,13 +16,13 @@ use super::inspect_lvx::InspectLvx;
 use super::inspect_recording::InspectRecording;
 use super::mask_sky::MaskSkyReport;
 use super::project_disparity::ProjectDisparityReport;
-use crate::calib::BoardSpec;
-use crate::calib::ExtrinsicQuality;
-use crate::capture::ExtractReport;
-use crate::dataset::Manifest;
-use crate::io::RigFile;
-use crate::synth::calib_scene::BoardPoseFile;
-use crate::synth::writer::SynthCaptureMeta;
+use lidarstereo::calib::BoardSpec;
+use lidarstereo::calib::ExtrinsicQuality;
+use lidarstereo::capture::ExtractReport;
+use lidarstereo::dataset::Manifest;
+use lidarstereo::io::RigFile;
+use lidarstereo::synth::calib_scene::BoardPoseFile;
+use lidarstereo::synth::writer::SynthCaptureMeta;
 
 fn schema_of<T: JsonSchema>(id: &str) -> Schema {
     let mut s = SchemaGenerator::default().into_root_schema_for::<T>();

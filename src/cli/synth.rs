@@ -1,5 +1,5 @@
 //! `lidarstereo synth field|calib`: synthetic captures with exact truth (layout in
-//! [`crate::synth::writer`]).
+//! [`lidarstereo::synth::writer`]).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -9,12 +9,14 @@ use anyhow::Context;
 use clap::{Args, Subcommand};
 
 use super::output;
-use crate::camera::Rig;
-use crate::io::{self, PcdEncoding, Provenance};
-use crate::synth::calib_scene::{CalibOptions, write_calib_view};
-use crate::synth::rig_size::rig_for_render;
-use crate::synth::writer::{WriteOptions, prepare_out_dir, write_field_capture, write_rig_file};
-use crate::synth::{
+use lidarstereo::camera::Rig;
+use lidarstereo::io::{self, PcdEncoding, Provenance};
+use lidarstereo::synth::calib_scene::{CalibOptions, write_calib_view};
+use lidarstereo::synth::rig_size::rig_for_render;
+use lidarstereo::synth::writer::{
+    WriteOptions, prepare_out_dir, write_field_capture, write_rig_file,
+};
+use lidarstereo::synth::{
     Effects, FieldOptions, RenderConfig, Supersample, build_orchard, render_field_capture,
 };
 

@@ -127,8 +127,8 @@ fn precheck(cap: &Capture, rectifier: &PairRectifier, rig: &Rig) -> Result<(), S
         }
     }
     let sizes = [
-        (&cap.left, rectifier.raw_size(crate::project::Side::Left)),
-        (&cap.right, rectifier.raw_size(crate::project::Side::Right)),
+        (&cap.left, rectifier.raw_size(crate::camera::Side::Left)),
+        (&cap.right, rectifier.raw_size(crate::camera::Side::Right)),
     ];
     for (p, expected) in sizes {
         if let Some(p) = p {

@@ -1,7 +1,7 @@
 //! Pure metric functions: stereo disparity errors, detection mAP, 3D localisation error.
 //!
 //! Nothing here reads files or prints; the readers live in [`crate::io`] and the command line in
-//! [`crate::cli`]. Each metric follows one reference tool exactly, and the tests compare against
+//! the binary's `cli`. Each metric follows one reference tool exactly, and the tests compare against
 //! numbers those tools (or faithful transcriptions of them) computed:
 //!
 //! - `stereo/`: EPE, bad-t, D1 with the KITTI devkit's rules (`evaluate_scene_flow.cpp`,

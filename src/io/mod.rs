@@ -58,7 +58,7 @@ pub use calib::ros_camera_info::{
     ros_camera_info_yaml,
 };
 pub use calib::ros_rig::{
-    RosExportError, Side, camera_info_from_rig, read_ros_rig_pair, rig_from_ros_pair,
+    RosExportError, camera_info_from_rig, read_ros_rig_pair, rig_from_ros_pair,
     rig_from_ros_single, ros_camera_info_from_rig, write_ros_camera_info,
 };
 pub use cloud::file::{

@@ -24,6 +24,6 @@ pub use disparity::{ProjectedDisparity, project_disparity};
 pub use error::ProjectError;
 pub use geometry::RectifiedGeometry;
 pub use photometric::{PhotometricConfig, PhotometricPair, apply_photometric_check};
-pub use rectify_images::{PairRectifier, Side};
+pub use rectify_images::PairRectifier;
 pub use report::ProjectionReport;
 pub use sky::apply_sky_mask;

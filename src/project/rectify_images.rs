@@ -2,17 +2,8 @@
 //! `initUndistortRectifyMap` + `remap` with bilinear interpolation).
 
 use super::ProjectError;
-use crate::camera::{MapPair, Rectification, Rig, rectification_maps};
+use crate::camera::{MapPair, Rectification, Rig, Side, rectification_maps};
 use crate::image::{AnyImage, ImageBuf, RemapPixel, remap_bilinear};
-
-/// Which camera of the pair.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Side {
-    /// The left (reference) camera.
-    Left,
-    /// The right camera.
-    Right,
-}
 
 /// Rectification maps of both cameras, or none when the rig's images are already rectified.
 #[derive(Clone, Debug)]

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::camera::Rig;
+use crate::camera::Side;
 use crate::io::IoError;
 use crate::io::calib::kitti_object::{
     KITTI_OBJECT_HEIGHT_PX, KITTI_OBJECT_WIDTH_PX, parse_kitti_object_calib,
@@ -23,9 +24,7 @@ use crate::io::calib::rig_file::{self, RIG_SCHEMA};
 use crate::io::calib::ros_camera_info::{
     looks_like_ros_camera_info, parse_ros_camera_info, read_ros_camera_info,
 };
-use crate::io::calib::ros_rig::{
-    Side, rig_from_ros_pair, rig_from_ros_single, write_ros_camera_info,
-};
+use crate::io::calib::ros_rig::{rig_from_ros_pair, rig_from_ros_single, write_ros_camera_info};
 use crate::io::provenance::Provenance;
 
 /// A calibration file format.

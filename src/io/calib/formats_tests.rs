@@ -421,8 +421,8 @@ fn rig_round_trips_through_a_ros_pair() {
     let rig = stereo_rig();
     let dir = tempfile::tempdir().unwrap();
     let (l, r) = (dir.path().join("left.yaml"), dir.path().join("right.yaml"));
-    write_ros_camera_info(&l, &rig, Side::Left).unwrap();
-    write_ros_camera_info(&r, &rig, Side::Right).unwrap();
+    write_ros_camera_info(&l, &rig, crate::camera::Side::Left).unwrap();
+    write_ros_camera_info(&r, &rig, crate::camera::Side::Right).unwrap();
     let back = read_ros_rig_pair(&l, &r).unwrap();
     assert_rigs_close(&back, &rig, 1e-12);
     let left = read_ros_camera_info(&l).unwrap();
@@ -447,11 +447,11 @@ fn ros_single_file_gives_a_left_only_rig() {
     assert_eq!(legacy.k, m1());
     assert_eq!(legacy.p, m1().insert_column(3, 0.0));
     // A left-only rig exports with R = I, P = [K | 0] and reads back equal.
-    let text = camera_info_from_rig(&rig, Side::Left).unwrap();
+    let text = camera_info_from_rig(&rig, crate::camera::Side::Left).unwrap();
     let again = parse_ros_camera_info(&text, Path::new("m.yaml")).unwrap();
     assert_eq!(rig_from_ros_single(&again).unwrap(), rig);
     assert_eq!(
-        camera_info_from_rig(&rig, Side::Right),
+        camera_info_from_rig(&rig, crate::camera::Side::Right),
         Err(RosExportError::NoRightCamera)
     );
 }
@@ -461,14 +461,14 @@ fn ros_export_needs_a_rectification_and_keeps_models() {
     let mut rig = stereo_rig();
     rig.rectification = None;
     assert_eq!(
-        camera_info_from_rig(&rig, Side::Left),
+        camera_info_from_rig(&rig, crate::camera::Side::Left),
         Err(RosExportError::NoRectification)
     );
     let mut fish = stereo_rig();
     fish.left.distortion = Distortion::Fisheye {
         k: [0.01, -0.002, 0.0003, -0.00004],
     };
-    let text = camera_info_from_rig(&fish, Side::Left).unwrap();
+    let text = camera_info_from_rig(&fish, crate::camera::Side::Left).unwrap();
     assert!(text.contains("distortion_model: equidistant\n"), "{text}");
     let info = parse_ros_camera_info(&text, Path::new("f.yaml")).unwrap();
     assert_eq!(

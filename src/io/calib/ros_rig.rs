@@ -12,7 +12,7 @@ use std::path::Path;
 use nalgebra::{Matrix3, Matrix3x4, Vector3};
 
 use crate::camera::{
-    CameraModel, Distortion, ModelKind, Rectification, Rig, RigQuality, q_from_projections,
+    CameraModel, Distortion, ModelKind, Rectification, Rig, RigQuality, Side, q_from_projections,
 };
 use crate::geom::rotation::{FILE_ROTATION_TOL, rotation_from_matrix_checked};
 use crate::geom::{Left, Right, Transform};
@@ -22,15 +22,6 @@ use crate::io::calib::opencv_rig::{camera_from_k, distortion_from_coefficients, 
 use crate::io::calib::ros_camera_info::{
     ROS_CAMERA_INFO, RosCameraInfo, read_ros_camera_info, ros_camera_info_yaml,
 };
-
-/// Which camera of the rig.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Side {
-    /// The left (reference) camera.
-    Left,
-    /// The right camera.
-    Right,
-}
 
 /// A rig cannot be written as camera_info.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
