@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
+use super::capture_problem::CaptureProblem;
 use super::frame::{FrameContext, FrameFailure, build_frame, input_hashes, sha256_hex};
 use super::layout::{frame_files, tree_root, under};
 use super::manifest::manifest_text;
@@ -115,7 +116,7 @@ fn outputs_intact(out: &Path, rec: &FrameRecord) -> bool {
 }
 
 /// Checks what can be checked cheaply before anything is written (for `--strict`).
-fn precheck(cap: &Capture, rectifier: &PairRectifier, rig: &Rig) -> Result<(), String> {
+fn precheck(cap: &Capture, rectifier: &PairRectifier, rig: &Rig) -> Result<(), CaptureProblem> {
     let files = [
         ("left image", &cap.left),
         ("right image", &cap.right),
@@ -123,7 +124,7 @@ fn precheck(cap: &Capture, rectifier: &PairRectifier, rig: &Rig) -> Result<(), S
     ];
     for (what, p) in files {
         if p.is_none() {
-            return Err(format!("no {what} file"));
+            return Err(CaptureProblem::MissingFile(what));
         }
     }
     let sizes = [
@@ -132,21 +133,20 @@ fn precheck(cap: &Capture, rectifier: &PairRectifier, rig: &Rig) -> Result<(), S
     ];
     for (p, expected) in sizes {
         if let Some(p) = p {
-            let got = io::read_image_size(p).map_err(|e| e.to_string())?;
+            let got = io::read_image_size(p)?;
             let expected = if rig.images_rectified {
                 (rig.left.width, rig.left.height)
             } else {
                 expected
             };
             if got != expected {
-                return Err(format!(
-                    "image is {}x{} but the rig's camera is {}x{}: {}",
-                    got.0,
-                    got.1,
-                    expected.0,
-                    expected.1,
-                    p.display()
-                ));
+                return Err(CaptureProblem::ImageSize {
+                    got_width: got.0,
+                    got_height: got.1,
+                    width: expected.0,
+                    height: expected.1,
+                    path: p.clone(),
+                });
             }
         }
     }
@@ -156,7 +156,7 @@ fn precheck(cap: &Capture, rectifier: &PairRectifier, rig: &Rig) -> Result<(), S
 enum Outcome {
     Built(FrameRecord),
     Reused(FrameRecord),
-    Skipped(SkippedCapture),
+    Skipped(u32, CaptureProblem),
 }
 
 /// Builds the dataset: `out` gets the layout's files for every capture of `captures` (or of one
@@ -169,7 +169,8 @@ enum Outcome {
 ///
 /// # Errors
 /// [`DatasetError::Exists`], [`DatasetError::BadCapture`] (with `strict`),
-/// [`DatasetError::Config`] for a rig without LiDAR pose or rectification, and io errors.
+/// [`DatasetError::Projection`] for a rig without LiDAR pose or rectification,
+/// [`DatasetError::Config`] for bad settings, and io errors.
 pub fn build(
     req: &BuildRequest<'_>,
     progress: &(dyn Fn(usize, usize) + Sync),
@@ -184,8 +185,9 @@ pub fn build(
             cfg.variants
         )));
     }
-    let bad_rig = |e: crate::project::ProjectError| {
-        DatasetError::Config(format!("{e}: {}", req.rig_path.display()))
+    let bad_rig = |source| DatasetError::Projection {
+        source,
+        rig: Some(req.rig_path.to_path_buf()),
     };
     let rect = RectifiedGeometry::rectification_of(req.rig).map_err(bad_rig)?;
     let geometry = RectifiedGeometry::new(req.rig, &rect).map_err(bad_rig)?;
@@ -234,9 +236,9 @@ pub fn build(
         .collect();
     if req.strict {
         for (_, cap) in &mine {
-            precheck(cap, &rectifier, req.rig).map_err(|reason| DatasetError::BadCapture {
+            precheck(cap, &rectifier, req.rig).map_err(|problem| DatasetError::BadCapture {
                 capture: cap.name.clone(),
-                reason,
+                problem,
             })?;
         }
     }
@@ -252,15 +254,9 @@ pub fn build(
         .par_iter()
         .with_max_len(1)
         .map(|&(k, cap)| {
-            let skipped = |reason: String| {
-                Ok(Outcome::Skipped(SkippedCapture {
-                    frame: k,
-                    capture: cap.name.clone(),
-                    reason,
-                }))
-            };
+            let skipped = |problem| Ok(Outcome::Skipped(k, problem));
             let r = match input_hashes(cap) {
-                Err(reason) => skipped(reason),
+                Err(problem) => skipped(problem),
                 Ok(inputs) => match prior.get(&k) {
                     Some(p)
                         if p.capture == cap.name
@@ -271,7 +267,7 @@ pub fn build(
                     }
                     _ => match build_frame(&ctx, cap, k, inputs) {
                         Ok(rec) => Ok(Outcome::Built(rec)),
-                        Err(FrameFailure::Bad(reason)) => skipped(reason),
+                        Err(FrameFailure::Bad(problem)) => skipped(problem),
                         Err(FrameFailure::Fatal(e)) => Err(e),
                     },
                 },
@@ -284,7 +280,7 @@ pub fn build(
     let mut frames = Vec::new();
     let mut skipped = Vec::new();
     let (mut built, mut reused) = (0, 0);
-    for r in results {
+    for (r, (_, cap)) in results.into_iter().zip(&mine) {
         match r? {
             Outcome::Built(f) => {
                 built += 1;
@@ -294,16 +290,19 @@ pub fn build(
                 reused += 1;
                 frames.push(f);
             }
-            Outcome::Skipped(s) => skipped.push(s),
+            Outcome::Skipped(_, problem) if req.strict => {
+                return Err(DatasetError::BadCapture {
+                    capture: cap.name.clone(),
+                    problem,
+                });
+            }
+            // The manifest records the reason as text: its readers are people and scripts.
+            Outcome::Skipped(frame, problem) => skipped.push(SkippedCapture {
+                frame,
+                capture: cap.name.clone(),
+                reason: problem.to_string(),
+            }),
         }
-    }
-    if req.strict
-        && let Some(s) = skipped.first()
-    {
-        return Err(DatasetError::BadCapture {
-            capture: s.capture.clone(),
-            reason: s.reason.clone(),
-        });
     }
     // Frames of an earlier build that are not part of this one.
     let kept: std::collections::BTreeSet<u32> = frames.iter().map(|f| f.frame).collect();

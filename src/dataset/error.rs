@@ -2,7 +2,15 @@
 
 use std::path::PathBuf;
 
-use crate::io::IoError;
+use super::capture_problem::CaptureProblem;
+use crate::io::{IoError, KittiOverflowError};
+use crate::project::ProjectError;
+
+impl From<ProjectError> for DatasetError {
+    fn from(source: ProjectError) -> Self {
+        Self::Projection { source, rig: None }
+    }
+}
 
 /// A dataset build or merge that cannot go on.
 #[derive(Debug, thiserror::Error)]
@@ -20,14 +28,26 @@ pub enum DatasetError {
         path: PathBuf,
     },
     /// A capture is bad and the build is strict.
-    #[error("capture {capture}: {reason}")]
+    #[error("capture {capture}: {problem}")]
     BadCapture {
         /// The capture's name.
         capture: String,
         /// What is wrong.
-        reason: String,
+        #[source]
+        problem: CaptureProblem,
     },
-    /// The rig or a setting cannot be used.
+    /// The rig cannot be projected into, or a projection setting is out of range.
+    #[error("{source}{}", rig.as_ref().map(|p| format!(": {}", p.display())).unwrap_or_default())]
+    Projection {
+        /// What is wrong.
+        source: ProjectError,
+        /// The rig file, where the rig is at fault.
+        rig: Option<PathBuf>,
+    },
+    /// A disparity map cannot be stored as KITTI 16-bit values.
+    #[error(transparent)]
+    Kitti(#[from] KittiOverflowError),
+    /// A setting cannot be used.
     #[error("{0}")]
     Config(String),
     /// Shards that do not belong together.

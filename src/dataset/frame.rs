@@ -5,6 +5,7 @@ use std::path::Path;
 
 use sha2::{Digest, Sha256};
 
+use super::capture_problem::CaptureProblem;
 use super::layout::{frame_files, tree_root, under};
 use super::{
     BuildConfig, Capture, DatasetError, FileHash, FrameRecord, Layout, Stage1Counts, VariantRecord,
@@ -32,7 +33,7 @@ pub(crate) struct FrameContext<'a> {
 /// Why a frame was not built.
 pub(crate) enum FrameFailure {
     /// The capture is bad (reported and skipped, or fatal with `--strict`).
-    Bad(String),
+    Bad(CaptureProblem),
     /// Something else (a write failed): always fatal.
     Fatal(DatasetError),
 }
@@ -46,7 +47,7 @@ pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
 }
 
 /// The capture's input files with their hashes (paths `<capture>/<file>`).
-pub(crate) fn input_hashes(cap: &Capture) -> Result<Vec<FileHash>, String> {
+pub(crate) fn input_hashes(cap: &Capture) -> Result<Vec<FileHash>, CaptureProblem> {
     let files = [
         ("left image", &cap.left),
         ("right image", &cap.right),
@@ -55,12 +56,12 @@ pub(crate) fn input_hashes(cap: &Capture) -> Result<Vec<FileHash>, String> {
     files
         .iter()
         .map(|(what, p)| {
-            let p = p.as_ref().ok_or_else(|| format!("no {what} file"))?;
+            let p = p.as_ref().ok_or(CaptureProblem::MissingFile(what))?;
             let name = p
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            let sha256 = io::sha256_file(p).map_err(|e| e.to_string())?;
+            let sha256 = io::sha256_file(p)?;
             Ok(FileHash {
                 path: format!("{}/{name}", cap.name),
                 sha256,
@@ -85,8 +86,7 @@ fn encode_disparity(layout: Layout, rel: &str, d: &ImageBuf<f32>) -> Result<Vec<
         Layout::Sceneflow => Ok(io::encode_pfm_disparity(d)),
         Layout::Kitti => {
             // Pixels ≥ 256 px were already dropped (and counted) by the projection.
-            let (values, _) = io::kitti_values_from_disparity(d, KittiOverflow::Drop)
-                .map_err(|e| DatasetError::Config(e.to_string()))?;
+            let (values, _) = io::kitti_values_from_disparity(d, KittiOverflow::Drop)?;
             Ok(io::encode_image(Path::new(rel), &AnyImage::Gray16(values))?)
         }
     }
@@ -99,13 +99,14 @@ fn variant_disparity(
     sky: Option<&ImageBuf<bool>>,
     photometric: Option<&PhotometricPair>,
 ) -> Result<ProjectedDisparity, FrameFailure> {
+    // A projection setting out of range fails every frame alike: fatal, not this capture's fault.
     let mut d = project_disparity(xyz_m, &ctx.geometry, &ctx.config.projection)
-        .map_err(|e| FrameFailure::Fatal(DatasetError::Config(e.to_string())))?;
+        .map_err(|e| FrameFailure::Fatal(e.into()))?;
     if let Some(s) = sky {
-        apply_sky_mask(&mut d, s).map_err(|e| FrameFailure::Bad(e.to_string()))?;
+        apply_sky_mask(&mut d, s).map_err(|e| FrameFailure::Bad(e.into()))?;
     }
     if let Some(p) = photometric {
-        apply_photometric_check(&mut d, p).map_err(|e| FrameFailure::Bad(e.to_string()))?;
+        apply_photometric_check(&mut d, p).map_err(|e| FrameFailure::Bad(e.into()))?;
     }
     Ok(d)
 }
@@ -117,28 +118,30 @@ pub(crate) fn build_frame(
     frame: u32,
     inputs: Vec<FileHash>,
 ) -> Result<FrameRecord, FrameFailure> {
-    let bad = |e: &dyn std::fmt::Display| FrameFailure::Bad(e.to_string());
-    let (Some(left_path), Some(right_path), Some(cloud_path)) = (&cap.left, &cap.right, &cap.cloud)
-    else {
-        return Err(FrameFailure::Bad("a file is missing".into()));
+    let bad = |e: CaptureProblem| FrameFailure::Bad(e);
+    let file = |p: &Option<std::path::PathBuf>, what| {
+        p.clone()
+            .ok_or(FrameFailure::Bad(CaptureProblem::MissingFile(what)))
     };
-    let left = io::read_image(left_path).map_err(|e| bad(&e))?;
-    let right = io::read_image(right_path).map_err(|e| bad(&e))?;
+    let left_path = file(&cap.left, "left image")?;
+    let right_path = file(&cap.right, "right image")?;
+    let cloud_path = file(&cap.cloud, "cloud")?;
+    let left = io::read_image(&left_path).map_err(|e| bad(e.into()))?;
+    let right = io::read_image(&right_path).map_err(|e| bad(e.into()))?;
     let (left, right) = ctx
         .rectifier
         .rectify_pair(&left, &right)
-        .map_err(|e| bad(&e))?;
-    let (cloud, _) = io::read_cloud(cloud_path).map_err(|e| bad(&e))?;
+        .map_err(|e| bad(e.into()))?;
+    let (cloud, _) = io::read_cloud(&cloud_path).map_err(|e| bad(e.into()))?;
     let xyz = cloud.xyz_m();
     let valid = crate::cloud::valid_points(xyz);
     if valid.indices.is_empty() {
-        return Err(FrameFailure::Bad(format!(
-            "the cloud has no valid points ({} points, {} no-returns, {} non-finite): {}",
-            xyz.len(),
-            valid.no_return,
-            valid.non_finite,
-            cloud_path.display()
-        )));
+        return Err(bad(CaptureProblem::NoValidPoints {
+            points: xyz.len(),
+            no_returns: valid.no_return,
+            non_finite: valid.non_finite,
+            path: cloud_path,
+        }));
     }
     let cfg = ctx.config;
     let left_gray = gray8(&left, &LumaWeights::default());
@@ -150,12 +153,12 @@ pub(crate) fn build_frame(
     let photometric = match &cfg.photometric {
         Some(p) => Some(
             PhotometricPair::new(&left_gray, &gray8(&right, &LumaWeights::default()), p)
-                .map_err(|e| bad(&e))?,
+                .map_err(|e| bad(e.into()))?,
         ),
         None => None,
     };
     let stage1 = if cfg.variants.iter().any(|v| v.stage1()) {
-        let outcome = tspfa_filter(xyz, &cfg.tspfa).map_err(|e| bad(&e))?;
+        let outcome = tspfa_filter(xyz, &cfg.tspfa).map_err(|e| bad(e.into()))?;
         let kept: Vec<[f32; 3]> = xyz
             .iter()
             .zip(&outcome.keep)
@@ -180,8 +183,10 @@ pub(crate) fn build_frame(
     let (w, h) = (ctx.geometry.width, ctx.geometry.height);
     let n_variants = cfg.variants.len();
     let image_names = frame_files(cfg.layout, frame);
-    let left_png = io::encode_image(Path::new(&image_names[0]), &left).map_err(|e| bad(&e))?;
-    let right_png = io::encode_image(Path::new(&image_names[1]), &right).map_err(|e| bad(&e))?;
+    let left_png =
+        io::encode_image(Path::new(&image_names[0]), &left).map_err(|e| bad(e.into()))?;
+    let right_png =
+        io::encode_image(Path::new(&image_names[1]), &right).map_err(|e| bad(e.into()))?;
     let mut writes: Vec<(String, Vec<u8>)> = Vec::new();
     let mut variants = Vec::with_capacity(n_variants);
     for &v in &cfg.variants {

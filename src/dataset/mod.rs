@@ -6,6 +6,7 @@
 //! a `synth field` folder holding `captures/`); [`merge`] joins shard builds.
 
 mod build;
+mod capture_problem;
 mod captures;
 mod config;
 mod error;
@@ -16,6 +17,7 @@ mod merge;
 mod split;
 
 pub use build::{BuildOutcome, BuildRequest, build, content_command_line};
+pub use capture_problem::CaptureProblem;
 pub use captures::{Capture, list_captures};
 pub use config::{BuildConfig, Layout, Shard, SplitRatio, Variant};
 pub use error::DatasetError;
