@@ -4,7 +4,7 @@
 //! 0.1 px Gaussian noise (zero-distortion Brown–Conrady, the paper's rig), and the LiDAR–camera
 //! extrinsic (`calibrate_lidar`: board segmentation, plane and edge fits, the joint solve with
 //! cross-validation) on the same 10 views with 1 s rosette scans of the board scene (2 cm
-//! range noise, tailing), as tests/calib_lidar.rs builds them.
+//! range noise, tailing), as tests/suite/calib_lidar.rs builds them.
 //! Run: `cargo bench --bench calib` (add `-- --quick` for a fast look).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 

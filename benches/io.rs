@@ -8,9 +8,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
 mod common;
-#[path = "../tests/lvx_fixtures/mod.rs"]
+#[path = "../tests/support/lvx_fixtures.rs"]
 mod lvx_fixtures;
-#[path = "../tests/recording_fixtures/mod.rs"]
+#[path = "../tests/support/recording_fixtures.rs"]
 mod recording_fixtures;
 
 use std::collections::BTreeMap;

@@ -11,7 +11,7 @@
 # and with Open3D 0.20's own writers. Point i of every fixture has
 #   x = 0.5 i - 1.25, y = 0.25 i + 2, z = -0.125 i, intensity = 10 i + 0.5,
 #   ring = i % 4, time = i / 1024 s (t / offset_time: 1000 i ns),
-# which tests/cloud_formats.rs recomputes. `check` verifies that Open3D reads the files our
+# which tests/suite/cloud_formats.rs recomputes. `check` verifies that Open3D reads the files our
 # writer produced (committed as ours_*) with the values our tests put in them, and that liblzf
 # decompresses our binary_compressed payload.
 import os
@@ -190,7 +190,7 @@ def make_open3d():
 
 
 def check():
-    """Open3D reads the files our writer produced (tests/cloud_formats.rs writes the same)."""
+    """Open3D reads the files our writer produced (tests/suite/cloud_formats.rs writes the same)."""
     import open3d as o3d
     i = np.arange(N)
     want_xyz = np.stack([x(i), y(i), z(i)], 1).astype(np.float32)

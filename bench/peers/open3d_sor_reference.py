@@ -21,7 +21,7 @@ transcription gets them as floats (PCL's PointXYZ is float; PCL itself is not ru
 Both get only the valid points (no (0,0,0) no-returns, no NaN/inf), as lidarstereo drops those
 first ("no_returns": "drop"), and again the finite points with the no-returns among them
 ("no_returns": "keep", lidarstereo's `--no-returns keep`: Open3D and PCL filter them as points,
-which moves the statistics); indices are mapped back to the file. The Rust test tests/sor_reference.rs compares
+which moves the statistics); indices are mapped back to the file. The Rust test tests/suite/sor_reference.rs compares
 lidarstereo's kept sets with these, exactly.
 """
 import json

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""OpenCV reference values for the `camera` module (tests/camera_opencv.rs reads them).
+"""OpenCV reference values for the `camera` module (tests/suite/camera_opencv.rs reads them).
 
 Rerun (from the repository root):
 

@@ -4,7 +4,7 @@
 Setup: pip install opencv-python-headless==4.10.0.84 numpy
 Rerun:  python3 bench/peers/opencv_stereo_calibrate.py   (from the repository root)
 
-The corners come from the ignored test `export_corners_for_opencv` in tests/calib_solve.rs:
+The corners come from the ignored test `export_corners_for_opencv` in tests/suite/calib_solve.rs:
 20 board views (16x12 corners) seen by a ZED-like stereo pair with Brown-Conrady distortion,
 exact projections plus N(0, 0.2^2) px noise, rounded to float32 (OpenCV's input type), and
 lidarstereo's own result on them (outlier

@@ -5,7 +5,7 @@ Rerun (from the repository root):
     pip install open3d==0.20.0 numpy
     python3 bench/peers/pcl_fixture_reference.py > tests/data/pcl/expected.json
 
-The Rust test `tests/pcl_fixtures.rs` reads the same files with lidarstereo's PCD reader and
+The Rust test `tests/suite/pcl_fixtures.rs` reads the same files with lidarstereo's PCD reader and
 compares point counts, finite counts, bounds and coordinate sums (float64 sums of the float32
 values) with these numbers.
 """

@@ -9,7 +9,7 @@ Unlike pycocotools_reference.py, these cases hold only what YOLO txt, LabelImg V
 JSON can all express: integer pixel boxes inside a 640x480 image, no crowd boxes, no `area`
 field (so area = w*h), scores with 2 decimals (ties). They keep the awkward parts: images
 without GT, images without detections, one image with 130 detections (the maxDets = 100 cap),
-and a class with detections but no GT. `tests/eval_cli.rs` writes each case as YOLO, VOC and
+and a class with detections but no GT. `tests/suite/eval_cli.rs` writes each case as YOLO, VOC and
 COCO files, runs `lidarstereo eval detect --json` on every combination, and compares mAP50-95,
 mAP50, mAP75 and per-class AP with the numbers here to 1e-9.
 

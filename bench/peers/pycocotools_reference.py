@@ -8,7 +8,7 @@ Rerun (from the repository root):
 Each case holds several images and classes with crowd boxes, tiny/medium/large boxes (all COCO
 area ranges), GT `area` fields that differ from w*h, tied scores, images without GT or without
 detections, an image with more than 100 detections (the maxDets cap), and a class that has
-detections but no GT (pycocotools' -1). The Rust test `tests/eval_reference.rs` rebuilds each
+detections but no GT (pycocotools' -1). The Rust test `tests/suite/eval_reference.rs` rebuilds each
 set, runs `lidarstereo::eval::evaluate_coco`, and compares stats[0..12], the full recall array
 and per-class AP (precision[:, :, k, area=all, maxDets=100], mean over entries > -1) to 1e-9.
 

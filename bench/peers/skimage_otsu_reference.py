@@ -12,7 +12,7 @@ Writes into tests/data/tspfa/:
     (laid out as a 4096x4096 image, r major, then g, then b), and the colours where it differs
     from `rint(255 * ((r/255*0.2125 + g/255*0.7154) + b/255*0.0721))` computed elementwise
     (NumPy's matrix product in rgb2gray rounds the last bit differently on a few values).
-The Rust tests (tests/otsu_reference.rs) compare every threshold pixel and the gray table.
+The Rust tests (tests/suite/otsu_reference.rs) compare every threshold pixel and the gray table.
 """
 import hashlib
 import json

@@ -20,7 +20,7 @@ own invalid value (-1 / INF) before transcribed code runs.
 
 The lidarstereo-specific figures (EPE, bad-t, the GT cap `gt < max_disp`, masks, per-image
 means as GwcNet) are computed with numpy from the same float32 errors and float64 sums.
-The Rust test `tests/eval_reference.rs` compares everything to 1e-9 (counts exactly).
+The Rust test `tests/suite/eval_reference.rs` compares everything to 1e-9 (counts exactly).
 """
 import json
 import sys

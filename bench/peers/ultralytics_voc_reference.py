@@ -19,7 +19,7 @@ convention, ovmax > 0.5, difficult ignored, 11-point and all-point AP); a box [x
 is VOC's xmin=x, ymin=y, xmax=x+w, ymax=y+h (integer corners here).
 Both tools sort with numpy's default (unstable) argsort; the cases have no tied confidences
 (asserted), so the order is unambiguous, and `kind='stable'` is used to say so.
-The Rust test `tests/eval_reference.rs` compares with lidarstereo::eval to 1e-9.
+The Rust test `tests/suite/eval_reference.rs` compares with lidarstereo::eval to 1e-9.
 """
 import json
 import sys

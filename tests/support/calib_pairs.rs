@@ -1,25 +1,18 @@
 //! Checkerboard stereo pairs rendered in the test (pinhole cameras, 640×360, 4×4 supersampled)
-//! and the `calib stereo` command on them: shared by tests/calib_cli.rs and
-//! tests/calib_report.rs through `#[path]`.
-#![allow(dead_code)]
+//! and the `calib stereo` command on them: shared by the calib_cli and
+//! calib_report tests.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use assert_cmd::Command;
+
+use super::{bin, repo};
 use lidarstereo::camera::{CameraModel, Rig, RigQuality};
 use lidarstereo::geom::{Left, Right, Transform};
 use lidarstereo::image::{AnyImage, ImageBuf};
 use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Vector3};
 
 pub const BOARD: &str = "calib/boards/checker-8x5-80mm.json";
-
-pub fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
-}
-
-pub fn lidarstereo() -> Command {
-    Command::cargo_bin("lidarstereo").unwrap()
-}
 
 pub fn truth_rig() -> Rig {
     let left = CameraModel::pinhole(640, 360, 450.0, 452.0, 322.0, 178.5);
@@ -115,7 +108,7 @@ pub fn write_pairs(dir: &Path, poses: &[IsometryMatrix3<f64>]) {
 }
 
 pub fn stereo_cmd(dir: &Path, out: &Path) -> Command {
-    let mut cmd = lidarstereo();
+    let mut cmd = bin();
     cmd.current_dir(repo("")).args([
         "calib",
         "stereo",

@@ -1,17 +1,9 @@
-//! `synth field` and `dataset build` runs for the CLI tests, shared through `#[path]` by
-//! tests/dataset_accuracy.rs, tests/dataset_photometric.rs and tests/project_cli.rs.
-#![allow(dead_code)]
+//! `synth field` and `dataset build` runs for the CLI tests (dataset_accuracy, dataset_photometric,
+//! project_cli).
 
 use std::path::Path;
 
-use assert_cmd::Command;
-
-/// The binary, run from the repository root.
-pub fn bin() -> Command {
-    let mut c = Command::cargo_bin("lidarstereo").unwrap();
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
+use super::bin;
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()

@@ -5,14 +5,14 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod lvx_fixtures;
-mod recording_fixtures;
+use crate::support::bin;
+use crate::support::lvx_fixtures;
+use crate::support::recording_fixtures;
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
 
-use assert_cmd::Command;
 use lidarstereo::image::AnyImage;
 use lidarstereo::io::capture_extract::{ExtractError, ExtractOptions, capture_extract};
 use lidarstereo::io::{read_cloud, read_image};
@@ -430,11 +430,7 @@ fn lvx_cloud_only_accumulates_points_in_the_window() {
 }
 
 fn cli(args: &[&str]) -> (i32, String, String) {
-    let out = Command::cargo_bin("lidarstereo")
-        .unwrap()
-        .args(args)
-        .output()
-        .unwrap();
+    let out = bin().args(args).output().unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),

@@ -4,6 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use crate::support::bin;
 use std::path::{Path, PathBuf};
 
 use lidarstereo::calib::{
@@ -706,8 +707,7 @@ fn cli_reports_each_image_and_exits_2_without_any_board() {
         &lidarstereo::image::AnyImage::Gray8(ImageBuf::filled(64, 48, 90)),
     )
     .unwrap();
-    let out = assert_cmd::Command::cargo_bin("lidarstereo")
-        .unwrap()
+    let out = bin()
         .args(["calib", "detect", "--json", "--out-dir"])
         .arg(dir.path().join("corners"))
         .arg("--board")
@@ -723,8 +723,7 @@ fn cli_reports_each_image_and_exits_2_without_any_board() {
     assert_eq!(report["images"][0]["corner_count"], 54);
     assert_eq!(report["images"][1]["reason"], "no-candidates");
     assert!(dir.path().join("corners/left01.corners.json").exists());
-    let out = assert_cmd::Command::cargo_bin("lidarstereo")
-        .unwrap()
+    let out = bin()
         .args(["calib", "detect", "--board"])
         .arg(&board)
         .arg(&blank)

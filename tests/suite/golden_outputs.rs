@@ -8,18 +8,14 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use crate::support::{bin, repo};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
 use sha2::{Digest, Sha256};
 
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn golden_file() -> PathBuf {
-    repo().join("tests/data/golden/outputs.sha256")
+    repo("tests/data/golden/outputs.sha256")
 }
 
 /// Every file under `root`, by relative path, with its SHA-256.
@@ -45,7 +41,7 @@ fn hash_tree(root: &Path, dir: &Path, out: &mut BTreeMap<String, String>) {
 }
 
 fn run(cwd: &Path, args: &[&str]) {
-    let mut c = Command::cargo_bin("lidarstereo").unwrap();
+    let mut c = bin();
     c.current_dir(cwd).args(args).assert().success();
 }
 
@@ -54,8 +50,8 @@ fn run(cwd: &Path, args: &[&str]) {
 fn golden_outputs_are_byte_identical() {
     let tmp = tempfile::tempdir().unwrap();
     let cwd = tmp.path();
-    std::os::unix::fs::symlink(repo().join("data-samples"), cwd.join("samples")).unwrap();
-    std::os::unix::fs::symlink(repo().join("calib"), cwd.join("calib")).unwrap();
+    std::os::unix::fs::symlink(repo("data-samples"), cwd.join("samples")).unwrap();
+    std::os::unix::fs::symlink(repo("calib"), cwd.join("calib")).unwrap();
 
     run(
         cwd,

@@ -4,9 +4,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use crate::support::bin;
 use std::time::Instant;
 
-use assert_cmd::Command;
 use lidarstereo::cloud::{TspfaConfig, tspfa_filter};
 use lidarstereo::dataset::{BuildConfig, BuildRequest, build};
 use lidarstereo::image::{LumaWeights, SkyMaskParams, gray8, sky_mask};
@@ -20,8 +20,7 @@ use lidarstereo::project::{
 fn one_1280x720_capture_through_ks() {
     let tmp = tempfile::tempdir().unwrap();
     let field = tmp.path().join("f");
-    Command::cargo_bin("lidarstereo")
-        .unwrap()
+    bin()
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args([
             "synth",

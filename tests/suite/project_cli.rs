@@ -6,9 +6,8 @@
 
 use std::path::Path;
 
-#[path = "support/field_cli.rs"]
-mod field_cli;
-use field_cli::bin;
+use crate::support::bin;
+use crate::support::field_cli;
 
 fn s(p: &Path) -> String {
     p.to_str().unwrap().to_owned()

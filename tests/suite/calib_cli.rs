@@ -3,10 +3,10 @@
 //! seconds), with the exit codes of bad input and of the `--max-rms-px` gate.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use crate::support::bin;
 use lidarstereo::image::{AnyImage, ImageBuf};
 
-#[path = "support/calib_pairs.rs"]
-mod calib_pairs;
+use crate::support::calib_pairs;
 use calib_pairs::*;
 
 #[test]
@@ -105,7 +105,7 @@ fn calib_stereo_writes_the_rig_quality_block_and_opencv_yaml() {
     let truth_path = tmp.path().join("truth.json");
     lidarstereo::io::write_rig(&truth_path, &truth, None).unwrap();
     let png = tmp.path().join("diff.png");
-    let cmp = lidarstereo()
+    let cmp = bin()
         .args([
             "calib",
             "compare",
@@ -129,7 +129,7 @@ fn calib_stereo_writes_the_rig_quality_block_and_opencv_yaml() {
     );
     assert!(c["median_px"].as_f64().unwrap() < 0.3, "{c}");
     assert!(png.is_file());
-    let same = lidarstereo()
+    let same = bin()
         .args([
             "calib",
             "compare",

@@ -2,8 +2,8 @@
 //! holds every view's RMS as the rig's quality block gives it, and its SVG plots parse.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-#[path = "support/calib_pairs.rs"]
-mod calib_pairs;
+use crate::support::calib_pairs;
+use crate::support::repo;
 use calib_pairs::{BOARD, poses, stereo_cmd, write_pairs};
 
 #[test]
@@ -39,7 +39,7 @@ fn report_holds_the_plots_and_the_per_view_rms() {
             );
         }
     }
-    let corners = lidarstereo::io::read_board(&calib_pairs::repo(BOARD))
+    let corners = lidarstereo::io::read_board(&repo(BOARD))
         .unwrap()
         .corner_count();
     let rms = rig.quality.entries["rms_px"].as_f64().unwrap();

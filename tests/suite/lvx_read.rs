@@ -5,12 +5,12 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod lvx_fixtures;
+use crate::support::bin;
+use crate::support::lvx_fixtures;
 
 use std::io::Cursor;
 use std::path::Path;
 
-use assert_cmd::Command;
 use lidarstereo::io::lvx::{LvxFrame, LvxReader, LvxVersion, lvx_summary};
 use lidarstereo::io::recording::ReadOptions;
 use lvx_fixtures::{Device, Package, cartesian, cartesian_ext, half_cartesian, lvx_file, mid70};
@@ -351,8 +351,7 @@ fn inspect_reports_frames_devices_points_duration() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("scan.lvx");
     std::fs::write(&path, &bytes).unwrap();
-    let out = Command::cargo_bin("lidarstereo")
-        .unwrap()
+    let out = bin()
         .args(["inspect", path.to_str().unwrap(), "--json"])
         .output()
         .unwrap();
@@ -377,8 +376,7 @@ fn inspect_reports_frames_devices_points_duration() {
     assert_eq!(s.counts.packages, 12);
     // A truncated file: exit 2 naming the file and the byte.
     std::fs::write(&path, &bytes[..bytes.len() - 7]).unwrap();
-    let out = Command::cargo_bin("lidarstereo")
-        .unwrap()
+    let out = bin()
         .args(["inspect", path.to_str().unwrap()])
         .output()
         .unwrap();

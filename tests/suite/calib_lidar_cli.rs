@@ -3,16 +3,12 @@
 //! extrinsic against the truth, the quality block, the report, the gate and bad input.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use crate::support::bin;
 use std::path::Path;
 
-use assert_cmd::Command;
 use lidarstereo::geom::Transform;
 use lidarstereo::io;
 use nalgebra::{Rotation3, Vector3};
-
-fn bin() -> Command {
-    Command::cargo_bin("lidarstereo").unwrap()
-}
 
 #[test]
 fn calib_lidar_recovers_the_synthetic_extrinsic_and_gates() {

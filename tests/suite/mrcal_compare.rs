@@ -2,7 +2,7 @@
 //! rig.json the difference is zero, against one with fx 1 % larger it is not.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use assert_cmd::Command;
+use crate::support::bin;
 use lidarstereo::camera::{CameraModel, Distortion, Rig, RigQuality};
 
 const MODEL: &str = "# hand-written\n{\n    'lensmodel': 'LENSMODEL_OPENCV5',\n    'intrinsics': [ 450.0, 452.0, 322.0, 178.5, -0.12, 0.05, 0.001, -0.0005, 0.0 ],\n    'extrinsics': [ 0, 0, 0, 0, 0, 0 ],\n    'imagersize': [ 640, 360 ],\n}\n";
@@ -25,8 +25,7 @@ fn rig(fx: f64) -> Rig {
 }
 
 fn compare(a: &std::path::Path, b: &std::path::Path) -> serde_json::Value {
-    let out = Command::cargo_bin("lidarstereo")
-        .unwrap()
+    let out = bin()
         .args([
             "calib",
             "compare",

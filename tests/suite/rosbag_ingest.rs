@@ -4,7 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod recording_fixtures;
+use crate::support::recording_fixtures;
 
 use std::io::Write;
 use std::path::Path;

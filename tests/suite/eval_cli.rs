@@ -4,9 +4,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code: failures should panic
 
+use crate::support::bin;
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
 use lidarstereo::image::{AnyImage, ImageBuf};
 use lidarstereo::io::{self, KittiOverflow, VocAnnotation, VocObject};
 use serde::Deserialize;
@@ -15,13 +15,9 @@ use serde_json::Value;
 const TOL: f64 = 1e-9;
 const N: f32 = f32::NAN;
 
-fn lidarstereo() -> Command {
-    Command::cargo_bin("lidarstereo").unwrap()
-}
-
 /// Runs the tool; returns (exit code, stdout, stderr).
 fn run(args: &[&str]) -> (i32, String, String) {
-    let out = lidarstereo().args(args).output().unwrap();
+    let out = bin().args(args).output().unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -157,7 +153,7 @@ fn stereo_png_gt_and_pfm_pred_give_the_hand_worked_figures() {
 
     // Byte-identical output at any thread count.
     let at = |threads: &str| {
-        let out = lidarstereo()
+        let out = bin()
             .env("RAYON_NUM_THREADS", threads)
             .args(base)
             .arg("--kitti-fill")

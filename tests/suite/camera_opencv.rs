@@ -4,7 +4,7 @@
 //! Tolerance: a value agrees when `|ours − opencv| ≤ 1e-6 · |opencv|` (relative) or
 //! `|ours − opencv| ≤ 1e-9` (absolute, for values at or near zero). ROIs and 8-bit remap
 //! output must be identical. The test prints the largest relative and absolute difference
-//! per quantity (`cargo test --release --test camera_opencv -- --nocapture`).
+//! per quantity (`cargo test --release camera_opencv -- --nocapture`).
 
 // Test helpers outside `#[test]` functions: failing loudly is their job.
 #![allow(

@@ -3,20 +3,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code: failures should panic
 
-use std::path::Path;
-
-use assert_cmd::Command;
-
-fn repo(p: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
-}
+use crate::support::{bin, repo};
 
 #[test]
 fn detected_corners_match_synth_truth() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("calib");
-    Command::cargo_bin("lidarstereo")
-        .unwrap()
+    bin()
         .args([
             "synth",
             "calib",
@@ -39,8 +32,7 @@ fn detected_corners_match_synth_truth() {
     let images: Vec<_> = (0..2)
         .map(|i| out.join(format!("captures/{i:06}/left.png")))
         .collect();
-    Command::cargo_bin("lidarstereo")
-        .unwrap()
+    bin()
         .args(["calib", "detect", "--board"])
         .arg(repo("calib/boards/checker-8x5-80mm.json"))
         .args(&images)

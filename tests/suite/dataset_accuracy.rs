@@ -11,9 +11,8 @@ use std::path::Path;
 use lidarstereo::image::ImageBuf;
 use lidarstereo::io::read_disparity;
 
-#[path = "support/field_cli.rs"]
-mod field_cli;
-use field_cli::bin;
+use crate::support::bin;
+use crate::support::field_cli;
 
 /// Figures of one variant over all frames: EPE and bad-3 on the kept pixels (a kept pixel on
 /// the truth's sky counts as bad), kept pixels, kept canopy pixels.

@@ -3,13 +3,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use assert_cmd::Command;
-
-fn bin() -> Command {
-    let mut c = Command::cargo_bin("lidarstereo").unwrap();
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
+use crate::support::bin;
 
 #[test]
 fn field_writes_the_layout_and_refuses_a_non_empty_out() {
@@ -132,8 +126,7 @@ fn defaults_are_built_in_so_synth_runs_from_any_directory() {
             ),
         };
         let out = tmp.path().join(out);
-        Command::cargo_bin("lidarstereo")
-            .unwrap()
+        bin()
             .current_dir(cwd)
             .args(["synth", what, "--out", out.to_str().unwrap()])
             .args(["--window-s", "0.05", "--seed", "2"])

@@ -2,21 +2,12 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code: failures should panic
 
-use std::path::{Path, PathBuf};
-
-use assert_cmd::Command;
-
-fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
-}
-
-fn lidarstereo() -> Command {
-    Command::cargo_bin("lidarstereo").unwrap()
-}
+use crate::support::{bin, repo};
+use std::path::Path;
 
 #[test]
 fn inspect_rig_json_reports_baseline_and_extrinsics() {
-    let out = lidarstereo()
+    let out = bin()
         .args(["inspect", "--json"])
         .arg(repo("calib/zed2i-mid70.json"))
         .output()
@@ -38,7 +29,7 @@ fn inspect_rig_json_reports_baseline_and_extrinsics() {
 
 #[test]
 fn unknown_file_exits_2_and_names_it() {
-    let out = lidarstereo()
+    let out = bin()
         .args(["inspect"])
         .arg(repo("Cargo.toml"))
         .output()
@@ -53,7 +44,7 @@ fn unknown_file_exits_2_and_names_it() {
 
 #[test]
 fn missing_file_exits_2() {
-    let out = lidarstereo()
+    let out = bin()
         .args(["inspect", "/nonexistent/rig.json"])
         .output()
         .unwrap();
@@ -63,7 +54,7 @@ fn missing_file_exits_2() {
 
 #[test]
 fn bad_flag_exits_2() {
-    let out = lidarstereo()
+    let out = bin()
         .args(["inspect", "--no-such-flag", "x"])
         .output()
         .unwrap();
@@ -74,7 +65,7 @@ fn bad_flag_exits_2() {
 fn convert_rig_round_trip_refuses_overwrite_without_force() {
     let dir = tempfile::tempdir().unwrap();
     let out_path = dir.path().join("rig.json");
-    lidarstereo()
+    bin()
         .args(["calib", "convert"])
         .arg(repo("calib/zed2i-mid70.json"))
         .arg("--out")
@@ -98,7 +89,7 @@ fn convert_rig_round_trip_refuses_overwrite_without_force() {
         64
     );
     // Refuses to overwrite, leaves the file alone.
-    let out = lidarstereo()
+    let out = bin()
         .args(["calib", "convert"])
         .arg(repo("calib/zed2i-mid70.json"))
         .arg("--out")
@@ -108,7 +99,7 @@ fn convert_rig_round_trip_refuses_overwrite_without_force() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--force"));
     assert_eq!(std::fs::read_to_string(&out_path).unwrap(), text);
-    lidarstereo()
+    bin()
         .args(["calib", "convert", "--force"])
         .arg(repo("calib/zed2i-mid70.json"))
         .arg("--out")
@@ -123,7 +114,7 @@ fn corrupt_rig_exits_2_with_location() {
     let p = dir.path().join("bad.json");
     let text = std::fs::read_to_string(repo("calib/zed2i-mid70.json")).unwrap();
     std::fs::write(&p, text.replace("\"fx_px\": 518.843", "\"fx_px\": -5")).unwrap();
-    let out = lidarstereo().arg("inspect").arg(&p).output().unwrap();
+    let out = bin().arg("inspect").arg(&p).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -171,7 +162,7 @@ fn inspect_cloud_json_matches_open3d_counts() {
     )
     .unwrap();
     for (name, e) in expected["files"].as_object().unwrap() {
-        let out = lidarstereo()
+        let out = bin()
             .args(["inspect", "--json"])
             .arg(repo(&format!("tests/data/pcl/{name}")))
             .output()
@@ -202,7 +193,7 @@ fn truncated_cloud_exits_2_naming_the_file() {
     let p = dir.path().join("cut.pcd");
     let bytes = std::fs::read(repo("tests/data/pcl/car6.pcd")).unwrap();
     std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
-    let out = lidarstereo().arg("inspect").arg(&p).output().unwrap();
+    let out = bin().arg("inspect").arg(&p).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("cut.pcd"));
 }
@@ -216,7 +207,7 @@ fn convert_through_opencv_and_ros_keeps_the_rig() {
     std::fs::create_dir(&ros).unwrap();
     let back = dir.path().join("back.json");
     let run = |args: &[&std::ffi::OsStr]| {
-        let out = lidarstereo().args(args).output().unwrap();
+        let out = bin().args(args).output().unwrap();
         assert!(
             out.status.success(),
             "{args:?}: {}",
@@ -265,14 +256,14 @@ fn convert_kitti_raw_to_rig_and_back_to_kitti_object() {
     let dir = tempfile::tempdir().unwrap();
     let rig_path = dir.path().join("kitti.json");
     let txt = dir.path().join("calib.txt");
-    lidarstereo()
+    bin()
         .args(["calib", "convert"])
         .arg(repo("tests/data/kitti/2011_09_26/calib_cam_to_cam.txt"))
         .arg("--out")
         .arg(&rig_path)
         .assert()
         .success();
-    lidarstereo()
+    bin()
         .args(["calib", "convert"])
         .arg(&rig_path)
         .arg("--out")
@@ -284,7 +275,7 @@ fn convert_kitti_raw_to_rig_and_back_to_kitti_object() {
         text.starts_with("P0: ") && text.contains("\nTr_velo_to_cam: "),
         "{text}"
     );
-    let out = lidarstereo()
+    let out = bin()
         .args(["inspect", "--json"])
         .arg(&txt)
         .output()

@@ -5,7 +5,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod recording_fixtures;
+use crate::support::bin;
+use crate::support::recording_fixtures;
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
@@ -597,8 +598,7 @@ fn pointcloud2_decode_speed() {
 fn inspect_lists_topics_as_json_and_exits_2_on_corruption() {
     let bytes = write_mcap(&fixture_topics(), Some(mcap::Compression::Zstd), true);
     let f = write_temp(&bytes);
-    let out = assert_cmd::Command::cargo_bin("lidarstereo")
-        .unwrap()
+    let out = bin()
         .args(["inspect", f.path().to_str().unwrap(), "--json"])
         .output()
         .unwrap();
@@ -620,8 +620,7 @@ fn inspect_lists_topics_as_json_and_exits_2_on_corruption() {
     // Truncated, summary gone: streaming reports where it broke.
     let livox_at = bytes.windows(5).rposition(|w| w == b"/left").unwrap();
     let f = write_temp(&bytes[..livox_at]);
-    let out = assert_cmd::Command::cargo_bin("lidarstereo")
-        .unwrap()
+    let out = bin()
         .args(["inspect", f.path().to_str().unwrap(), "--json"])
         .output()
         .unwrap();

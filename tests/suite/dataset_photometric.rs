@@ -13,8 +13,7 @@ use lidarstereo::cloud::PointCloud;
 use lidarstereo::dataset::read_manifest;
 use lidarstereo::io::{CloudWriteOptions, read_cloud, read_disparity, write_cloud};
 
-#[path = "support/field_cli.rs"]
-mod field_cli;
+use crate::support::field_cli;
 
 #[test]
 fn stage_3_drops_a_corrupted_region_and_spares_the_rest() {

@@ -3,18 +3,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::path::{Path, PathBuf};
+use crate::support::{bin, repo};
+use std::path::Path;
 
-use assert_cmd::Command;
 use lidarstereo::image::AnyImage;
-
-fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
-}
-
-fn lidarstereo() -> Command {
-    Command::cargo_bin("lidarstereo").unwrap()
-}
 
 fn gray(path: &Path) -> Vec<u8> {
     match lidarstereo::io::read_image(path).unwrap() {
@@ -47,7 +39,7 @@ fn reference_removed(cloud: &str, k: u64, no_returns: &str) -> Vec<u64> {
 /// `cloud filter --method sor --semantics open3d --json` with `extra` flags on `input`: its
 /// report, and the points it wrote as bits.
 fn sor_open3d(input: &Path, out: &Path, extra: &[&str]) -> (serde_json::Value, Vec<[u32; 3]>) {
-    let run = lidarstereo()
+    let run = bin()
         .args([
             "cloud",
             "filter",
@@ -103,7 +95,7 @@ fn sor_open3d_contract_keeps_open3ds_points_in_order() {
     let removed = reference_removed(name, 20, "drop");
     assert_eq!(kept, reference_kept(&input, &removed, false));
     // The output exists now: refused without --force.
-    let again = lidarstereo()
+    let again = bin()
         .args(["cloud", "filter", "--method", "sor", "--in"])
         .arg(&input)
         .arg("--out")
@@ -141,7 +133,7 @@ fn sor_keeping_no_returns_reproduces_open3d_on_a_raw_scan() {
     );
     assert_ne!(keep.len(), drop.len() + 400);
     // TSPFA always drops them: the flag is refused there.
-    let bad = lidarstereo()
+    let bad = bin()
         .args(["cloud", "filter", "--no-returns", "keep", "--in"])
         .arg(&input)
         .arg("--out")
@@ -157,7 +149,7 @@ fn tspfa_config_file_and_flags_win() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("tspfa.toml");
     std::fs::write(&cfg, "# TSPFA on the density split\nmethod = \"tspfa\"\npartition = \"range\"\nsplit-m = 4.2\ncentre-k = 30\nedge-passes = 1\n").unwrap();
-    let run = lidarstereo()
+    let run = bin()
         .args(["cloud", "filter", "--json", "--centre-k", "12", "--in"])
         .arg(repo("tests/data/tspfa/random_outliers.pcd"))
         .arg("--out")
@@ -181,7 +173,7 @@ fn tspfa_config_file_and_flags_win() {
     assert_eq!(r["tspfa"]["edge"]["passes"].as_array().unwrap().len(), 1);
     // Unknown keys and sor-only flags with tspfa are errors.
     std::fs::write(&cfg, "centre_k = 3\n").unwrap();
-    let bad = lidarstereo()
+    let bad = bin()
         .args(["cloud", "filter", "--in"])
         .arg(repo("tests/data/tspfa/random_outliers.pcd"))
         .arg("--out")
@@ -191,7 +183,7 @@ fn tspfa_config_file_and_flags_win() {
         .output()
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
-    let bad = lidarstereo()
+    let bad = bin()
         .args(["cloud", "filter", "--k", "5", "--in"])
         .arg(repo("tests/data/tspfa/random_outliers.pcd"))
         .arg("--out")
@@ -205,7 +197,7 @@ fn tspfa_config_file_and_flags_win() {
 fn mask_sky_contract_writes_skimages_thresholds() {
     let dir = tempfile::tempdir().unwrap();
     let (mask, t) = (dir.path().join("m.png"), dir.path().join("t.png"));
-    let run = lidarstereo()
+    let run = bin()
         .args(["mask", "sky", "--radius-px", "15", "--image"])
         .arg(repo("tests/data/tspfa/otsu_sky.png"))
         .arg("--out")

@@ -1,0 +1,37 @@
+//! The integration tests, as one binary: each former `tests/*.rs` file is a module of `suite`
+//! (tests/suite/), the helpers they share live in `support` (tests/support/). One binary links
+//! the release library once instead of once per file. Timings live in benches/, never here.
+
+mod support;
+
+mod suite {
+    mod calib_cli;
+    mod calib_lidar;
+    mod calib_lidar_cli;
+    mod calib_report;
+    mod calib_solve;
+    mod camera_opencv;
+    mod capture_extract;
+    mod chessboard_detect;
+    mod cli;
+    mod cli_tspfa;
+    mod cloud_formats;
+    mod dataset_accuracy;
+    mod dataset_cli;
+    mod dataset_photometric;
+    mod dataset_speed;
+    mod eval_cli;
+    mod eval_reference;
+    mod golden_outputs;
+    mod layering;
+    mod lvx_read;
+    mod mcap_ingest;
+    mod mrcal_compare;
+    mod otsu_reference;
+    mod pcl_fixtures;
+    mod project_cli;
+    mod rosbag_ingest;
+    mod sor_reference;
+    mod synth_cli;
+    mod synth_detect;
+}
