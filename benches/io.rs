@@ -12,6 +12,8 @@ mod common;
 mod lvx_fixtures;
 #[path = "../tests/support/recording_fixtures.rs"]
 mod recording_fixtures;
+#[path = "../tests/support/rng.rs"]
+mod rng;
 
 use std::collections::BTreeMap;
 use std::hint::black_box;

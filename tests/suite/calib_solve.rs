@@ -10,8 +10,10 @@ use lidarstereo::calib::{
 };
 use lidarstereo::camera::{CameraModel, Distortion, ModelKind, Rig};
 use nalgebra::{IsometryMatrix3, Point2, Rotation3, Vector3};
+use rand::RngExt;
 use rand::rngs::ChaCha8Rng;
-use rand::{RngExt, SeedableRng};
+
+use crate::support::rng::{normal, seeded};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -53,13 +55,6 @@ fn rig(kind: ModelKind) -> Rig {
     right.distortion = Distortion::from_coefficients(kind, &r).unwrap();
     rig.right = Some(right);
     rig
-}
-
-fn gauss(rng: &mut ChaCha8Rng) -> f64 {
-    // Box–Muller.
-    let u1: f64 = rng.random::<f64>().max(1e-300);
-    let u2: f64 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 struct Views {
@@ -135,19 +130,14 @@ fn poses_with(
 /// `n` board views at [`poses`] (drawn from `seed`), corners projected exactly and perturbed by
 /// N(0, σ²) per coordinate (noise drawn from `seed` + 1000).
 fn views(rig: &Rig, n: u32, noise_px: f64, seed: u64) -> Views {
-    views_at(
-        rig,
-        poses(rig, n, &mut ChaCha8Rng::seed_from_u64(seed)),
-        noise_px,
-        seed + 1000,
-    )
+    views_at(rig, poses(rig, n, &mut seeded(seed)), noise_px, seed + 1000)
 }
 
 fn views_at(rig: &Rig, poses: Vec<IsometryMatrix3<f64>>, noise_px: f64, seed: u64) -> Views {
     let b = board();
     let right = rig.right.unwrap();
     let rfl = rig.right_from_left.unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut rng = seeded(seed);
     let mut out = Views {
         left: Vec::new(),
         right: Vec::new(),
@@ -160,8 +150,8 @@ fn views_at(rig: &Rig, poses: Vec<IsometryMatrix3<f64>>, noise_px: f64, seed: u6
                 .map(|p| {
                     let uv = cam.project(&(iso * p)).unwrap();
                     Point2::new(
-                        uv.x + noise_px * gauss(&mut rng),
-                        uv.y + noise_px * gauss(&mut rng),
+                        uv.x + noise_px * normal(&mut rng),
+                        uv.y + noise_px * normal(&mut rng),
                     )
                 })
                 .collect()

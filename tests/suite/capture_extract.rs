@@ -8,6 +8,7 @@
 use crate::support::bin;
 use crate::support::lvx_fixtures;
 use crate::support::recording_fixtures;
+use crate::support::rng::seeded;
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
@@ -16,6 +17,7 @@ use std::path::Path;
 use lidarstereo::image::AnyImage;
 use lidarstereo::io::capture_extract::{ExtractError, ExtractOptions, capture_extract};
 use lidarstereo::io::{read_cloud, read_image};
+use rand::RngExt;
 use recording_fixtures as fx;
 use recording_fixtures::Ser;
 
@@ -50,13 +52,13 @@ fn pixels(k: i64, side: u8) -> Vec<u8> {
 
 /// Five points per cloud with arbitrary finite f32 bit patterns (subnormals, −0.0 included).
 fn cloud_points(k: i64) -> Vec<[f32; 4]> {
-    let mut rng = lvx_fixtures::Rng(k as u64 * 2 + 1);
+    let mut rng = seeded(k as u64);
     (0..5)
         .map(|i| {
             let mut p = [0.0_f32; 4];
             for c in &mut p {
                 loop {
-                    let v = f32::from_bits(rng.next() as u32);
+                    let v = f32::from_bits(rng.random::<u32>());
                     if v.is_finite() {
                         *c = v;
                         break;
@@ -649,7 +651,7 @@ fn extract_speed() {
         ("z", 8, 7, 1),
         ("intensity", 12, 7, 1),
     ];
-    let mut rng = lvx_fixtures::Rng(5);
+    let mut rng = seeded(5);
     for k in 0..100_i64 {
         let l = T0 + k * 100 * MS;
         for side in 0..2 {
@@ -670,7 +672,7 @@ fn extract_speed() {
         }
         let c = l + 50 * MS;
         let data: Vec<u8> = (0..100_000 * 2)
-            .flat_map(|_| rng.next().to_le_bytes())
+            .flat_map(|_| rng.random::<u64>().to_le_bytes())
             .collect();
         msgs.push(Msg {
             topic: 2,

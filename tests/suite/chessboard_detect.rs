@@ -14,23 +14,9 @@ use lidarstereo::calib::{
 use lidarstereo::camera::{CameraModel, Distortion};
 use lidarstereo::image::ImageBuf;
 use nalgebra::{Point2, Point3, Rotation3, Vector3};
+use rand::RngExt;
 
-/// xorshift64* with Box–Muller normals: a few lines, deterministic across platforms.
-struct Rng(u64);
-
-impl Rng {
-    fn next_f64(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let u1 = self.next_f64().max(1e-300);
-        let u2 = self.next_f64();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-}
+use crate::support::rng::{normal, seeded};
 
 fn board(cols: u32, rows: u32) -> BoardSpec {
     let square_m = 0.03;
@@ -188,7 +174,7 @@ fn render(v: &View) -> (ImageBuf<u8>, Vec<Point2<f64>>) {
         }
     }
     blur(&mut img, w, h, v.blur_px);
-    let mut rng = Rng(v.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let mut rng = seeded(v.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
     let bytes: Vec<u8> = img
         .iter()
         .enumerate()
@@ -198,7 +184,7 @@ fn render(v: &View) -> (ImageBuf<u8>, Vec<Point2<f64>>) {
             } else {
                 1.0
             };
-            (val * gain + v.noise * rng.normal())
+            (val * gain + v.noise * normal(&mut rng))
                 .round()
                 .clamp(0.0, 255.0) as u8
         })
@@ -439,8 +425,8 @@ fn symmetric_boards_are_flagged_and_ordered_by_the_image_rule() {
 #[test]
 fn images_without_a_board_are_rejected() {
     let b = board(9, 6);
-    let mut rng = Rng(7);
-    let noise = ImageBuf::from_fn(320, 240, |_, _| (128.0 + 30.0 * rng.normal()) as u8);
+    let mut rng = seeded(7);
+    let noise = ImageBuf::from_fn(320, 240, |_, _| (128.0 + 30.0 * normal(&mut rng)) as u8);
     let e = detect_checkerboard(&noise, &b, &DetectConfig::default()).unwrap_err();
     assert!(
         matches!(
@@ -462,12 +448,12 @@ proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
     #[test]
     fn random_images_never_panic(w in 1u32..90, h in 1u32..90, seed in 0u64..1000, rects in 0usize..12) {
-        let mut rng = Rng(seed * 2 + 1);
-        let mut img = ImageBuf::from_fn(w, h, |_, _| (rng.next_f64() * 255.0) as u8);
+        let mut rng = seeded(seed * 2 + 1);
+        let mut img = ImageBuf::from_fn(w, h, |_, _| (rng.random::<f64>() * 255.0) as u8);
         for _ in 0..rects {
-            let (x0, y0) = ((rng.next_f64() * f64::from(w)) as u32, (rng.next_f64() * f64::from(h)) as u32);
-            let (rw, rh) = ((rng.next_f64() * 30.0) as u32, (rng.next_f64() * 30.0) as u32);
-            let v = if rng.next_f64() < 0.5 { 0 } else { 255 };
+            let (x0, y0) = ((rng.random::<f64>() * f64::from(w)) as u32, (rng.random::<f64>() * f64::from(h)) as u32);
+            let (rw, rh) = ((rng.random::<f64>() * 30.0) as u32, (rng.random::<f64>() * 30.0) as u32);
+            let v = if rng.random::<f64>() < 0.5 { 0 } else { 255 };
             for y in y0..(y0 + rh).min(h) {
                 for x in x0..(x0 + rw).min(w) {
                     *img.get_mut(x, y).unwrap() = v;

@@ -7,6 +7,7 @@
 
 use crate::support::bin;
 use crate::support::lvx_fixtures;
+use crate::support::rng::seeded;
 
 use std::io::Cursor;
 use std::path::Path;
@@ -15,6 +16,7 @@ use lidarstereo::io::lvx::{LvxFrame, LvxReader, LvxVersion, lvx_summary};
 use lidarstereo::io::recording::ReadOptions;
 use lvx_fixtures::{Device, Package, cartesian, cartesian_ext, half_cartesian, lvx_file, mid70};
 use proptest::prelude::*;
+use rand::RngExt;
 
 fn read_all(bytes: &[u8], skip_bad: bool) -> Result<(Vec<LvxFrame>, u64), String> {
     let mut r = LvxReader::new(
@@ -335,10 +337,10 @@ proptest! {
             mid70(2, 2, 0, seed).0
         };
         let mut b = bytes.clone();
-        let mut rng = lvx_fixtures::Rng(seed | 1);
+        let mut rng = seeded(seed);
         for _ in 0..n {
-            let i = (rng.next() % b.len() as u64) as usize;
-            b[i] = rng.next() as u8;
+            let i = rng.random_range(0..b.len());
+            b[i] = rng.random::<u8>();
         }
         let _ = read_all(&b, false);
         let _ = read_all(&b, true);

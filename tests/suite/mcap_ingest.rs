@@ -7,6 +7,7 @@
 
 use crate::support::bin;
 use crate::support::recording_fixtures;
+use crate::support::rng::seeded;
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
@@ -17,6 +18,7 @@ use lidarstereo::io::mcap_read::{mcap_topics, read_mcap};
 use lidarstereo::io::recording::{RawMessage, ReadOptions};
 use lidarstereo::io::ros::SensorMsg;
 use proptest::prelude::*;
+use rand::RngExt;
 use recording_fixtures as fx;
 use recording_fixtures::Ser;
 
@@ -510,11 +512,10 @@ proptest! {
     fn corruption_never_panics(seed in any::<u64>(), n in 1_usize..8) {
         let topics = fixture_topics();
         let mut bytes = write_mcap(&topics, if seed % 2 == 0 { None } else { Some(mcap::Compression::Zstd) }, true);
-        let mut s = seed;
+        let mut rng = seeded(seed);
         for _ in 0..n {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let at = (s >> 33) as usize % bytes.len();
-            bytes[at] = (s >> 17) as u8;
+            let at = rng.random_range(0..bytes.len());
+            bytes[at] = rng.random::<u8>();
         }
         let f = write_temp(&bytes);
         read_everything(f.path());

@@ -5,6 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use crate::support::recording_fixtures;
+use crate::support::rng::seeded;
 
 use std::io::Write;
 use std::path::Path;
@@ -14,6 +15,7 @@ use lidarstereo::io::recording::ReadOptions;
 use lidarstereo::io::ros::SensorMsg;
 use lidarstereo::io::rosbag_read::{read_rosbag, rosbag_topics};
 use proptest::prelude::*;
+use rand::RngExt;
 use recording_fixtures as fx;
 use recording_fixtures::Ser;
 
@@ -377,11 +379,10 @@ proptest! {
     fn corrupt_bags_never_panic(seed in any::<u64>(), n in 1_usize..6, which in 0_usize..3) {
         let (conns, msgs) = fixture();
         let mut bag = build_bag(&conns, &msgs, ["none", "bz2", "lz4"][which]);
-        let mut s = seed;
+        let mut rng = seeded(seed);
         for _ in 0..n {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let at = (s >> 33) as usize % bag.len();
-            bag[at] = (s >> 17) as u8;
+            let at = rng.random_range(0..bag.len());
+            bag[at] = rng.random::<u8>();
         }
         read_everything(temp(&bag).path());
     }

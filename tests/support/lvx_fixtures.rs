@@ -3,6 +3,11 @@
 
 #![allow(dead_code)]
 
+use rand::RngExt;
+use rand::rngs::ChaCha8Rng;
+
+use super::rng::seeded;
+
 /// One device info block.
 pub struct Device {
     pub code: &'static str,
@@ -125,19 +130,9 @@ pub fn half_cartesian(points: &[([i16; 3], u8, u8)]) -> Vec<u8> {
     v
 }
 
-/// A deterministic pseudo-random sequence (xorshift64*).
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    pub fn mm(&mut self) -> i32 {
-        (self.next() % 40_000) as i32 - 20_000
-    }
+/// A coordinate in mm, uniform in ±20 m.
+pub fn mm(rng: &mut ChaCha8Rng) -> i32 {
+    rng.random_range(-20_000..20_000)
 }
 
 /// A point as written: mm, reflectivity, time ns.
@@ -147,7 +142,7 @@ pub type TruePoint = ([i32; 3], u8, u64);
 /// packages 96 × 10 µs apart starting at `t0_ns`. Returns the file and, per point, its
 /// position in mm, reflectivity and time.
 pub fn mid70(frames: usize, per_frame: usize, t0_ns: u64, seed: u64) -> (Vec<u8>, Vec<TruePoint>) {
-    let mut rng = Rng(seed | 1);
+    let mut rng = seeded(seed);
     let mut truth = Vec::new();
     let mut fr = Vec::new();
     let mut t = t0_ns;
@@ -160,9 +155,9 @@ pub fn mid70(frames: usize, per_frame: usize, t0_ns: u64, seed: u64) -> (Vec<u8>
                     let p = if i % 17 == 5 {
                         [0, 0, 0]
                     } else {
-                        [rng.mm(), rng.mm(), rng.mm()]
+                        [mm(&mut rng), mm(&mut rng), mm(&mut rng)]
                     };
-                    (p, (rng.next() % 256) as u8, 0x10)
+                    (p, rng.random::<u8>(), 0x10)
                 })
                 .collect();
             for (i, (p, r, _)) in pts.iter().enumerate() {

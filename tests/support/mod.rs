@@ -6,6 +6,7 @@ pub mod calib_pairs;
 pub mod field_cli;
 pub mod lvx_fixtures;
 pub mod recording_fixtures;
+pub mod rng;
 
 use std::path::{Path, PathBuf};
 
