@@ -1,6 +1,6 @@
 //! Calibration: checkerboard detection on one synthetic 1280×720 calibration view (the
 //! 8×5 80 mm board of `calib/boards`, rendered as `lidarstereo synth calib` renders view 0),
-//! and the stereo calibration solve on 10 views of exact projected corners with seeded
+//! and the stereo calibration solve on 10 and 55 views of exact projected corners with seeded
 //! 0.1 px Gaussian noise (zero-distortion Brown–Conrady, the paper's rig), and the LiDAR–camera
 //! extrinsic (`calibrate_lidar`: board segmentation, plane and edge fits, the joint solve with
 //! cross-validation) on the same 10 views with 1 s rosette scans of the board scene (2 cm
@@ -67,40 +67,47 @@ fn stereo(c: &mut Criterion) {
     let noise = |k: u32, i: usize, axis: u64| {
         0.1 * normal_f64(hash_keys(42, &[u64::from(k), i as u64, axis]))
     };
-    let (mut left_px, mut right_px) = (Vec::new(), Vec::new());
-    for k in 0..10 {
-        let left_from_board = board_pose(rig, &board, &opts, k).unwrap();
-        let mut l = Vec::new();
-        let mut r = Vec::new();
-        for (i, p) in board.corners_board_m().iter().enumerate() {
-            let pl = left_from_board * p;
-            let a = rig.left.project(&pl).unwrap();
-            let b = right.project(&(right_from_left * pl)).unwrap();
-            l.push(Point2::new(a.x + noise(k, i, 0), a.y + noise(k, i, 1)));
-            r.push(Point2::new(b.x + noise(k, i, 2), b.y + noise(k, i, 3)));
+    let views = |n: u32| {
+        let (mut left_px, mut right_px) = (Vec::new(), Vec::new());
+        for k in 0..n {
+            let left_from_board = board_pose(rig, &board, &opts, k).unwrap();
+            let mut l = Vec::new();
+            let mut r = Vec::new();
+            for (i, p) in board.corners_board_m().iter().enumerate() {
+                let pl = left_from_board * p;
+                let a = rig.left.project(&pl).unwrap();
+                let b = right.project(&(right_from_left * pl)).unwrap();
+                l.push(Point2::new(a.x + noise(k, i, 0), a.y + noise(k, i, 1)));
+                r.push(Point2::new(b.x + noise(k, i, 2), b.y + noise(k, i, 3)));
+            }
+            left_px.push(l);
+            right_px.push(r);
         }
-        left_px.push(l);
-        right_px.push(r);
-    }
+        (left_px, right_px)
+    };
     let size_l = (rig.left.width, rig.left.height);
     let size_r = (right.width, right.height);
     let cfg = CalibConfig::default();
     let mut g = c.benchmark_group("calib");
     g.sampling_mode(SamplingMode::Flat);
-    g.throughput(Throughput::Elements(10));
-    g.bench_function("stereo_solve_10_views_8x5", |b| {
-        b.iter(|| {
-            calibrate_stereo(
-                &board,
-                size_l,
-                size_r,
-                black_box(&left_px),
-                black_box(&right_px),
-                &cfg,
-            )
-            .unwrap()
+    // 55 views: the size of a real calibration session, where the solve's cost shows.
+    for n in [10, 55] {
+        let (left_px, right_px) = views(n);
+        g.throughput(Throughput::Elements(u64::from(n)));
+        g.bench_function(format!("stereo_solve_{n}_views_8x5"), |b| {
+            b.iter(|| {
+                calibrate_stereo(
+                    &board,
+                    size_l,
+                    size_r,
+                    black_box(&left_px),
+                    black_box(&right_px),
+                    &cfg,
+                )
+                .unwrap()
+            });
         });
-    });
+    }
     g.finish();
 }
 

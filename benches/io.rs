@@ -1,8 +1,9 @@
-//! File formats: PCD decode/encode (binary, binary_compressed) of the synthetic 300k-point
-//! scan, KITTI 16-bit PNG disparity write + read and PFM encode + parse of its 1280×720
+//! File formats: PCD decode/encode (binary, binary_compressed) and decode (ascii) of the
+//! synthetic 300k-point scan, its PLY (binary little-endian) and KITTI .bin decode, KITTI 16-bit PNG disparity write + read and PFM encode + parse of its 1280×720
 //! disparity truth, an MCAP recording (1 s: 10 PointCloud2 of 30k points and 10 rgb8
 //! 1280×720 images, ROS 2 CDR, chunked, uncompressed) read and decoded, and a Mid-70 LVX v1.1
-//! file (1 s: 10 frames, ~100k points) decoded from memory. Recordings are built in the bench
+//! file (1 s: 10 frames, ~100k points) decoded from memory, and `capture extract` of that MCAP
+//! recording (pairing, cloud windows, writing the captures). Recordings are built in the bench
 //! with the tests' byte-exact builders.
 //! Run: `cargo bench --bench io` (add `-- --quick` for a fast look).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
@@ -21,13 +22,15 @@ use std::io::Cursor;
 use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use lidarstereo::io::capture_extract::{ExtractOptions, capture_extract};
 use lidarstereo::io::lvx::LvxReader;
 use lidarstereo::io::mcap_read::read_mcap;
 use lidarstereo::io::recording::ReadOptions;
 use lidarstereo::io::ros::SensorMsg;
 use lidarstereo::io::{
-    KittiOverflow, PcdEncoding, decode_pcd, disparity_from_pfm, encode_pcd, encode_pfm_disparity,
-    parse_pfm, read_kitti_disparity, write_kitti_disparity,
+    KittiOverflow, PcdEncoding, PlyEncoding, decode_kitti_bin, decode_pcd, decode_ply,
+    disparity_from_pfm, encode_kitti_bin, encode_pcd, encode_pfm_disparity, encode_ply, parse_pfm,
+    read_kitti_disparity, write_kitti_disparity,
 };
 use recording_fixtures::{PField, Ser};
 
@@ -47,6 +50,24 @@ fn pcd(c: &mut Criterion) {
             b.iter(|| encode_pcd(black_box(cloud), enc).unwrap());
         });
     }
+    // The other readers, on the same points: ASCII PCD (what many tools write), PLY, KITTI .bin.
+    let ascii = encode_pcd(cloud, PcdEncoding::Ascii).unwrap();
+    g.throughput(Throughput::Bytes(ascii.len() as u64));
+    g.bench_function("decode_ascii", |b| {
+        b.iter(|| decode_pcd(black_box(&ascii), Path::new("mem.pcd")).unwrap());
+    });
+    g.finish();
+    let mut g = c.benchmark_group("io/cloud_300k");
+    let ply = encode_ply(cloud, PlyEncoding::BinaryLittleEndian);
+    g.throughput(Throughput::Bytes(ply.len() as u64));
+    g.bench_function("decode_ply_binary_little_endian", |b| {
+        b.iter(|| decode_ply(black_box(&ply), Path::new("mem.ply")).unwrap());
+    });
+    let bin = encode_kitti_bin(cloud);
+    g.throughput(Throughput::Bytes(bin.len() as u64));
+    g.bench_function("decode_kitti_bin", |b| {
+        b.iter(|| decode_kitti_bin(black_box(&bin), Path::new("mem.bin")).unwrap());
+    });
     g.finish();
 }
 
@@ -198,9 +219,37 @@ fn recordings(c: &mut Criterion) {
     g.finish();
 }
 
+/// `capture extract` of the 1 s MCAP recording: two captures (one every 0.5 s), each with its
+/// left image and the clouds of a 0.2 s window, written to a folder.
+fn extract(c: &mut Criterion) {
+    let bytes = mcap_recording();
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("run.mcap");
+    std::fs::write(&input, &bytes).unwrap();
+    let out = dir.path().join("out");
+    let opts = ExtractOptions {
+        left_topic: Some("/left/image_raw".into()),
+        cloud_topic: Some("/livox/points".into()),
+        window_s: 0.2,
+        every_s: Some(0.5),
+        force: true,
+        ..ExtractOptions::default()
+    };
+    let mut g = c.benchmark_group("io/extract");
+    g.throughput(Throughput::Bytes(bytes.len() as u64));
+    g.bench_function("capture_extract_mcap_1s", |b| {
+        b.iter(|| {
+            let r = capture_extract(&input, &out, &opts).unwrap();
+            assert!(r.captures > 0);
+            r
+        });
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = common::criterion(20);
-    targets = pcd, disparity, recordings
+    targets = pcd, disparity, recordings, extract
 }
 criterion_main!(benches);

@@ -1,6 +1,8 @@
 //! LiDAR → disparity projection of the synthetic capture's 300k-point scan into the rectified
 //! 1280×720 left camera with the default settings (z-buffer, occlusion test, edge and smoothing
-//! stages), and stage 3's census photometric check on the rectified pair.
+//! stages), stage 3's census photometric check on the rectified pair, and variant ks's whole
+//! per-frame pipeline (stage 1, projection, rectifying the left image, stage 2's sky mask; goal
+//! ≤ 0.5 s on 2 cores).
 //! Run: `cargo bench --bench project` (add `-- --quick` for a fast look).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
@@ -9,9 +11,11 @@ mod common;
 use std::hint::black_box;
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
+use lidarstereo::cloud::{TspfaConfig, tspfa_filter};
+use lidarstereo::image::{LumaWeights, SkyMaskParams, gray8, sky_mask};
 use lidarstereo::project::{
-    PhotometricConfig, PhotometricPair, ProjectionConfig, RectifiedGeometry,
-    apply_photometric_check, project_disparity,
+    PairRectifier, PhotometricConfig, PhotometricPair, ProjectionConfig, RectifiedGeometry, Side,
+    apply_photometric_check, apply_sky_mask, project_disparity,
 };
 
 fn project(c: &mut Criterion) {
@@ -45,9 +49,41 @@ fn project(c: &mut Criterion) {
     g.finish();
 }
 
+/// One 1280×720 frame with its 300k-point scan through ks, the stages in `dataset build`'s order.
+fn ks_pipeline(c: &mut Criterion) {
+    let xyz = common::cloud_xyz_m();
+    let rig = common::rig();
+    let rect = common::rectification();
+    let geometry = RectifiedGeometry::new(rig, &rect).unwrap();
+    let rectifier = PairRectifier::new(rig, &rect).unwrap();
+    let (left, _) = common::raw_pair();
+    let mut g = c.benchmark_group("project/ks");
+    g.throughput(Throughput::Elements(xyz.len() as u64));
+    g.bench_function("ks_pipeline_300k_pts_1280x720", |b| {
+        b.iter(|| {
+            let kept = tspfa_filter(black_box(xyz), &TspfaConfig::default()).unwrap();
+            let pts: Vec<[f32; 3]> = xyz
+                .iter()
+                .zip(&kept.keep)
+                .filter(|(_, k)| **k)
+                .map(|(p, _)| *p)
+                .collect();
+            let mut d = project_disparity(&pts, &geometry, &ProjectionConfig::default()).unwrap();
+            let l = rectifier.rectify(&left, Side::Left).unwrap();
+            let mask = sky_mask(
+                &gray8(&l, &LumaWeights::default()),
+                &SkyMaskParams::default(),
+            );
+            apply_sky_mask(&mut d, &mask.sky).unwrap();
+            d
+        });
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = common::criterion(10);
-    targets = project
+    targets = project, ks_pipeline
 }
 criterion_main!(benches);

@@ -19,7 +19,6 @@ mod suite {
     mod dataset_accuracy;
     mod dataset_cli;
     mod dataset_photometric;
-    mod dataset_speed;
     mod eval_cli;
     mod eval_reference;
     mod golden_outputs;

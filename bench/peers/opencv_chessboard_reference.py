@@ -11,9 +11,9 @@ Setup:  pip install opencv-python-headless==4.10.0.84 numpy
    ACCURACY). Corners are in OpenCV's order, pixel centres at integers.
 
 2. Synthetic renders with truth (side by side with ours):
-       cargo test --release --test chessboard_detect export_synthetic_renders -- --ignored
+       cargo run --release --example chessboard_renders -- target/chessboard-synth
        python3 bench/peers/opencv_chessboard_reference.py synth target/chessboard-synth
-   Reads truth.json written by that test (truth and our corners per PNG), runs OpenCV on each
+   Reads truth.json written by that example (truth and our corners per PNG), runs OpenCV on each
    PNG and prints the RMS distance to truth of ours, of findChessboardCorners + cornerSubPix
    and of findChessboardCornersSB (matched to truth by nearest corner, so order does not
    matter).

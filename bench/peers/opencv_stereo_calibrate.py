@@ -4,7 +4,8 @@
 Setup: pip install opencv-python-headless==4.10.0.84 numpy
 Rerun:  python3 bench/peers/opencv_stereo_calibrate.py   (from the repository root)
 
-The corners come from the ignored test `export_corners_for_opencv` in tests/suite/calib_solve.rs:
+The corners come from `cargo run --release --example opencv_stereo_corners` (the views of the
+calib_solve tests, tests/support/calib_views.rs):
 20 board views (16x12 corners) seen by a ZED-like stereo pair with Brown-Conrady distortion,
 exact projections plus N(0, 0.2^2) px noise, rounded to float32 (OpenCV's input type), and
 lidarstereo's own result on them (outlier
@@ -25,11 +26,9 @@ import numpy as np
 
 def main():
     out = os.path.join(tempfile.mkdtemp(), "corners.json")
-    env = dict(os.environ, LIDARSTEREO_STEREO_CORNERS=out)
     subprocess.run(
-        ["cargo", "test", "--release", "--test", "calib_solve", "export_corners_for_opencv",
-         "--", "--ignored", "--exact"],
-        check=True, env=env, stdout=subprocess.DEVNULL)
+        ["cargo", "run", "--release", "--example", "opencv_stereo_corners", "--", out],
+        check=True, stdout=subprocess.DEVNULL)
     d = json.load(open(out))
     size = tuple(d["image_size"])
     obj = np.array(d["object_points"], np.float32)

@@ -652,64 +652,6 @@ fn absurd_and_disagreeing_sizes_are_refused_before_allocating() {
     }
 }
 
-/// Read times of 1M-point clouds (best of 5); run with `--ignored --nocapture`.
-#[test]
-#[ignore = "timing, run by hand"]
-#[allow(clippy::print_stderr)]
-fn time_million_point_reads() {
-    let n = 1_000_000;
-    let xyzi = PointCloud::from_xyz((0..n).map(|i| [i as f32, 0.5, -1.0]).collect())
-        .unwrap()
-        .with_intensity(vec![3.0; n])
-        .unwrap();
-    let full = xyzi
-        .clone()
-        .with_ring(vec![5; n])
-        .unwrap()
-        .with_time_s(vec![0.01; n])
-        .unwrap();
-    let best = |f: &dyn Fn()| {
-        (0..5)
-            .map(|_| {
-                let t = std::time::Instant::now();
-                f();
-                t.elapsed()
-            })
-            .min()
-            .unwrap()
-    };
-    for (what, c) in [
-        ("x y z intensity", &xyzi),
-        ("x y z intensity ring time", &full),
-    ] {
-        for enc in [
-            PcdEncoding::Binary,
-            PcdEncoding::BinaryCompressed,
-            PcdEncoding::Ascii,
-        ] {
-            let bytes = encode_pcd(c, enc).unwrap();
-            let t = best(&|| {
-                decode_pcd(&bytes, Path::new("m.pcd")).unwrap();
-            });
-            eprintln!(
-                "PCD {} [{what}]: {} bytes, read in {t:?}",
-                enc.name(),
-                bytes.len()
-            );
-        }
-        let bytes = encode_ply(c, PlyEncoding::BinaryLittleEndian);
-        let t = best(&|| {
-            decode_ply(&bytes, Path::new("m.ply")).unwrap();
-        });
-        eprintln!("PLY binary_little_endian [{what}]: read in {t:?}");
-    }
-    let bytes = encode_kitti_bin(&xyzi);
-    let t = best(&|| {
-        decode_kitti_bin(&bytes, Path::new("m.bin")).unwrap();
-    });
-    eprintln!("KITTI .bin: read in {t:?}");
-}
-
 // ---- any field list ----------------------------------------------------------------------
 
 /// A field of a generated PCD: name, TYPE letter, SIZE, COUNT.

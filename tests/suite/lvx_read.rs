@@ -386,32 +386,3 @@ fn inspect_reports_frames_devices_points_duration() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("scan.lvx") && err.contains("byte"), "{err}");
 }
-
-/// Decode speed of a Mid-70-like file (type 2, 96 points per package): run with
-/// `cargo test --release --test lvx_read -- --ignored --nocapture`.
-#[test]
-#[ignore = "benchmark"]
-fn lvx_decode_speed() {
-    let (bytes, _) = mid70(400, 100, 0, 1);
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("big.lvx");
-    std::fs::write(&path, &bytes).unwrap();
-    let mut best = f64::INFINITY;
-    let mut points = 0;
-    for _ in 0..5 {
-        let t = std::time::Instant::now();
-        let r = lidarstereo::io::lvx::read_lvx(&path, ReadOptions::default()).unwrap();
-        points = 0;
-        for f in r {
-            points += f.unwrap().points.len();
-        }
-        best = best.min(t.elapsed().as_secs_f64());
-    }
-    let mb = bytes.len() as f64 / 1e6;
-    println!(
-        "LVX decode: {mb:.1} MB, {points} points in {:.3} s: {:.0} MB/s, {:.1} Mpts/s",
-        best,
-        mb / best,
-        points as f64 / best / 1e6
-    );
-}

@@ -3,6 +3,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 pub mod calib_pairs;
+pub mod calib_views;
+pub mod chessboard_render;
 pub mod field_cli;
 pub mod lvx_fixtures;
 pub mod recording_fixtures;
