@@ -5,16 +5,18 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod lvx_fixtures;
+use crate::support::bin;
+use crate::support::lvx_fixtures;
+use crate::support::rng::seeded;
 
 use std::io::Cursor;
 use std::path::Path;
 
-use assert_cmd::Command;
 use lidarstereo::io::ReadOptions;
 use lidarstereo::io::{LvxFrame, LvxReader, LvxVersion, lvx_summary};
 use lvx_fixtures::{Device, Package, cartesian, cartesian_ext, half_cartesian, lvx_file, mid70};
 use proptest::prelude::*;
+use rand::RngExt;
 
 fn read_all(bytes: &[u8], skip_bad: bool) -> Result<(Vec<LvxFrame>, u64), String> {
     let mut r = LvxReader::new(
@@ -335,10 +337,10 @@ proptest! {
             mid70(2, 2, 0, seed).0
         };
         let mut b = bytes.clone();
-        let mut rng = lvx_fixtures::Rng(seed | 1);
+        let mut rng = seeded(seed);
         for _ in 0..n {
-            let i = (rng.next() % b.len() as u64) as usize;
-            b[i] = rng.next() as u8;
+            let i = rng.random_range(0..b.len());
+            b[i] = rng.random::<u8>();
         }
         let _ = read_all(&b, false);
         let _ = read_all(&b, true);
@@ -351,8 +353,7 @@ fn inspect_reports_frames_devices_points_duration() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("scan.lvx");
     std::fs::write(&path, &bytes).unwrap();
-    let out = Command::cargo_bin("lidarstereo")
-        .unwrap()
+    let out = bin()
         .args(["inspect", path.to_str().unwrap(), "--json"])
         .output()
         .unwrap();
@@ -377,41 +378,11 @@ fn inspect_reports_frames_devices_points_duration() {
     assert_eq!(s.counts.packages, 12);
     // A truncated file: exit 2 naming the file and the byte.
     std::fs::write(&path, &bytes[..bytes.len() - 7]).unwrap();
-    let out = Command::cargo_bin("lidarstereo")
-        .unwrap()
+    let out = bin()
         .args(["inspect", path.to_str().unwrap()])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("scan.lvx") && err.contains("byte"), "{err}");
-}
-
-/// Decode speed of a Mid-70-like file (type 2, 96 points per package): run with
-/// `cargo test --release --test lvx_read -- --ignored --nocapture`.
-#[test]
-#[ignore = "benchmark"]
-fn lvx_decode_speed() {
-    let (bytes, _) = mid70(400, 100, 0, 1);
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("big.lvx");
-    std::fs::write(&path, &bytes).unwrap();
-    let mut best = f64::INFINITY;
-    let mut points = 0;
-    for _ in 0..5 {
-        let t = std::time::Instant::now();
-        let r = lidarstereo::io::read_lvx(&path, ReadOptions::default()).unwrap();
-        points = 0;
-        for f in r {
-            points += f.unwrap().points.len();
-        }
-        best = best.min(t.elapsed().as_secs_f64());
-    }
-    let mb = bytes.len() as f64 / 1e6;
-    println!(
-        "LVX decode: {mb:.1} MB, {points} points in {:.3} s: {:.0} MB/s, {:.1} Mpts/s",
-        best,
-        mb / best,
-        points as f64 / best / 1e6
-    );
 }

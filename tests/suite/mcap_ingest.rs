@@ -5,7 +5,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod recording_fixtures;
+use crate::support::bin;
+use crate::support::recording_fixtures;
+use crate::support::rng::seeded;
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
@@ -16,6 +18,7 @@ use lidarstereo::io::ros::SensorMsg;
 use lidarstereo::io::{RawMessage, ReadOptions};
 use lidarstereo::io::{mcap_topics, read_mcap};
 use proptest::prelude::*;
+use rand::RngExt;
 use recording_fixtures as fx;
 use recording_fixtures::Ser;
 
@@ -509,11 +512,10 @@ proptest! {
     fn corruption_never_panics(seed in any::<u64>(), n in 1_usize..8) {
         let topics = fixture_topics();
         let mut bytes = write_mcap(&topics, if seed % 2 == 0 { None } else { Some(mcap::Compression::Zstd) }, true);
-        let mut s = seed;
+        let mut rng = seeded(seed);
         for _ in 0..n {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let at = (s >> 33) as usize % bytes.len();
-            bytes[at] = (s >> 17) as u8;
+            let at = rng.random_range(0..bytes.len());
+            bytes[at] = rng.random::<u8>();
         }
         let f = write_temp(&bytes);
         read_everything(f.path());
@@ -528,77 +530,11 @@ proptest! {
     }
 }
 
-/// Decoding throughput of PointCloud2 (read + CDR walk + conversion), one core, release.
-/// `cargo test --release --test mcap_ingest -- --ignored --nocapture`
-#[test]
-#[ignore = "timing, run by hand"]
-fn pointcloud2_decode_speed() {
-    let n = 200_000_u32;
-    let mut data = Vec::with_capacity(n as usize * 26);
-    for i in 0..n {
-        for c in [i as f32, 1.0, 2.0, 3.0] {
-            data.extend(c.to_le_bytes());
-        }
-        data.extend([0, 1]);
-        data.extend((1.7e18 + f64::from(i)).to_le_bytes());
-    }
-    let fields: [fx::PField; 7] = [
-        ("x", 0, 7, 1),
-        ("y", 4, 7, 1),
-        ("z", 8, 7, 1),
-        ("intensity", 12, 7, 1),
-        ("tag", 16, 2, 1),
-        ("line", 17, 2, 1),
-        ("timestamp", 18, 8, 1),
-    ];
-    let msg = fx::pointcloud2(
-        &mut Ser::cdr(),
-        (1, 0),
-        1,
-        n,
-        &fields,
-        false,
-        26,
-        26 * n,
-        &data,
-    );
-    let topic = Topic {
-        name: "/points",
-        type_name: "sensor_msgs/msg/PointCloud2",
-        schema_encoding: "ros2msg",
-        message_encoding: "cdr",
-        def: fx::pointcloud2_def(false),
-        messages: (0..40).map(|i| (i, msg.clone())).collect(),
-    };
-    for compression in [None, Some(mcap::Compression::Zstd)] {
-        let bytes = write_mcap(std::slice::from_ref(&topic), compression, true);
-        let f = write_temp(&bytes);
-        let start = std::time::Instant::now();
-        let mut points = 0;
-        let mut payload = 0;
-        for m in read_mcap(f.path(), None, ReadOptions::default()).unwrap() {
-            let m = m.unwrap();
-            payload += m.data.len();
-            if let SensorMsg::Cloud(_, c) = decode(f.path(), &m) {
-                points += c.len();
-            }
-        }
-        let s = start.elapsed().as_secs_f64();
-        println!(
-            "{compression:?}: {:.0} MB/s of PointCloud2 payload ({points} points, {:.1} MB file, {:.3} s)",
-            payload as f64 / s / 1e6,
-            bytes.len() as f64 / 1e6,
-            s
-        );
-    }
-}
-
 #[test]
 fn inspect_lists_topics_as_json_and_exits_2_on_corruption() {
     let bytes = write_mcap(&fixture_topics(), Some(mcap::Compression::Zstd), true);
     let f = write_temp(&bytes);
-    let out = assert_cmd::Command::cargo_bin("lidarstereo")
-        .unwrap()
+    let out = bin()
         .args(["inspect", f.path().to_str().unwrap(), "--json"])
         .output()
         .unwrap();
@@ -620,8 +556,7 @@ fn inspect_lists_topics_as_json_and_exits_2_on_corruption() {
     // Truncated, summary gone: streaming reports where it broke.
     let livox_at = bytes.windows(5).rposition(|w| w == b"/left").unwrap();
     let f = write_temp(&bytes[..livox_at]);
-    let out = assert_cmd::Command::cargo_bin("lidarstereo")
-        .unwrap()
+    let out = bin()
         .args(["inspect", f.path().to_str().unwrap(), "--json"])
         .output()
         .unwrap();

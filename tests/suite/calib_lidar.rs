@@ -122,7 +122,7 @@ fn run(seed: u64, views: u32, sensor: Sensor) -> (f64, f64, lidarstereo::calib::
 }
 
 #[test]
-fn rosette_recovers_a_random_extrinsic_within_the_issue_bounds() {
+fn rosette_recovers_a_random_extrinsic_within_0_1_deg_and_5_mm() {
     let (er, et, cal) = run(11, 16, Sensor::Rosette);
     let q = &cal.solution.quality;
     eprintln!(

@@ -5,17 +5,19 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod lvx_fixtures;
-mod recording_fixtures;
+use crate::support::bin;
+use crate::support::lvx_fixtures;
+use crate::support::recording_fixtures;
+use crate::support::rng::seeded;
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
 
-use assert_cmd::Command;
 use lidarstereo::capture::{ExtractError, ExtractOptions, capture_extract};
 use lidarstereo::image::AnyImage;
 use lidarstereo::io::{read_cloud, read_image};
+use rand::RngExt;
 use recording_fixtures as fx;
 use recording_fixtures::Ser;
 
@@ -50,13 +52,13 @@ fn pixels(k: i64, side: u8) -> Vec<u8> {
 
 /// Five points per cloud with arbitrary finite f32 bit patterns (subnormals, −0.0 included).
 fn cloud_points(k: i64) -> Vec<[f32; 4]> {
-    let mut rng = lvx_fixtures::Rng(k as u64 * 2 + 1);
+    let mut rng = seeded(k as u64);
     (0..5)
         .map(|i| {
             let mut p = [0.0_f32; 4];
             for c in &mut p {
                 loop {
-                    let v = f32::from_bits(rng.next() as u32);
+                    let v = f32::from_bits(rng.random::<u32>());
                     if v.is_finite() {
                         *c = v;
                         break;
@@ -434,11 +436,7 @@ fn lvx_cloud_only_accumulates_points_in_the_window() {
 }
 
 fn cli(args: &[&str]) -> (i32, String, String) {
-    let out = Command::cargo_bin("lidarstereo")
-        .unwrap()
-        .args(args)
-        .output()
-        .unwrap();
+    let out = bin().args(args).output().unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -643,95 +641,6 @@ fn livox_custom_clouds_keep_point_times_and_lines() {
             assert!((c.time_s().unwrap()[n] - (t - s) as f64 * 1e-9).abs() < 1e-12);
         }
     }
-}
-
-/// Extraction throughput on a PointCloud2 MCAP (10 Hz images, 10 Hz clouds of 100k points):
-/// `cargo test --release --test capture_extract -- --ignored --nocapture`.
-#[test]
-#[ignore = "benchmark"]
-fn extract_speed() {
-    let mut msgs = Vec::new();
-    let fields = [
-        ("x", 0, 7, 1),
-        ("y", 4, 7, 1),
-        ("z", 8, 7, 1),
-        ("intensity", 12, 7, 1),
-    ];
-    let mut rng = lvx_fixtures::Rng(5);
-    for k in 0..100_i64 {
-        let l = T0 + k * 100 * MS;
-        for side in 0..2 {
-            msgs.push(Msg {
-                topic: side,
-                stamp_ns: l,
-                log_ns: l as u64 + side as u64,
-                data: fx::image(
-                    &mut Ser::cdr(),
-                    split(l),
-                    4,
-                    3,
-                    "rgb8",
-                    12,
-                    &pixels(k, side as u8),
-                ),
-            });
-        }
-        let c = l + 50 * MS;
-        let data: Vec<u8> = (0..100_000 * 2)
-            .flat_map(|_| rng.next().to_le_bytes())
-            .collect();
-        msgs.push(Msg {
-            topic: 2,
-            stamp_ns: c,
-            log_ns: c as u64,
-            data: fx::pointcloud2(
-                &mut Ser::cdr(),
-                split(c),
-                1,
-                100_000,
-                &fields,
-                false,
-                16,
-                1_600_000,
-                &data,
-            ),
-        });
-    }
-    msgs.sort_by_key(|m| m.log_ns);
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("big.mcap");
-    let bytes = write_mcap(&msgs, 4 << 20);
-    std::fs::write(&input, &bytes).unwrap();
-    let mut o = options();
-    o.every_s = Some(2.0);
-    let t = std::time::Instant::now();
-    let r = capture_extract(&input, &dir.path().join("out"), &o).unwrap();
-    let s = t.elapsed().as_secs_f64();
-    let t = std::time::Instant::now();
-    let mut n = 0;
-    for m in lidarstereo::io::read_mcap(&input, None, Default::default()).unwrap() {
-        let m = m.unwrap();
-        if m.topic.name == TOPICS[2] {
-            let d = m.topic.decoder().unwrap();
-            if let lidarstereo::io::ros::SensorMsg::Cloud(_, c) =
-                d.decode_sensor(&m.data, &input, "").unwrap()
-            {
-                n += c.len();
-            }
-        }
-    }
-    let s_read = t.elapsed().as_secs_f64();
-    // Throughput in message bytes (what is decoded), whatever the chunk compression.
-    let mb = msgs.iter().map(|m| m.data.len()).sum::<usize>() as f64 / 1e6;
-    assert!(bytes.len() as f64 > 0.9 * mb * 1e6);
-    println!(
-        "extract: {mb:.0} MB, {} captures, {} points in {s:.2} s ({:.0} MB/s over both passes); \
-         read + decode every PointCloud2: {n} points in {s_read:.2} s ({:.0} MB/s)",
-        r.captures,
-        r.points,
-        mb / s,
-        mb / s_read
-    );
 }
 
 #[test]

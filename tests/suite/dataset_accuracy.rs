@@ -1,6 +1,6 @@
 //! `dataset build` on `synth field` captures (noise, tailing and wind on) against their exact
-//! truth: variant ks's accuracy and density with the default `recommended` preset (issue 4's
-//! targets), Table 4's order (nf, ff, sf worse than ks) at paper 001's settings,
+//! truth: variant ks's accuracy and density with the default `recommended` preset (EPE ≤ 0.3
+//! px, bad-3 ≤ 1 %, ≥ 80 % of the LiDAR-hit canopy kept), Table 4's order (nf, ff, sf worse than ks) at paper 001's settings,
 //! and the contract that `disp_occ_0/NNNNNN_10.png` is aligned with
 //! `truth/NNNNNN/disparity.pfm`.
 
@@ -11,9 +11,8 @@ use std::path::Path;
 use lidarstereo::image::ImageBuf;
 use lidarstereo::io::read_disparity;
 
-#[path = "support/field_cli.rs"]
-mod field_cli;
-use field_cli::bin;
+use crate::support::bin;
+use crate::support::field_cli;
 
 /// Figures of one variant over all frames: EPE and bad-3 on the kept pixels (a kept pixel on
 /// the truth's sky counts as bad), kept pixels, kept canopy pixels.
@@ -78,7 +77,7 @@ fn figures(ds: &Path, truth: &Path, variant: &str, frames: u32, shift: (i32, i32
     f
 }
 
-/// Issue 4's targets for the recommended ks build `best`: EPE ≤ 0.3 px and bad-3 ≤ 1 % on the
+/// The accuracy targets for the recommended ks build `best`: EPE ≤ 0.3 px and bad-3 ≤ 1 % on the
 /// kept pixels, keeping ≥ 80 % of the canopy pixels that the paper's unfiltered projection `nf`
 /// hits.
 #[allow(clippy::print_stderr)]
@@ -152,7 +151,7 @@ fn ks_is_accurate_dense_aligned_and_best_of_table_4() {
     }
     let ks = table[3].1;
     let nf = table[0].1;
-    // Issue 4's targets, on the default (`recommended`) settings: EPE ≤ 0.3 px and bad-3 ≤ 1 % on the
+    // The targets, on the default (`recommended`) settings: EPE ≤ 0.3 px and bad-3 ≤ 1 % on the
     // kept pixels (a kept pixel on the truth's sky counts as bad), keeping ≥ 80 % of the
     // canopy pixels the LiDAR hit. Denominator: the pixels where the unfiltered projection
     // (variant nf) lands on the truth's canopy. Measured: 0.157 px, 0.81 %, 0.881.
@@ -198,7 +197,7 @@ fn ks_is_accurate_dense_aligned_and_best_of_table_4() {
 fn ks_meets_the_targets_at_full_size() {
     // `synth field`'s default size (1280×720) and scan (3 s): disparities are twice those at
     // 640×360, and so are the errors of the same range noise and wind, in pixels. Measured on
-    // seed 1: EPE 0.286 px, bad-3 0.65 %, canopy kept 0.810 (issue 4's targets); seed 2 gives
+    // seed 1: EPE 0.286 px, bad-3 0.65 %, canopy kept 0.810 (within the targets); seed 2 gives
     // 0.311 px and 0.66 %, so the EPE target holds at this size for some scenes only
     // (`--photometric-margin-bits 2` gives 0.267 and 0.296 px but keeps 77 % of the canopy).
     let tmp = tempfile::tempdir().unwrap();

@@ -5,13 +5,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use assert_cmd::Command;
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use crate::support::{bin, repo};
 
 fn files(root: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
     let mut entries: Vec<_> = std::fs::read_dir(dir)
@@ -36,11 +32,10 @@ fn files(root: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
 fn outputs(threads: &str) -> BTreeMap<String, Vec<u8>> {
     let tmp = tempfile::tempdir().unwrap();
     let cwd = tmp.path();
-    std::os::unix::fs::symlink(repo().join("data-samples"), cwd.join("samples")).unwrap();
-    std::os::unix::fs::symlink(repo().join("calib"), cwd.join("calib")).unwrap();
+    std::os::unix::fs::symlink(repo("data-samples"), cwd.join("samples")).unwrap();
+    std::os::unix::fs::symlink(repo("calib"), cwd.join("calib")).unwrap();
     let run = |args: &[&str]| {
-        Command::cargo_bin("lidarstereo")
-            .unwrap()
+        bin()
             .current_dir(cwd)
             .args(["-j", threads])
             .args(args)
@@ -137,10 +132,8 @@ fn outputs_are_identical_at_any_thread_count() {
 
 #[test]
 fn a_zero_thread_count_is_refused() {
-    Command::cargo_bin("lidarstereo")
-        .unwrap()
+    bin()
         .args(["-j", "0", "inspect", "calib/zed2i-mid70.json"])
-        .current_dir(repo())
         .assert()
         .code(2);
 }
