@@ -8,7 +8,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use crate::support::{bin, repo};
+use crate::support::{bin, repo, workdir};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -16,28 +16,6 @@ use sha2::{Digest, Sha256};
 
 fn golden_file() -> PathBuf {
     repo("tests/data/golden/outputs.sha256")
-}
-
-/// Every file under `root`, by relative path, with its SHA-256.
-fn hash_tree(root: &Path, dir: &Path, out: &mut BTreeMap<String, String>) {
-    let mut entries: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_symlink() {
-            continue;
-        }
-        if p.is_dir() {
-            hash_tree(root, &p, out);
-        } else {
-            let rel = p.strip_prefix(root).unwrap().to_str().unwrap().to_owned();
-            let digest = Sha256::digest(std::fs::read(&p).unwrap());
-            let hex: String = digest.iter().map(|b| format!("{b:02x}")).collect();
-            out.insert(rel, hex);
-        }
-    }
 }
 
 fn run(cwd: &Path, args: &[&str]) {
@@ -48,10 +26,8 @@ fn run(cwd: &Path, args: &[&str]) {
 #[cfg(unix)]
 #[test]
 fn golden_outputs_are_byte_identical() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = workdir::with_samples();
     let cwd = tmp.path();
-    std::os::unix::fs::symlink(repo("data-samples"), cwd.join("samples")).unwrap();
-    std::os::unix::fs::symlink(repo("calib"), cwd.join("calib")).unwrap();
 
     run(
         cwd,
@@ -124,9 +100,16 @@ fn golden_outputs_are_byte_identical() {
         ],
     );
 
-    let out = cwd.join("out");
-    let mut hashes = BTreeMap::new();
-    hash_tree(&out, &out, &mut hashes);
+    let hashes: BTreeMap<String, String> = workdir::files_under(&cwd.join("out"))
+        .into_iter()
+        .map(|(path, bytes)| {
+            let hex = Sha256::digest(bytes)
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect();
+            (path, hex)
+        })
+        .collect();
     let text: String = hashes
         .iter()
         .map(|(path, hash)| format!("{hash}  {path}\n"))

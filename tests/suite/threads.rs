@@ -5,35 +5,13 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::collections::BTreeMap;
-use std::path::Path;
 
-use crate::support::{bin, repo};
-
-fn files(root: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
-    let mut entries: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    entries.sort();
-    for p in entries {
-        if p.is_symlink() {
-            continue;
-        }
-        if p.is_dir() {
-            files(root, &p, out);
-        } else {
-            let rel = p.strip_prefix(root).unwrap().to_str().unwrap().to_owned();
-            out.insert(rel, std::fs::read(&p).unwrap());
-        }
-    }
-}
+use crate::support::{bin, workdir};
 
 /// Runs the commands in a fresh folder with `-j threads` and returns every file written.
 fn outputs(threads: &str) -> BTreeMap<String, Vec<u8>> {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = workdir::with_samples();
     let cwd = tmp.path();
-    std::os::unix::fs::symlink(repo("data-samples"), cwd.join("samples")).unwrap();
-    std::os::unix::fs::symlink(repo("calib"), cwd.join("calib")).unwrap();
     let run = |args: &[&str]| {
         bin()
             .current_dir(cwd)
@@ -104,9 +82,7 @@ fn outputs(threads: &str) -> BTreeMap<String, Vec<u8>> {
         "--out",
         "out/stereo/rig.json",
     ]);
-    let mut out = BTreeMap::new();
-    files(&cwd.join("out"), &cwd.join("out"), &mut out);
-    out
+    workdir::files_under(&cwd.join("out"))
 }
 
 #[cfg(unix)]
