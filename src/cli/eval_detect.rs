@@ -230,6 +230,9 @@ fn write_curves(dir: &std::path::Path, l: &Loaded, r: &CocoResult) -> anyhow::Re
 /// # Errors
 /// Unreadable or malformed inputs, unknown classes, images of unknown size.
 pub fn run(args: &EvalDetectArgs) -> anyhow::Result<ExitCode> {
+    if let Some(dir) = &args.pr_curves {
+        super::flags::refuse_nonempty_dir(dir, args.output.force)?;
+    }
     let mut problems = Problems::default();
     let loaded = load(
         &args.gt,

@@ -284,3 +284,94 @@ fn convert_kitti_raw_to_rig_and_back_to_kitti_object() {
     assert_eq!(v["format"], "kitti-object");
     assert!((v["baseline_m"].as_f64().unwrap() - 0.532_725).abs() < 1e-5);
 }
+
+/// Writing commands refuse an existing output without --force, before doing the work, and name
+/// it; with --force they replace it.
+#[test]
+fn writing_commands_refuse_existing_outputs_without_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let taken = tmp.path().join("taken.json");
+    std::fs::write(&taken, "{}").unwrap();
+    let png = tmp.path().join("taken.png");
+    std::fs::write(&png, "x").unwrap();
+    let full = tmp.path().join("full");
+    std::fs::create_dir_all(&full).unwrap();
+    std::fs::write(full.join("x"), "x").unwrap();
+    let (t, p, f) = (
+        taken.to_str().unwrap(),
+        png.to_str().unwrap(),
+        full.to_str().unwrap(),
+    );
+    let left = "data-samples/calib/captures/*/left.png";
+    let right = "data-samples/calib/captures/*/right.png";
+    let board = "calib/boards/checker-8x5-80mm.json";
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec![
+                "calib", "stereo", "--board", board, "--left", left, "--right", right, "--out", t,
+            ],
+            "exists; give --force",
+        ),
+        (
+            vec![
+                "calib",
+                "stereo",
+                "--board",
+                board,
+                "--left",
+                left,
+                "--right",
+                right,
+                "--out",
+                "unused.json",
+                "--report",
+                f,
+            ],
+            "is not empty (give --force",
+        ),
+        (
+            vec![
+                "calib",
+                "compare",
+                "calib/zed2i-mid70.json",
+                "calib/zed2i-mid70.json",
+                "--heatmap",
+                p,
+            ],
+            "exists; give --force",
+        ),
+        (
+            vec![
+                "calib",
+                "detect",
+                "--board",
+                board,
+                "data-samples/calib/captures/000000/left.png",
+                "--out-dir",
+                f,
+            ],
+            "is not empty (give --force",
+        ),
+    ];
+    for (args, says) in cases {
+        let a = bin().args(&args).assert().code(2);
+        let err = String::from_utf8_lossy(&a.get_output().stderr).into_owned();
+        assert!(
+            err.contains(says) && err.contains(tmp.path().to_str().unwrap()),
+            "{args:?}: {err}"
+        );
+        assert!(!repo("unused.json").exists());
+    }
+    // With --force the existing file is replaced.
+    bin()
+        .args([
+            "calib",
+            "compare",
+            "calib/zed2i-mid70.json",
+            "calib/zed2i-mid70.json",
+        ])
+        .args(["--heatmap", p, "--force"])
+        .assert()
+        .success();
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+}

@@ -655,6 +655,13 @@ fn detect_methods_curves_and_bad_input() {
         !curves.join("pr_c2.svg").exists(),
         "class without GT has no curve"
     );
+    // The curves folder now holds files: refused without --force, replaced with it.
+    let (code, _, err) = run(&c);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("is not empty (give --force"), "{err}");
+    c.push("--force");
+    let (code, _, err) = run(&c);
+    assert_eq!(code, 0, "{err}");
 
     // A GT image without a prediction file: exit 2 naming it; allowed, it has no detections.
     std::fs::remove_file(d.join("pred/img_001.xml")).unwrap();
