@@ -11,6 +11,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use crate::capture::accumulate::CloudPiece;
+use crate::capture::extract_account::{TopicSeen, cloud_account};
 use crate::capture::extract_assembly::Assembly;
 use crate::capture::extract_job::{Job, Kind, finish_rest};
 use crate::capture::extract_options::{
@@ -101,6 +102,7 @@ fn pairing_options(opts: &ExtractOptions) -> Result<PairingOptions, ExtractError
         max_skew_ns: ms_to_ns(opts.max_skew_ms),
         window_ns: ms_to_ns(opts.window_s * 1e3),
         every_ns: opts.every_s.map(|e| ms_to_ns(e * 1e3)),
+        keep_empty: opts.keep_empty,
     })
 }
 
@@ -178,6 +180,9 @@ fn extract_lvx(job: &mut Job, pairing: &PairingOptions) -> Result<(), ExtractErr
     job.report.absorb(&reader.report);
     job.report.cloud_messages = spans.len() as u64;
     let plan = plan_cloud_captures(&spans, pairing);
+    if !pairing.keep_empty {
+        job.report.empty_windows_skipped = plan.empty_windows;
+    }
     if plan.captures.is_empty() {
         return Err(ExtractError::NoCaptures {
             reason: format!("{ordinal} frames, none with points"),
@@ -203,5 +208,14 @@ fn extract_lvx(job: &mut Job, pairing: &PairingOptions) -> Result<(), ExtractErr
         }
         ordinal += 1;
     }
-    finish_rest(job, &mut a, None, type_name)
+    finish_rest(job, &mut a, None, type_name)?;
+    let seen = TopicSeen {
+        topic: None,
+        messages: spans.len() as u64,
+        bad: 0,
+    };
+    job.report
+        .topics
+        .push(cloud_account(&a, &seen, true, pairing));
+    Ok(())
 }

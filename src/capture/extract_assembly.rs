@@ -16,6 +16,20 @@ pub(super) struct Pending {
     pub(super) pieces: HashMap<u64, Arc<CloudPiece>>,
     pub(super) clouds_left: usize,
     pub(super) dropped: bool,
+    pub(super) outcome: Outcome,
+}
+
+/// What became of a planned capture.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(super) enum Outcome {
+    /// Not (yet) written.
+    #[default]
+    Pending,
+    Written,
+    /// Not written: no cloud point in its window.
+    Empty,
+    /// Not written: a message of its was bad, or the read stopped before it was whole.
+    Dropped,
 }
 
 /// The second pass's bookkeeping: which message goes to which capture.
@@ -26,6 +40,12 @@ pub(super) struct Assembly {
     pub(super) right_of: HashMap<u64, usize>,
     pub(super) cloud_of: HashMap<u64, Vec<usize>>,
     pub(super) done: HashSet<usize>,
+    /// Planned cloud ordinals that were bad in the second pass.
+    pub(super) bad_clouds: HashSet<u64>,
+    /// Planned left and right image ordinals that were bad in the second pass.
+    pub(super) bad_images: [HashSet<u64>; 2],
+    /// Cloud ordinals in a written capture.
+    pub(super) used_clouds: HashSet<u64>,
 }
 
 impl Assembly {
@@ -43,6 +63,9 @@ impl Assembly {
             right_of: HashMap::new(),
             cloud_of: HashMap::new(),
             done: HashSet::new(),
+            bad_clouds: HashSet::new(),
+            bad_images: [HashSet::new(), HashSet::new()],
+            used_clouds: HashSet::new(),
             plan: CapturePlan::default(),
         };
         for (k, c) in plan.captures.iter().enumerate() {
@@ -78,6 +101,9 @@ impl Assembly {
     /// A cloud message arrived (`None`: it was bad and skipped).
     pub(super) fn add_cloud(&mut self, ordinal: u64, piece: Option<Arc<CloudPiece>>) -> Vec<usize> {
         let ks = self.cloud_of.remove(&ordinal).unwrap_or_default();
+        if piece.is_none() && !ks.is_empty() {
+            self.bad_clouds.insert(ordinal);
+        }
         for &k in &ks {
             if let Some(p) = self.pending.get_mut(k) {
                 p.clouds_left = p.clouds_left.saturating_sub(1);
@@ -89,10 +115,17 @@ impl Assembly {
         ks
     }
 
+    pub(super) fn set_outcome(&mut self, k: usize, outcome: Outcome) {
+        if let Some(p) = self.pending.get_mut(k) {
+            p.outcome = outcome;
+        }
+    }
+
     pub(super) fn drop_capture(&mut self, k: usize) {
         if let Some(p) = self.pending.get_mut(k) {
             *p = Pending {
                 dropped: true,
+                outcome: Outcome::Dropped,
                 ..Pending::default()
             };
         }

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::capture::accumulate::{CloudPiece, accumulate};
-use crate::capture::extract_assembly::Assembly;
+use crate::capture::extract_assembly::{Assembly, Outcome};
 use crate::capture::extract_options::{
     ExtractError, ExtractOptions, ExtractProgress, ExtractReport,
 };
@@ -78,6 +78,26 @@ impl Job<'_> {
                 path: cloud_path.clone(),
             }
         })?;
+        if cloud.is_empty() {
+            if !self.opts.keep_empty {
+                // Its images may be written already: leave no half capture.
+                if dir.exists() {
+                    std::fs::remove_dir_all(&dir).map_err(|e| IoError::os("remove", &dir, e))?;
+                }
+                if ordered.is_empty() && !c.clouds.is_empty() {
+                    // Every cloud of the window was bad: dropped, as for a bad image.
+                    a.set_outcome(k, Outcome::Dropped);
+                    self.report.captures_dropped += 1;
+                } else {
+                    a.set_outcome(k, Outcome::Empty);
+                    self.report.empty_windows_skipped += 1;
+                }
+                return Ok(());
+            }
+            self.report.empty_captures_written += 1;
+        }
+        a.used_clouds.extend(pieces.keys().copied());
+        a.set_outcome(k, Outcome::Written);
         create_dir(&dir)?;
         write_cloud(&cloud_path, &cloud, &CloudWriteOptions::default())?;
         let no_return = cloud.xyz_m().iter().filter(|q| **q == [0.0; 3]).count() as u64;
@@ -152,6 +172,7 @@ pub(super) fn finish_rest(
         if a.is_complete(k) {
             job.finish_if_complete(a, k, cloud_topic, cloud_type)?;
         } else {
+            a.set_outcome(k, Outcome::Dropped);
             job.report.captures_dropped += 1;
         }
     }

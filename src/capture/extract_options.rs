@@ -15,7 +15,9 @@ pub struct ExtractOptions {
     pub right_topic: Option<String>,
     /// The cloud topic (PointCloud2 or Livox CustomMsg); unused for LVX files.
     pub cloud_topic: Option<String>,
-    /// Cloud accumulation window centred on each capture's stamp, seconds.
+    /// Cloud accumulation window, seconds: centred on each left image's stamp; cloud-only,
+    /// windows start at the first cloud and step by `every_s` (or the window) up to the last
+    /// cloud inclusive. Windows are clipped to the cloud data.
     pub window_s: f64,
     /// Largest left/right stamp difference of a pair, milliseconds.
     pub max_skew_ms: f64,
@@ -23,6 +25,8 @@ pub struct ExtractOptions {
     pub every_s: Option<f64>,
     /// Write clouds only (windows stepping by `every_s`, or by the window); LVX files always do.
     pub cloud_only: bool,
+    /// Write captures whose window holds no cloud point too (else they are counted, not written).
+    pub keep_empty: bool,
     /// Keep the good messages of a recording with bad ones, counting them.
     pub skip_bad: bool,
     /// Write into a folder that is not empty.
@@ -32,7 +36,7 @@ pub struct ExtractOptions {
 }
 
 impl Default for ExtractOptions {
-    /// No topics, a 3 s window, 20 ms skew, every pair, strict.
+    /// No topics, a 3 s window, 20 ms skew, every pair, no empty captures, strict.
     fn default() -> Self {
         Self {
             left_topic: None,
@@ -42,6 +46,7 @@ impl Default for ExtractOptions {
             max_skew_ms: 20.0,
             every_s: None,
             cloud_only: false,
+            keep_empty: false,
             skip_bad: false,
             force: false,
             command_line: Vec::new(),
@@ -130,6 +135,10 @@ pub struct ExtractReport {
     pub captures: u64,
     /// Captures planned but not written (a message of theirs was bad, with `skip_bad`).
     pub captures_dropped: u64,
+    /// Windows (image captures: left images' windows) without a cloud point, not written.
+    pub empty_windows_skipped: u64,
+    /// Captures without a cloud point written anyway (`keep_empty`).
+    pub empty_captures_written: u64,
     /// Left image messages read.
     pub left_messages: u64,
     /// Right image messages read.
@@ -150,6 +159,45 @@ pub struct ExtractReport {
     pub bad_reasons: Vec<String>,
     /// The container error that ended the read early (`skip_bad`), if any.
     pub stopped_by: Option<String>,
+    /// Where the messages of each selected topic went (left, right, cloud).
+    pub topics: Vec<TopicAccount>,
+}
+
+/// Where the messages of one selected topic went: `messages` is the sum of `used`,
+/// `outside_windows`, `unpaired`, `thinned`, `in_empty_windows`, `dropped` and `bad`.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, schemars::JsonSchema)]
+pub struct TopicAccount {
+    /// `left`, `right` or `cloud`.
+    pub role: String,
+    /// The topic (none for the frames of an LVX file).
+    pub topic: Option<String>,
+    /// Messages read (LVX: frames with points).
+    pub messages: u64,
+    /// In at least one written capture.
+    pub used: u64,
+    /// Clouds in no capture's window.
+    pub outside_windows: u64,
+    /// Why clouds are in no window, when some are.
+    pub outside_reason: Option<String>,
+    /// Images without a partner within the skew.
+    pub unpaired: u64,
+    /// Images left out by `every_s`.
+    pub thinned: u64,
+    /// Images whose capture was not written because its window held no cloud point.
+    pub in_empty_windows: u64,
+    /// Planned for captures that were not written: another message of theirs was bad, the read
+    /// stopped early, or (LVX) none of a frame's points fell in the window.
+    pub dropped: u64,
+    /// Bad messages skipped (`skip_bad`).
+    pub bad: u64,
+}
+
+impl TopicAccount {
+    /// Messages in no written capture.
+    #[must_use]
+    pub fn lost(&self) -> u64 {
+        self.messages.saturating_sub(self.used)
+    }
 }
 
 impl ExtractReport {

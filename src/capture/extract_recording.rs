@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use crate::capture::accumulate::CloudPiece;
+use crate::capture::extract_account::{TopicSeen, cloud_account, image_account};
 use crate::capture::extract_assembly::Assembly;
 use crate::capture::extract_job::{Job, Kind, capture_dir, create_dir, finish_rest};
 use crate::capture::extract_options::{ExtractError, ExtractOptions};
@@ -244,6 +245,7 @@ pub(super) fn extract_recording(
     // Pass 1: header stamps.
     let (mut left, mut right, mut clouds) = (Vec::new(), Vec::new(), Vec::new());
     let mut skips = SkipReport::default();
+    let mut bad_headers = [0_u64; 3];
     let mut stream = Messages::open(kind, path, &topic_list, job.opts.skip_bad)?;
     for msg in stream.by_ref() {
         let msg = msg?;
@@ -255,7 +257,12 @@ pub(super) fn extract_recording(
             Ok(v.header()?.stamp.ns())
         })?;
         job.tick(1, msg.file_offset, len);
-        let Some(stamp_ns) = stamp else { continue };
+        let Some(stamp_ns) = stamp else {
+            if let Some(n) = bad_headers.get_mut(role as usize) {
+                *n += 1;
+            }
+            continue;
+        };
         let s = Stamped { stamp_ns, ordinal };
         match role {
             Role::Left => left.push(s),
@@ -269,9 +276,10 @@ pub(super) fn extract_recording(
     }
     job.report.absorb(&skips);
     job.report.absorb(stream.report());
-    job.report.left_messages = topics.counts[Role::Left as usize];
-    job.report.right_messages = topics.counts[Role::Right as usize];
-    job.report.cloud_messages = topics.counts[Role::Cloud as usize];
+    let counts = topics.counts;
+    job.report.left_messages = counts[Role::Left as usize];
+    job.report.right_messages = counts[Role::Right as usize];
+    job.report.cloud_messages = counts[Role::Cloud as usize];
     let plan = if job.opts.cloud_only {
         plan_cloud_captures(&clouds, pairing)
     } else {
@@ -285,16 +293,20 @@ pub(super) fn extract_recording(
     job.report.unpaired_left = plan.unpaired_left;
     job.report.unpaired_right = plan.unpaired_right;
     job.report.thinned = plan.thinned;
+    if !pairing.keep_empty {
+        job.report.empty_windows_skipped = plan.empty_windows;
+    }
     if plan.captures.is_empty() {
         return Err(ExtractError::NoCaptures {
             reason: format!(
                 "{} left, {} right and {} cloud messages, {} left images unpaired within \
-                 {} ms",
+                 {} ms, {} windows without a cloud",
                 left.len(),
                 right.len(),
                 clouds.len(),
                 plan.unpaired_left,
-                job.opts.max_skew_ms
+                job.opts.max_skew_ms,
+                plan.empty_windows
             ),
             path: path.into(),
         });
@@ -339,6 +351,9 @@ pub(super) fn extract_recording(
                 })?;
                 let Some((stamp_ns, img)) = image else {
                     a.drop_capture(k);
+                    if let Some(b) = a.bad_images.get_mut(usize::from(role == Role::Right)) {
+                        b.insert(ordinal);
+                    }
                     job.report.captures_dropped += 1;
                     // The other image may be written already: leave no half capture.
                     let dir = capture_dir(job.out, k);
@@ -398,5 +413,27 @@ pub(super) fn extract_recording(
     }
     // The container's own report was taken in pass 1, which met the same bytes.
     job.report.absorb(&skips);
-    finish_rest(job, &mut a, Some(&cloud_topic), &cloud_type)
+    finish_rest(job, &mut a, Some(&cloud_topic), &cloud_type)?;
+    let seen = |role: Role| TopicSeen {
+        topic: names
+            .iter()
+            .find(|(r, _)| *r == role)
+            .map(|(_, n)| n.as_str()),
+        messages: counts[role as usize],
+        bad: bad_headers[role as usize],
+    };
+    let keep_empty = pairing.keep_empty;
+    if !job.opts.cloud_only {
+        job.report
+            .topics
+            .push(image_account(&a, 0, &seen(Role::Left), keep_empty));
+        if job.opts.right_topic.is_some() {
+            job.report
+                .topics
+                .push(image_account(&a, 1, &seen(Role::Right), keep_empty));
+        }
+    }
+    let cloud = cloud_account(&a, &seen(Role::Cloud), job.opts.cloud_only, pairing);
+    job.report.topics.push(cloud);
+    Ok(())
 }

@@ -68,8 +68,9 @@ pub struct CaptureCloudSource {
     /// The message type, or `lvx` / `lvx2` frames.
     #[serde(rename = "type")]
     pub type_name: String,
-    /// The accumulation window `[start, end)`, ns: messages whose stamp falls in it (LVX: points
-    /// whose time does).
+    /// The accumulation window `[start, end)`, ns, clipped to the cloud data (a window running
+    /// past the recording's first or last cloud says where the data stops): messages whose stamp
+    /// falls in it (LVX: points whose time does).
     pub window_ns: [i64; 2],
     /// Indices of the messages (LVX: frames) accumulated, by time.
     pub message_indices: Vec<u64>,

@@ -8,22 +8,27 @@
 
 mod accumulate;
 mod extract;
+mod extract_account;
 mod extract_assembly;
 mod extract_job;
 mod extract_options;
 mod extract_recording;
 mod meta;
 mod pairing;
+#[cfg(test)]
+mod pairing_props;
 
 pub use accumulate::{CloudPiece, accumulate};
 pub use extract::{capture_extract, capture_extract_with_progress};
-pub use extract_options::{ExtractError, ExtractOptions, ExtractProgress, ExtractReport};
+pub use extract_options::{
+    ExtractError, ExtractOptions, ExtractProgress, ExtractReport, TopicAccount,
+};
 pub use meta::{
     CAPTURE_SCHEMA, CaptureCloud, CaptureCloudSource, CaptureExtraction, CaptureImage,
     CaptureImageSource, CaptureMeta, CaptureSourceFile, OLD_SYNTH_CAPTURE_SCHEMA,
     capture_meta_from_json, read_capture_meta, write_capture_meta,
 };
 pub use pairing::{
-    CapturePlan, CloudSpan, PairingOptions, PlannedCapture, Stamped, pair_by_stamp,
+    CapturePlan, CloudSpan, PairingOptions, PlannedCapture, Stamped, clip_window, pair_by_stamp,
     plan_cloud_captures, plan_image_captures, thin_every, window_around,
 };

@@ -34,6 +34,9 @@ pub struct PairingOptions {
     pub window_ns: i64,
     /// Keep one capture every this many ns (`None`: all).
     pub every_ns: Option<i64>,
+    /// Plan captures whose window holds no cloud message too (else they are counted, not
+    /// planned).
+    pub keep_empty: bool,
 }
 
 /// One planned capture.
@@ -45,7 +48,8 @@ pub struct PlannedCapture {
     pub left: Option<Stamped>,
     /// The right image.
     pub right: Option<Stamped>,
-    /// The cloud window `[start, end)`, ns.
+    /// The cloud window `[start, end)`, ns, clipped to the cloud data (first stamp to last
+    /// stamp inclusive): the span the capture's cloud truly covers.
     pub window_ns: [i64; 2],
     /// Ordinals of the cloud messages or frames that overlap the window, by time.
     pub clouds: Vec<u64>,
@@ -62,6 +66,11 @@ pub struct CapturePlan {
     pub unpaired_right: u64,
     /// Captures dropped by the `every` thinning.
     pub thinned: u64,
+    /// Windows (cloud-only) or image captures whose window held no cloud message, not planned
+    /// (planned, and counted here too, with `keep_empty`).
+    pub empty_windows: u64,
+    /// Cloud messages (or frames) in no planned capture's window.
+    pub clouds_outside: u64,
 }
 
 fn sorted(v: &[Stamped]) -> Vec<Stamped> {
@@ -133,6 +142,14 @@ pub fn window_around(centre_ns: i64, window_ns: i64) -> [i64; 2] {
     [lo, lo.saturating_add(window_ns)]
 }
 
+/// `window` clipped to the data `[first, last]` (inclusive, so the end is `last + 1`); the window
+/// itself when it misses the data.
+#[must_use]
+pub fn clip_window([lo, hi]: [i64; 2], [first, last]: [i64; 2]) -> [i64; 2] {
+    let (a, b) = (lo.max(first), hi.min(last.saturating_add(1)));
+    if a < b { [a, b] } else { [lo, hi] }
+}
+
 /// The ordinals of `clouds` that overlap `[lo, hi)`: a span overlaps when it starts before `hi`
 /// and ends at or after `lo`. `clouds` must be sorted by start; `longest_ns` is the longest
 /// span among them. Result by start time, ties by ordinal.
@@ -146,6 +163,36 @@ fn clouds_in(clouds: &[CloudSpan], longest_ns: i64, [lo, hi]: [i64; 2]) -> Vec<u
         .filter(|c| c.end_ns >= lo)
         .map(|c| c.ordinal)
         .collect()
+}
+
+/// First start and last end of `clouds`.
+fn data_span(clouds: &[CloudSpan]) -> Option<[i64; 2]> {
+    Some([
+        clouds.iter().map(|s| s.start_ns).min()?,
+        clouds.iter().map(|s| s.end_ns).max()?,
+    ])
+}
+
+/// Keeps the captures that hold a cloud (all with `keep_empty`), counting the empty ones, and
+/// counts the clouds no kept capture holds.
+fn finish_plan(
+    mut plan: CapturePlan,
+    captures: Vec<PlannedCapture>,
+    clouds: &[CloudSpan],
+    keep_empty: bool,
+) -> CapturePlan {
+    plan.empty_windows = captures.iter().filter(|c| c.clouds.is_empty()).count() as u64;
+    plan.captures = captures
+        .into_iter()
+        .filter(|c| keep_empty || !c.clouds.is_empty())
+        .collect();
+    let held: std::collections::HashSet<u64> = plan
+        .captures
+        .iter()
+        .flat_map(|c| c.clouds.iter().copied())
+        .collect();
+    plan.clouds_outside = clouds.iter().filter(|c| !held.contains(&c.ordinal)).count() as u64;
+    plan
 }
 
 fn sort_spans(clouds: &[CloudSpan]) -> (Vec<CloudSpan>, i64) {
@@ -188,59 +235,55 @@ pub fn plan_image_captures(
             .collect();
     }
     let (spans, longest) = sort_spans(clouds);
-    plan.captures = captures
+    let data = data_span(&spans);
+    let planned = captures
         .into_iter()
         .map(|(l, r)| {
-            let window_ns = window_around(l.stamp_ns, options.window_ns);
+            let window = window_around(l.stamp_ns, options.window_ns);
             PlannedCapture {
                 stamp_ns: l.stamp_ns,
                 left: Some(l),
                 right: r,
-                window_ns,
-                clouds: clouds_in(&spans, longest, window_ns),
+                window_ns: data.map_or(window, |d| clip_window(window, d)),
+                clouds: clouds_in(&spans, longest, window),
             }
         })
         .collect();
-    plan
+    finish_plan(plan, planned, &spans, options.keep_empty)
 }
 
-/// Plans cloud-only captures: windows of `window_ns` whose centres step by `every_ns` (the
-/// window length when `None`) from the first point, as long as the window ends by the last
-/// point; one window over everything when the recording is shorter than a window.
+/// Plans cloud-only captures: windows of `window_ns` starting at the first point and then every
+/// `every_ns` (the window length when `None`, so that they tile), as long as a window starts at
+/// or before the last point: the recording is covered from its first to its last stamp
+/// inclusive, and a message at the last stamp is in the last window. With `every_ns` longer
+/// than the window, messages between windows are in none (counted in `clouds_outside`). Each
+/// window is clipped to the data and stamped at the centre of what remains.
 #[must_use]
 pub fn plan_cloud_captures(clouds: &[CloudSpan], options: &PairingOptions) -> CapturePlan {
     let (spans, longest) = sort_spans(clouds);
-    let (Some(t0), Some(t1)) = (
-        spans.iter().map(|s| s.start_ns).min(),
-        spans.iter().map(|s| s.end_ns).max(),
-    ) else {
+    let Some([t0, t1]) = data_span(&spans) else {
         return CapturePlan::default();
     };
     let w = options.window_ns.max(1);
     let step = options.every_ns.unwrap_or(w).max(1);
-    let mut windows = Vec::new();
+    let mut planned = Vec::new();
     let mut lo = t0;
-    // A window ends one ns after the last point it must hold ([lo, hi) is half-open).
-    while lo.saturating_add(w) <= t1.saturating_add(1) {
-        windows.push([lo, lo + w]);
-        lo = lo.saturating_add(step);
+    loop {
+        let window = [lo, lo.saturating_add(w)];
+        let win = clip_window(window, [t0, t1]);
+        planned.push(PlannedCapture {
+            stamp_ns: win[0] + (win[1] - win[0]) / 2,
+            left: None,
+            right: None,
+            window_ns: win,
+            clouds: clouds_in(&spans, longest, window),
+        });
+        match lo.checked_add(step) {
+            Some(next) if next <= t1 => lo = next,
+            _ => break,
+        }
     }
-    if windows.is_empty() {
-        windows.push(window_around(t0 + (t1 - t0) / 2, w.max(t1 - t0 + 2)));
-    }
-    CapturePlan {
-        captures: windows
-            .into_iter()
-            .map(|win| PlannedCapture {
-                stamp_ns: win[0] + (win[1] - win[0]) / 2,
-                left: None,
-                right: None,
-                window_ns: win,
-                clouds: clouds_in(&spans, longest, win),
-            })
-            .collect(),
-        ..CapturePlan::default()
-    }
+    finish_plan(CapturePlan::default(), planned, &spans, options.keep_empty)
 }
 
 #[cfg(test)]
@@ -330,6 +373,7 @@ mod tests {
             max_skew_ns: 20 * MS,
             window_ns: 500 * MS,
             every_ns: None,
+            keep_empty: false,
         };
         let plan = plan_image_captures(&st(&[1030 * MS]), None, &clouds, &opts);
         assert_eq!(plan.captures[0].window_ns, [780 * MS, 1280 * MS]);
@@ -338,7 +382,8 @@ mod tests {
 
     #[test]
     fn cloud_only_windows_step_through_the_recording() {
-        // Frames of 50 ms spans covering 0 … 10 s: 3 s windows every 2 s fit at 0, 2, 4, 6 s.
+        // Frames of 50 ms spans covering 0 … 10 s: 3 s windows every 2 s start at 0, 2, 4, 6,
+        // 8 s; the last is clipped to the data's end.
         let clouds: Vec<CloudSpan> = (0..200)
             .map(|k| CloudSpan {
                 ordinal: k,
@@ -350,11 +395,15 @@ mod tests {
             max_skew_ns: 0,
             window_ns: 3000 * MS,
             every_ns: Some(2000 * MS),
+            keep_empty: false,
         };
         let plan = plan_cloud_captures(&clouds, &opts);
         let starts: Vec<i64> = plan.captures.iter().map(|c| c.window_ns[0] / MS).collect();
-        assert_eq!(starts, vec![0, 2000, 4000, 6000]);
+        assert_eq!(starts, vec![0, 2000, 4000, 6000, 8000]);
         assert_eq!(plan.captures[1].clouds, (40..100).collect::<Vec<u64>>());
+        assert_eq!(plan.captures[4].window_ns, [8000 * MS, 10_000 * MS]);
+        assert_eq!(plan.captures[4].clouds, (160..200).collect::<Vec<u64>>());
+        assert_eq!((plan.empty_windows, plan.clouds_outside), (0, 0));
         // Shorter than one window: a single window over everything.
         let plan = plan_cloud_captures(&clouds[..10], &opts);
         assert_eq!(plan.captures.len(), 1);

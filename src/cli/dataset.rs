@@ -200,6 +200,7 @@ fn captures_folder(a: &BuildArgs, args: &[String]) -> anyhow::Result<PathBuf> {
         max_skew_ms: r.max_skew_ms,
         every_s: r.every_s,
         cloud_only: false,
+        keep_empty: false,
         skip_bad: r.skip_bad,
         force: a.output.force,
         command_line: args.to_vec(),
