@@ -21,6 +21,7 @@ mod suite {
     mod dataset_photometric;
     mod eval_cli;
     mod eval_reference;
+    mod extract_windows;
     mod golden_outputs;
     mod layering;
     mod lvx_read;

@@ -303,7 +303,8 @@ fn check_captures(out: &Path) {
         assert_eq!(meta["cloud"]["time_origin_ns"], *stamp);
         assert_eq!(
             meta["extraction"]["cloud"]["window_ns"][0],
-            stamp - 500 * MS
+            // The window's true span: clipped to the first cloud at the recording's start.
+            (stamp - 500 * MS).max(T0 + 50 * MS)
         );
         assert!(
             meta["provenance"]["inputs"][0]["sha256"]
@@ -416,7 +417,8 @@ fn lvx_cloud_only_accumulates_points_in_the_window() {
     let e = capture_extract(&input, &out, &with_images).unwrap_err();
     assert!(matches!(e, ExtractError::BadOptions { .. }), "{e}");
     let r = capture_extract(&input, &out, &o).unwrap();
-    assert_eq!((r.format.as_str(), r.captures), ("lvx", 2));
+    // The file's last half second is the third window (it used to be dropped unreported).
+    assert_eq!((r.format.as_str(), r.captures), ("lvx", 3));
     for n in 0..2_u64 {
         let lo = 5_000_000_000 + n * 1_000_000_000;
         let want: Vec<_> = truth

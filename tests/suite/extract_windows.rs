@@ -5,13 +5,12 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod recording_fixtures;
+use crate::support::{bin, recording_fixtures};
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
 
-use assert_cmd::Command;
 use recording_fixtures as fx;
 use recording_fixtures::Ser;
 
@@ -101,11 +100,7 @@ fn users_recording(dir: &Path) -> String {
 }
 
 fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::cargo_bin("lidarstereo")
-        .unwrap()
-        .args(args)
-        .output()
-        .unwrap();
+    let out = bin().args(args).output().unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
