@@ -59,16 +59,6 @@ pub struct ExtractArgs {
     pub output: super::flags::OutputFlags,
 }
 
-fn progress_bar(quiet: bool) -> indicatif::ProgressBar {
-    let bar = super::flags::progress_bar(0, "", quiet);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "{msg} [{bar:40}] {bytes}/{total_bytes} {bytes_per_sec} eta {eta}",
-    ) {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar
-}
-
 fn print_report(r: &ExtractReport) {
     let empty = if r.empty_captures_written > 0 {
         format!("{} empty windows written", r.empty_captures_written)
@@ -186,7 +176,10 @@ pub(super) fn extract_with_progress_bar(
     opts: &ExtractOptions,
     quiet: bool,
 ) -> anyhow::Result<ExtractReport> {
-    let bar = progress_bar(quiet);
+    let bar = super::flags::progress_bar(
+        "{msg} [{bar:40}] {bytes}/{total_bytes} {bytes_per_sec} eta {eta}",
+        quiet,
+    );
     let mut on_progress = |p: &ExtractProgress| {
         bar.set_length(p.file_len);
         bar.set_position(p.bytes_read);

@@ -145,7 +145,10 @@ fn run_build(a: &BuildArgs) -> anyhow::Result<ExitCode> {
         strict: a.strict,
         command_line: dataset::content_command_line(&args),
     };
-    let bar = super::flags::progress_bar(0, "frame", a.output.quiet);
+    let bar = super::flags::progress_bar(
+        "frame {pos}/{len} [{bar:40}] {elapsed} eta {eta}",
+        a.output.quiet,
+    );
     let progress = |done: usize, total: usize| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
@@ -183,8 +186,7 @@ fn captures_folder(a: &BuildArgs, args: &[String]) -> anyhow::Result<PathBuf> {
         name.push("-captures");
         a.out.with_file_name(name)
     });
-    let holds_captures = std::fs::read_dir(&out).is_ok_and(|mut d| d.next().is_some());
-    if holds_captures && !a.output.force {
+    if super::flags::holds_entries(&out) && !a.output.force {
         output::warn(&format!(
             "reusing the captures extracted earlier in {} (--force extracts {} again)",
             out.display(),

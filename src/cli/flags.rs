@@ -68,14 +68,18 @@ pub fn refuse_existing<'a>(
 /// # Errors
 /// When `dir` holds an entry and `force` is false.
 pub fn refuse_nonempty_dir(dir: &Path, force: bool) -> anyhow::Result<()> {
-    let holds_files = std::fs::read_dir(dir).is_ok_and(|mut d| d.next().is_some());
-    if !force && holds_files {
+    if !force && holds_entries(dir) {
         bail!(
             "{} is not empty (give --force to write into it)",
             dir.display()
         );
     }
     Ok(())
+}
+
+/// True when `dir` is a folder with at least one entry.
+pub fn holds_entries(dir: &Path) -> bool {
+    std::fs::read_dir(dir).is_ok_and(|mut d| d.next().is_some())
 }
 
 /// The command line for provenance: this process's arguments, the program named `lidarstereo`
@@ -105,17 +109,16 @@ fn without_threads(args: impl IntoIterator<Item = String>) -> Vec<String> {
     out
 }
 
-/// A progress bar on stderr counting `len` items, hidden with `--quiet` or off a terminal.
+/// A progress bar on stderr drawn with indicatif's `template`, hidden with `--quiet` or off a
+/// terminal.
 #[must_use]
-pub fn progress_bar(len: u64, what: &str, quiet: bool) -> indicatif::ProgressBar {
+pub fn progress_bar(template: &str, quiet: bool) -> indicatif::ProgressBar {
     use std::io::IsTerminal;
     if quiet || !std::io::stderr().is_terminal() {
         return indicatif::ProgressBar::hidden();
     }
-    let bar = indicatif::ProgressBar::new(len);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(&format!(
-        "{what} {{pos}}/{{len}} [{{bar:40}}] {{elapsed}} eta {{eta}}"
-    )) {
+    let bar = indicatif::ProgressBar::new(0);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
         bar.set_style(style.progress_chars("=> "));
     }
     bar

@@ -30,7 +30,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::PointCloud;
-use super::knn::f64::open3d_mean_distances;
+use super::knn::doubles::open3d_mean_distances;
 use super::knn::{Dist2F32, Dist2F64, Knn, KnnError};
 use super::valid_points::{NoReturns, valid_points_with};
 

@@ -38,6 +38,11 @@ pub(crate) enum FrameFailure {
     Fatal(DatasetError),
 }
 
+/// A bad capture, from any of the problems a capture can have.
+fn bad(e: impl Into<CaptureProblem>) -> FrameFailure {
+    FrameFailure::Bad(e.into())
+}
+
 /// Lower-case hex SHA-256 of bytes.
 pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
     Sha256::digest(bytes)
@@ -103,10 +108,10 @@ fn variant_disparity(
     let mut d = project_disparity(xyz_m, &ctx.geometry, &ctx.config.projection)
         .map_err(|e| FrameFailure::Fatal(e.into()))?;
     if let Some(s) = sky {
-        apply_sky_mask(&mut d, s).map_err(|e| FrameFailure::Bad(e.into()))?;
+        apply_sky_mask(&mut d, s).map_err(bad)?;
     }
     if let Some(p) = photometric {
-        apply_photometric_check(&mut d, p).map_err(|e| FrameFailure::Bad(e.into()))?;
+        apply_photometric_check(&mut d, p).map_err(bad)?;
     }
     Ok(d)
 }
@@ -118,7 +123,6 @@ pub(crate) fn build_frame(
     frame: u32,
     inputs: Vec<FileHash>,
 ) -> Result<FrameRecord, FrameFailure> {
-    let bad = |e: CaptureProblem| FrameFailure::Bad(e);
     let file = |p: &Option<std::path::PathBuf>, what| {
         p.clone()
             .ok_or(FrameFailure::Bad(CaptureProblem::MissingFile(what)))
@@ -126,13 +130,10 @@ pub(crate) fn build_frame(
     let left_path = file(&cap.left, "left image")?;
     let right_path = file(&cap.right, "right image")?;
     let cloud_path = file(&cap.cloud, "cloud")?;
-    let left = io::read_image(&left_path).map_err(|e| bad(e.into()))?;
-    let right = io::read_image(&right_path).map_err(|e| bad(e.into()))?;
-    let (left, right) = ctx
-        .rectifier
-        .rectify_pair(&left, &right)
-        .map_err(|e| bad(e.into()))?;
-    let (cloud, _) = io::read_cloud(&cloud_path).map_err(|e| bad(e.into()))?;
+    let left = io::read_image(&left_path).map_err(bad)?;
+    let right = io::read_image(&right_path).map_err(bad)?;
+    let (left, right) = ctx.rectifier.rectify_pair(&left, &right).map_err(bad)?;
+    let (cloud, _) = io::read_cloud(&cloud_path).map_err(bad)?;
     let xyz = cloud.xyz_m();
     let valid = crate::cloud::valid_points(xyz);
     if valid.indices.is_empty() {
@@ -153,12 +154,12 @@ pub(crate) fn build_frame(
     let photometric = match &cfg.photometric {
         Some(p) => Some(
             PhotometricPair::new(&left_gray, &gray8(&right, &LumaWeights::default()), p)
-                .map_err(|e| bad(e.into()))?,
+                .map_err(bad)?,
         ),
         None => None,
     };
     let stage1 = if cfg.variants.iter().any(|v| v.stage1()) {
-        let outcome = tspfa_filter(xyz, &cfg.tspfa).map_err(|e| bad(e.into()))?;
+        let outcome = tspfa_filter(xyz, &cfg.tspfa).map_err(bad)?;
         let kept: Vec<[f32; 3]> = xyz
             .iter()
             .zip(&outcome.keep)
@@ -183,10 +184,8 @@ pub(crate) fn build_frame(
     let (w, h) = (ctx.geometry.width, ctx.geometry.height);
     let n_variants = cfg.variants.len();
     let image_names = frame_files(cfg.layout, frame);
-    let left_png =
-        io::encode_image(Path::new(&image_names[0]), &left).map_err(|e| bad(e.into()))?;
-    let right_png =
-        io::encode_image(Path::new(&image_names[1]), &right).map_err(|e| bad(e.into()))?;
+    let left_png = io::encode_image(Path::new(&image_names[0]), &left).map_err(bad)?;
+    let right_png = io::encode_image(Path::new(&image_names[1]), &right).map_err(bad)?;
     let mut writes: Vec<(String, Vec<u8>)> = Vec::new();
     let mut variants = Vec::with_capacity(n_variants);
     for &v in &cfg.variants {

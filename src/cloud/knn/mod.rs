@@ -9,7 +9,7 @@
 //! a 138k-point rosette scan.
 
 mod dist2;
-pub(crate) mod f64;
+pub(crate) mod doubles;
 mod group_boxes;
 mod morton;
 #[cfg(test)]
