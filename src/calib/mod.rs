@@ -24,11 +24,13 @@ pub use detect::{
     detect_checkerboard_f32,
 };
 pub use lidar::{
-    BoardEdges, BoardPrior, BoardSearch, BoardSearchConfig, BoardViewPose, CrossValidation,
-    DropReason, DroppedPose, ExtrinsicOptions, ExtrinsicPose, ExtrinsicQuality, ExtrinsicSolution,
-    FoldResult, LidarBoard, LidarCalibError, LidarCalibInput, LidarCalibration, MAX_PLANE_POINTS,
+    BoardEdges, BoardPrior, BoardSearch, BoardSearchConfig, BoardViewPose, Consensus,
+    ConsensusConfig, ConsensusPose, CrossValidation, DropReason, DroppedPose, ExtrinsicOptions,
+    ExtrinsicPose, ExtrinsicQuality, ExtrinsicSolution, FoldResult, GateFailure, LidarBoard,
+    LidarCalibError, LidarCalibInput, LidarCalibration, LidarGate, MAX_PLANE_POINTS,
     MIN_NORMAL_SPREAD_EIGENVALUE, NoiseLevels, NoiseReport, Plane, PoseObservation, PoseResidual,
-    PreparedPose, Rect2, ScanOrder, StdSource, board_edge_points, board_pose_from_corners,
-    calibrate_lidar, check_normal_spread, closed_form_left_from_lidar, estimate_left_from_lidar,
-    find_board, fit_plane, fit_rect, min_area_rect, ransac_plane, to_2d, to_3d,
+    PreparedPose, Rect2, RingSampling, RingScan, ScanOrder, StdSource, board_edge_points,
+    board_pose_from_corners, calibrate_lidar, check_gates, check_normal_spread,
+    closed_form_left_from_lidar, estimate_left_from_lidar, find_board, fit_plane, fit_rect,
+    min_area_rect, pose_consensus, ransac_plane, recover_rings, rings_from_field, to_2d, to_3d,
 };

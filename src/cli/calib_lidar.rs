@@ -1,7 +1,8 @@
 //! `lidarstereo calib lidar --rig RIG --board BOARD --captures DIR --out RIG [--initial RIG]
-//! [--report DIR] [--max-rms-mm X] [--json]`: the LiDAR–camera extrinsic from board captures
+//! [--report DIR] [gates] [--no-gate] [--json]`: the LiDAR–camera extrinsic from board captures
 //! (`DIR/NNNNNN/left.png` + `cloud.pcd|ply|bin`), written as `left_from_lidar` with a
-//! `quality.lidar_camera` block.
+//! `quality.lidar_camera` block — only when every quality gate passes (exit 1 otherwise, or
+//! when the session is broken: boards not found, poses disagreeing).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -13,10 +14,11 @@ use nalgebra::Point2;
 use super::calib_lidar_report::write_report;
 use super::output;
 use lidarstereo::calib::{
-    DetectConfig, ExtrinsicOptions, GrayF32, LidarCalibInput, calibrate_lidar,
-    detect_checkerboard_f32,
+    DetectConfig, ExtrinsicOptions, GrayF32, LidarCalibError, LidarCalibInput, LidarGate,
+    calibrate_lidar, check_gates, detect_checkerboard_f32,
 };
 use lidarstereo::io::{self, Provenance};
+use rayon::prelude::*;
 
 /// Arguments of `calib lidar`.
 #[derive(Debug, Args)]
@@ -41,9 +43,27 @@ pub struct CalibLidarArgs {
     /// Write an HTML report with an overlay PNG per pose here.
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
-    /// Quality gate: exit 1 when the point-to-plane RMS exceeds this, mm.
+    /// Quality gate: largest point-to-plane RMS, mm (twice a 2 cm range noise).
+    #[arg(long, default_value_t = LidarGate::default().max_plane_rms_mm)]
+    pub max_rms_mm: f64,
+    /// Quality gate: largest RMS reprojection of the camera's board poses, px.
+    #[arg(long, default_value_t = LidarGate::default().max_reprojection_px)]
+    pub max_reprojection_px: f64,
+    /// Quality gate: largest translation std, mm.
+    #[arg(long, default_value_t = LidarGate::default().max_translation_std_mm)]
+    pub max_std_mm: f64,
+    /// Quality gate: largest rotation std, degrees.
+    #[arg(long, default_value_t = LidarGate::default().max_rotation_std_deg)]
+    pub max_std_deg: f64,
+    /// Quality gate: largest LiDAR-to-camera distance, m (a rig is smaller than its scene).
+    #[arg(long, default_value_t = LidarGate::default().max_translation_m)]
+    pub max_translation_m: f64,
+    /// Quality gate: smallest fraction of the poses with corners used.
+    #[arg(long, default_value_t = LidarGate::default().min_used_fraction)]
+    pub min_used_fraction: f64,
+    /// Write the rig even when a quality gate fails (the failures are still reported, exit 0).
     #[arg(long)]
-    pub max_rms_mm: Option<f64>,
+    pub no_gate: bool,
     /// --force, --json, --quiet.
     #[command(flatten)]
     pub output: super::flags::OutputFlags,
@@ -114,38 +134,33 @@ pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let cam = rig.left;
-    let mut inputs = Vec::new();
-    for c in &captures {
-        let img = io::read_image(&c.image)?;
-        if (img.width(), img.height()) != (cam.width, cam.height) {
-            anyhow::bail!(
-                "{}: image is {}x{}, the rig's left camera is {}x{}",
-                c.image.display(),
-                img.width(),
-                img.height(),
-                cam.width,
-                cam.height
-            );
-        }
-        let corners_px =
-            detect_checkerboard_f32(&GrayF32::from_any(&img), &board, &DetectConfig::default())
-                .map(|d| d.corners_px.iter().map(|p| Point2::new(p.x, p.y)).collect())
-                .map_err(|e| format!("{}: {e}", e.code()));
-        let (cloud, _) = io::read_cloud(&c.cloud)?;
-        inputs.push(LidarCalibInput {
-            name: c.name.clone(),
-            corners_px,
-            cloud,
-        });
-    }
-    let cal = calibrate_lidar(
+    let inputs = captures
+        .par_iter()
+        .map(|c| load_input(c, &cam, &board))
+        .collect::<anyhow::Result<Vec<LidarCalibInput>>>()?;
+    let cal = match calibrate_lidar(
         &cam,
         &board,
         &inputs,
         initial.as_ref(),
         &ExtrinsicOptions::default(),
-    )
-    .context("calibrating the LiDAR")?;
+    ) {
+        Ok(c) => c,
+        // A broken session, not bad input: say why and write nothing.
+        Err(
+            e @ (LidarCalibError::BoardNotFound { .. }
+            | LidarCalibError::NoConsensus { .. }
+            | LidarCalibError::TooFewPoses { .. }
+            | LidarCalibError::Degenerate { .. }),
+        ) => {
+            output::warn(&format!(
+                "calib lidar: {}: {e}; nothing written",
+                a.captures.display()
+            ));
+            return Ok(ExitCode::from(1));
+        }
+        Err(e) => return Err(anyhow::Error::new(e).context("calibrating the LiDAR")),
+    };
     let mut quality = cal.solution.quality.clone();
     for m in missing {
         quality.dropped.push(lidarstereo::calib::DroppedPose {
@@ -154,6 +169,17 @@ pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
             message: "the folder lacks left.png or cloud.pcd|ply|bin".into(),
         });
     }
+    let gate = LidarGate {
+        max_reprojection_px: a.max_reprojection_px,
+        max_plane_rms_mm: a.max_rms_mm,
+        max_translation_std_mm: a.max_std_mm,
+        max_rotation_std_deg: a.max_std_deg,
+        max_translation_m: a.max_translation_m,
+        min_used_fraction: a.min_used_fraction,
+        ..LidarGate::default()
+    };
+    let with_corners = inputs.iter().filter(|i| i.corners_px.is_ok()).count();
+    let failures = check_gates(&quality, &cal.solution.left_from_lidar, with_corners, &gate);
     let mut out = rig.clone();
     out.left_from_lidar = Some(cal.solution.left_from_lidar);
     out.quality
@@ -166,12 +192,20 @@ pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
             .flat_map(|c| [c.image.as_path(), c.cloud.as_path()]),
     );
     let provenance = Provenance::for_run(super::flags::command_line(), &inputs_hashed)?;
-    io::write_rig(&a.out, &out, Some(provenance))?;
+    let gated = !failures.is_empty() && !a.no_gate;
+    if !gated {
+        io::write_rig(&a.out, &out, Some(provenance))?;
+    }
+    // The report is diagnostics: written whatever the gates say, to show why one failed.
     if let Some(dir) = &a.report {
         write_report(dir, &cam, &captures, &inputs, &cal, &quality)?;
     }
     if a.output.json {
-        output::json(&quality)?;
+        output::json(&serde_json::json!({
+            "quality": &quality,
+            "gate_failures": &failures,
+            "written": !gated,
+        }))?;
     } else {
         let t = cal.solution.left_from_lidar.translation_m();
         output::line(&format!(
@@ -195,14 +229,48 @@ pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
             output::warn(n);
         }
     }
-    if let Some(max) = a.max_rms_mm
-        && quality.point_to_plane_rms_mm > max
-    {
+    for f in &failures {
         output::warn(&format!(
-            "quality gate: point-to-plane RMS {:.2} mm exceeds --max-rms-mm {max}",
-            quality.point_to_plane_rms_mm
+            "quality gate: {} is {:.3}, the limit is {} ({})",
+            f.what, f.value, f.limit, f.hint
+        ));
+    }
+    if gated {
+        output::warn(&format!(
+            "calib lidar: {} quality gate(s) failed; {} not written (--no-gate writes it anyway)",
+            failures.len(),
+            a.out.display()
         ));
         return Ok(ExitCode::from(1));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Reads one capture: the left image's corners (or why there are none) and the cloud.
+fn load_input(
+    c: &Capture,
+    cam: &lidarstereo::camera::CameraModel,
+    board: &lidarstereo::calib::BoardSpec,
+) -> anyhow::Result<LidarCalibInput> {
+    let img = io::read_image(&c.image)?;
+    if (img.width(), img.height()) != (cam.width, cam.height) {
+        anyhow::bail!(
+            "{}: image is {}x{}, the rig's left camera is {}x{}",
+            c.image.display(),
+            img.width(),
+            img.height(),
+            cam.width,
+            cam.height
+        );
+    }
+    let corners_px =
+        detect_checkerboard_f32(&GrayF32::from_any(&img), board, &DetectConfig::default())
+            .map(|d| d.corners_px.iter().map(|p| Point2::new(p.x, p.y)).collect())
+            .map_err(|e| format!("{}: {e}", e.code()));
+    let (cloud, _) = io::read_cloud(&c.cloud)?;
+    Ok(LidarCalibInput {
+        name: c.name.clone(),
+        corners_px,
+        cloud,
+    })
 }

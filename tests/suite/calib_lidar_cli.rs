@@ -84,8 +84,17 @@ fn calib_lidar_recovers_the_synthetic_extrinsic_and_gates() {
     let a = run(&["--max-rms-mm", "1"]).assert().code(2);
     let err = String::from_utf8_lossy(&a.get_output().stderr).into_owned();
     assert!(err.contains("exists; give --force"), "{err}");
-    // The gate: exit 1, the rig still written.
-    run(&["--max-rms-mm", "1", "--force"]).assert().code(1);
+    // The gate: exit 1 naming the gate, nothing written; --no-gate writes it anyway.
+    std::fs::remove_file(&out).unwrap();
+    let a = run(&["--max-rms-mm", "1"]).assert().code(1);
+    let err = String::from_utf8_lossy(&a.get_output().stderr).into_owned();
+    assert!(
+        err.contains("point-to-plane RMS (mm)") && err.contains("not written"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    run(&["--max-rms-mm", "1", "--no-gate"]).assert().success();
+    assert!(out.is_file());
     // Bad input: an empty captures folder, exit 2 naming it.
     let empty = tmp.path().join("empty");
     std::fs::create_dir_all(&empty).unwrap();

@@ -1,10 +1,13 @@
 //! Finds the calibration board in a whole LiDAR cloud, with no hand-drawn region: sequential
-//! RANSAC planes; each plane's inliers split into connected patches (a grid in the plane, gaps
-//! up to `bridge_cells` cells bridged so that ring LiDARs' rings join); a patch is the board
-//! when its minimum-area rectangle has the backing board's size and the patch fills it. The
-//! floor and walls are too large, people and clutter are not planar patches of that shape.
-//! A prior (expected centre and normal, from `--initial` or an earlier estimate) restricts the
-//! search to a sphere around the expected centre and picks the candidate nearest to it.
+//! RANSAC planes; each plane's inliers split into connected patches (for a ring LiDAR in ring
+//! space: neighbours along a ring and on the adjacent rings, so rings join at any range; for
+//! other scans a grid in the plane, gaps up to `bridge_cells` cells bridged); a patch is the
+//! board when its minimum-area rectangle has the backing board's size *given the sampling*
+//! (across the rings the measured extent falls short by up to one ring spacing at each edge)
+//! and the patch fills it. The floor and walls are too large, people and clutter are not planar
+//! patches of that shape. A prior (expected centre and normal, from `--initial` or an earlier
+//! estimate) restricts the search to a sphere around the expected centre and orders the
+//! candidates by their distance to it.
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -12,6 +15,7 @@ use nalgebra::{Point2, Point3, Vector3};
 
 use super::board_plane::{Plane, fit_plane, ransac_plane};
 use super::board_rect::{Rect2, min_area_rect};
+use super::ring_sampling::RingSampling;
 use crate::calib::board::BoardSpec;
 
 /// Where the board is expected, in the LiDAR frame.
@@ -44,8 +48,9 @@ pub struct BoardSearchConfig {
     pub min_points: usize,
     /// Smallest fraction of the rectangle's cells holding points (0.25).
     pub min_fill: f64,
-    /// The LiDAR has rings: a side may measure up to `ring_gap_rad · range` short (0.045 rad).
-    pub ring_gap_rad: Option<f64>,
+    /// Neighbours along a ring join across up to this many azimuth steps (4: a missed return or
+    /// two on dark squares).
+    pub ring_gap_steps: f64,
     /// RANSAC seed.
     pub seed: u64,
 }
@@ -61,7 +66,7 @@ impl Default for BoardSearchConfig {
             bridge_cells: 3,
             min_points: 30,
             min_fill: 0.25,
-            ring_gap_rad: None,
+            ring_gap_steps: 4.0,
             seed: 0,
         }
     }
@@ -96,12 +101,50 @@ impl LidarBoard {
 /// The outcome of a search: the board, or why each candidate patch was refused.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BoardSearch {
-    /// The board, when found.
+    /// The board, when found: the first candidate.
     pub board: Option<LidarBoard>,
-    /// Other patches that passed the checks (the prior or the size decided between them).
-    pub other_candidates: usize,
+    /// Other patches that passed the checks, best first (the prior or the size orders them);
+    /// cross-pose consistency chooses among them when there is no prior.
+    pub other_candidates: Vec<LidarBoard>,
     /// Why patches were refused, in words (at most 12).
     pub refused: Vec<String>,
+}
+
+/// A ring LiDAR's scan of the cloud searched: every point's ring and the ring geometry.
+#[derive(Clone, Copy, Debug)]
+pub struct RingScan<'a> {
+    /// Ring of every point of the cloud.
+    pub ring: &'a [u16],
+    /// The rings' elevations and steps.
+    pub sampling: &'a RingSampling,
+}
+
+/// How far the measured rectangle may fall short of the board along each of its axes, metres:
+/// one sample spacing at each edge, across the rings and along them.
+fn sampling_shortfall_m(
+    plane: &Plane,
+    rect: &Rect2,
+    scan: &RingScan<'_>,
+    elevation_span: [f64; 2],
+) -> [f64; 2] {
+    let c = to_3d(plane, &rect.centre).coords;
+    let (el, az) = (c.z.atan2(c.x.hypot(c.y)), c.y.atan2(c.x));
+    let ray = |e: f64, a: f64| Vector3::new(e.cos() * a.cos(), e.cos() * a.sin(), e.sin());
+    let step_on_plane = |(e0, a0): (f64, f64), (e1, a1): (f64, f64)| match (
+        plane.ray_intersection(&ray(e0, a0)),
+        plane.ray_intersection(&ray(e1, a1)),
+    ) {
+        (Some(p), Some(q)) => to_2d(plane, &q.coords) - to_2d(plane, &p.coords),
+        _ => nalgebra::Vector2::zeros(),
+    };
+    let d_el = scan
+        .sampling
+        .max_spacing_over_rad(elevation_span[0], elevation_span[1]);
+    let across = step_on_plane((el - d_el / 2.0, az), (el + d_el / 2.0, az));
+    let d_az = scan.sampling.azimuth_step_rad.max(1e-4);
+    let along = step_on_plane((el, az - d_az / 2.0), (el, az + d_az / 2.0));
+    let (a, b) = rect.axes();
+    [a, b].map(|axis| 2.0 * (across.dot(&axis).abs() + along.dot(&axis).abs()))
 }
 
 /// A point of the plane's 2D coordinates in 3D.
@@ -169,6 +212,50 @@ fn components(pts: &[Point2<f64>], cell_m: f64, bridge: i32) -> Vec<Vec<usize>> 
     out
 }
 
+/// Connected groups of points (positions in `members`) in ring space: neighbours on one ring
+/// within `col_rad` of azimuth or two, and on the adjacent rings at about the same azimuth.
+/// Unlike a grid in the plane this joins a ring LiDAR's rings at any range.
+fn ring_components(members: &[usize], rank: &[u16], az: &[f64], col_rad: f64) -> Vec<Vec<usize>> {
+    use std::f64::consts::PI;
+    // Azimuths are in [-π, π]: the columns wrap around.
+    #[allow(clippy::cast_possible_truncation)]
+    let cols = ((2.0 * PI / col_rad).ceil() as i64).max(1);
+    #[allow(clippy::cast_possible_truncation)]
+    let col = |a: f64| (((a + PI) / col_rad).floor() as i64).rem_euclid(cols);
+    let mut cells: BTreeMap<Cell, Vec<usize>> = BTreeMap::new();
+    for (j, &i) in members.iter().enumerate() {
+        if let (Some(r), Some(a)) = (rank.get(i), az.get(i)) {
+            cells.entry((i64::from(*r), col(*a))).or_default().push(j);
+        }
+    }
+    let mut seen: BTreeSet<Cell> = BTreeSet::new();
+    let mut out = Vec::new();
+    let keys: Vec<Cell> = cells.keys().copied().collect();
+    for start in keys {
+        if !seen.insert(start) {
+            continue;
+        }
+        let mut stack = vec![start];
+        let mut group = Vec::new();
+        while let Some(c) = stack.pop() {
+            if let Some(v) = cells.get(&c) {
+                group.extend_from_slice(v);
+            }
+            for dr in -1..=1 {
+                for dc in -1..=1 {
+                    let n = (c.0 + dr, (c.1 + dc).rem_euclid(cols));
+                    if cells.contains_key(&n) && seen.insert(n) {
+                        stack.push(n);
+                    }
+                }
+            }
+        }
+        group.sort_unstable();
+        out.push(group);
+    }
+    out
+}
+
 fn fill_of(rect: &Rect2, pts: &[Point2<f64>], cell_m: f64) -> f64 {
     let (a, b) = rect.axes();
     let occupied: BTreeSet<Cell> = pts
@@ -190,6 +277,7 @@ fn evaluate(
     members: &[usize],
     board: &BoardSpec,
     cfg: &BoardSearchConfig,
+    scan: Option<&RingScan<'_>>,
 ) -> Result<LidarBoard, String> {
     let patch: Vec<Vector3<f64>> = members
         .iter()
@@ -203,28 +291,55 @@ fn evaluate(
         let (w, h) = (board.board_width_m, board.board_height_m);
         [w.max(h), w.min(h)]
     };
-    let range = plane
-        .offset_m
-        .max(to_3d(&plane, &rect.centre).coords.norm());
-    let short_slack = cfg.ring_gap_rad.map_or(0.0, |g| g * range);
-    let mut size_error = 0.0f64;
-    for (m, t) in rect.size.iter().zip(want) {
-        let too_big = *m > t * (1.0 + cfg.size_tol) + cfg.cell_m;
-        let too_small = *m < t * (1.0 - cfg.size_tol) - short_slack;
-        if too_big || too_small {
+    let shortfall = scan.map_or([0.0; 2], |sc| {
+        let els: Vec<f64> = patch.iter().map(|p| p.z.atan2(p.x.hypot(p.y))).collect();
+        let lo = els.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = els.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        sampling_shortfall_m(&plane, &rect, sc, [lo, hi])
+    });
+    // The measured axes may be in either order: across the rings a long side can measure
+    // shorter than the short one.
+    let check = |order: [usize; 2]| -> Result<f64, bool> {
+        let mut err = 0.0f64;
+        for (axis, &w) in order.iter().enumerate() {
+            let (m, t, slack) = (rect.size[axis], want[w], shortfall[axis]);
+            if m > t * (1.0 + cfg.size_tol) + cfg.cell_m {
+                return Err(true);
+            }
+            if m < t * (1.0 - cfg.size_tol) - slack {
+                return Err(false);
+            }
+            err = err.max((m - t).abs() / t - slack / t);
+        }
+        Ok(err.max(0.0))
+    };
+    let size_error = match (check([0, 1]), check([1, 0])) {
+        (Ok(a), Ok(b)) => a.min(b),
+        (Ok(a), Err(_)) | (Err(_), Ok(a)) => a,
+        (Err(big), Err(_)) => {
             return Err(format!(
-                "{} {} points, {:.2} x {:.2} m (board {:.2} x {:.2} m)",
-                if too_big { "too large:" } else { "too small:" },
+                "{} {} points, {:.2} x {:.2} m (board {:.2} x {:.2} m{})",
+                if big { "too large:" } else { "too small:" },
                 patch.len(),
                 rect.size[0],
                 rect.size[1],
                 want[0],
-                want[1]
+                want[1],
+                if scan.is_some() {
+                    format!(
+                        "; the rings allow {:.2} and {:.2} m short",
+                        shortfall[0], shortfall[1]
+                    )
+                } else {
+                    String::new()
+                }
             ));
         }
-        size_error = size_error.max((m - t).abs() / t);
-    }
-    let fill = fill_of(&rect, &flat, cfg.cell_m);
+    };
+    // Fill is counted in cells no finer than the sampling, so that a board seen on rings a
+    // ring spacing apart fills its rectangle.
+    let fill_cell = cfg.cell_m.max(1.05 * shortfall[0].max(shortfall[1]) / 2.0);
+    let fill = fill_of(&rect, &flat, fill_cell);
     if fill < cfg.min_fill {
         return Err(format!(
             "{} points, board-sized but only {:.0}% filled",
@@ -243,14 +358,15 @@ fn evaluate(
 }
 
 /// Searches the cloud `xyz_m` (each coordinate multiplied by `scale` first: 1 for metres,
-/// 0.001 for millimetres) for the board. Points at the origin (no return) and non-finite points
-/// are ignored.
+/// 0.001 for millimetres) for the board; `scan`: the cloud's rings, for a ring LiDAR. Points at
+/// the origin (no return) and non-finite points are ignored.
 #[must_use]
 pub fn find_board(
     xyz_m: &[[f32; 3]],
     scale: f64,
     board: &BoardSpec,
     prior: Option<&BoardPrior>,
+    scan: Option<&RingScan<'_>>,
     cfg: &BoardSearchConfig,
 ) -> BoardSearch {
     let mut index = Vec::new();
@@ -266,6 +382,40 @@ pub fn find_board(
         index.push(i);
         pts.push(v);
     }
+    // Ring space: each kept point's ring by elevation order and its azimuth.
+    let ring_space = scan.map(|sc| {
+        let els = &sc.sampling.elevations_rad;
+        let rank: Vec<u16> = pts
+            .iter()
+            .map(|p| {
+                let e = p.z.atan2(p.x.hypot(p.y));
+                let k = els.partition_point(|&c| c < e);
+                let below = k.checked_sub(1).and_then(|j| els.get(j));
+                let nearest = match (below, els.get(k)) {
+                    (Some(a), Some(b)) if e - a <= b - e => k - 1,
+                    (Some(_), None) => k - 1,
+                    _ => k,
+                };
+                u16::try_from(nearest).unwrap_or(u16::MAX)
+            })
+            .collect();
+        let az: Vec<f64> = pts.iter().map(|p| p.y.atan2(p.x)).collect();
+        let col = (sc.sampling.azimuth_step_rad * cfg.ring_gap_steps).max(1e-3);
+        (rank, az, col)
+    });
+    let patches = |members: &[usize], plane: &Plane| -> Vec<Vec<usize>> {
+        match &ring_space {
+            Some((rank, az, col)) => ring_components(members, rank, az, *col),
+            None => {
+                let flat: Vec<Point2<f64>> = members
+                    .iter()
+                    .filter_map(|&i| pts.get(i))
+                    .map(|p| ray_projected(plane, p))
+                    .collect();
+                components(&flat, cfg.cell_m, cfg.bridge_cells)
+            }
+        }
+    };
     let mut remaining: Vec<usize> = (0..pts.len()).collect();
     let mut found: Vec<LidarBoard> = Vec::new();
     let mut refused = Vec::new();
@@ -294,17 +444,12 @@ pub fn find_board(
             break;
         }
         planes.push(plane);
-        let flat: Vec<Point2<f64>> = inl
-            .iter()
-            .filter_map(|&i| pts.get(i))
-            .map(|p| ray_projected(&plane, p))
-            .collect();
-        for comp in components(&flat, cfg.cell_m, cfg.bridge_cells) {
+        for comp in patches(&inl, &plane) {
             if comp.len() < cfg.min_points {
                 continue;
             }
             let members: Vec<usize> = comp.iter().filter_map(|&j| inl.get(j)).copied().collect();
-            match evaluate(&pts, &members, board, cfg) {
+            match evaluate(&pts, &members, board, cfg, scan) {
                 Ok(b) => found.push(b),
                 Err(why) => {
                     if why.starts_with("too large") {
@@ -336,17 +481,12 @@ pub fn find_board(
             continue;
         }
         let Some(plane) = planes.get(k) else { continue };
-        let flat: Vec<Point2<f64>> = own
-            .iter()
-            .filter_map(|&i| pts.get(i))
-            .map(|p| ray_projected(plane, p))
-            .collect();
-        for comp in components(&flat, cfg.cell_m, cfg.bridge_cells) {
+        for comp in patches(&own, plane) {
             if comp.len() < cfg.min_points {
                 continue;
             }
             let sub: Vec<usize> = comp.iter().filter_map(|&j| own.get(j)).copied().collect();
-            if let Ok(b) = evaluate(&pts, &sub, board, cfg) {
+            if let Ok(b) = evaluate(&pts, &sub, board, cfg, scan) {
                 found.push(b);
             }
         }
@@ -368,10 +508,10 @@ pub fn find_board(
         None => b.size_error,
     };
     found.sort_by(|a, b| key(a).total_cmp(&key(b)));
-    let other_candidates = found.len().saturating_sub(1);
+    let mut found = found.into_iter();
     BoardSearch {
-        board: found.into_iter().next(),
-        other_candidates,
+        board: found.next(),
+        other_candidates: found.collect(),
         refused,
     }
 }
@@ -434,7 +574,14 @@ mod tests {
     #[test]
     fn finds_the_board_among_floor_wall_and_clutter_in_metres_and_millimetres() {
         let (pts, centre) = scene();
-        let s = find_board(&pts, 1.0, &board(), None, &BoardSearchConfig::default());
+        let s = find_board(
+            &pts,
+            1.0,
+            &board(),
+            None,
+            None,
+            &BoardSearchConfig::default(),
+        );
         let b = s.board.expect("board found");
         assert!(
             (b.centre_m().coords - centre).norm() < 0.03,
@@ -444,13 +591,27 @@ mod tests {
         assert!((b.rect.size[0] - 0.88).abs() < 0.03 && (b.rect.size[1] - 0.68).abs() < 0.03);
         let mm: Vec<[f32; 3]> = pts.iter().map(|p| p.map(|c| c * 1000.0)).collect();
         assert!(
-            find_board(&mm, 1.0, &board(), None, &BoardSearchConfig::default())
-                .board
-                .is_none()
-        );
-        let b = find_board(&mm, 1e-3, &board(), None, &BoardSearchConfig::default())
+            find_board(
+                &mm,
+                1.0,
+                &board(),
+                None,
+                None,
+                &BoardSearchConfig::default()
+            )
             .board
-            .unwrap();
+            .is_none()
+        );
+        let b = find_board(
+            &mm,
+            1e-3,
+            &board(),
+            None,
+            None,
+            &BoardSearchConfig::default(),
+        )
+        .board
+        .unwrap();
         assert!((b.centre_m().coords - centre).norm() < 0.03);
     }
 }

@@ -1,22 +1,32 @@
 //! The whole LiDAR–camera calibration from per-pose inputs (image corners, LiDAR cloud): the
-//! camera's board pose, the board found in the cloud (metres, or millimetres recognised from
-//! the board's size), its edges and rectangle, then the estimate. Without a prior the search
-//! runs twice: blind, then with the first estimate's prediction of each board (cross-pose
-//! consistency: the candidate each pose's camera view predicts is taken, and boards missed
-//! blind are searched for where they must be).
+//! camera's board pose, the cloud's rings (from its `ring` field or recovered from elevations),
+//! the board found in the cloud (metres, or millimetres recognised from the board's size), its
+//! edges and rectangle, then the estimate. Without a prior the boards are first searched for
+//! blind and the poses' candidates voted on ([`pose_consensus`]): the start is the extrinsic
+//! most poses agree with. Then twice: every pose's board is searched for where the current
+//! extrinsic predicts it from the camera's view (boards missed blind are found there), and the
+//! extrinsic re-estimated. Poses are prepared in parallel; results do not depend on the
+//! thread count.
 
 use nalgebra::{Point2, Point3, Vector3};
+use rayon::prelude::*;
 
 use super::board_edges::{ScanOrder, board_edge_points};
+use super::board_plane::Plane;
 use super::board_rect::{Rect2, fit_rect};
-use super::board_search::{BoardPrior, BoardSearchConfig, find_board, to_2d, to_3d};
+use super::board_search::{
+    BoardPrior, BoardSearch, BoardSearchConfig, LidarBoard, RingScan, find_board, to_2d, to_3d,
+};
 use super::error::LidarCalibError;
 use super::extrinsic::{
     DroppedPose, ExtrinsicOptions, ExtrinsicPose, ExtrinsicSolution, estimate_left_from_lidar,
 };
+use super::extrinsic_init::check_normal_spread;
 use super::extrinsic_problem::PoseObservation;
+use super::pose_consensus::{ConsensusConfig, ConsensusPose, pose_consensus};
 use super::report_codes::DropReason;
-use super::view_pose::board_pose_from_corners;
+use super::ring_sampling::{RingSampling, recover_rings, rings_from_field};
+use super::view_pose::{BoardViewPose, board_pose_from_corners};
 use crate::calib::board::BoardSpec;
 use crate::camera::CameraModel;
 use crate::cloud::PointCloud;
@@ -88,65 +98,116 @@ fn prior_for(
     }
 }
 
-/// Prepares one pose; `Err` is the pose dropped and why.
-fn prepare(
-    camera: &CameraModel,
-    board: &BoardSpec,
-    input: &LidarCalibInput,
-    prior: Option<&Transform<Left, Lidar>>,
-) -> Result<PreparedPose, DroppedPose> {
-    let drop = |reason: DropReason, message: String| DroppedPose {
+/// What is computed once per pose: the camera's board pose and the cloud's rings.
+struct PoseSetup {
+    view: Result<BoardViewPose, DroppedPose>,
+    /// The cloud with recovered rings, when it had none.
+    with_rings: Option<PointCloud>,
+    sampling: Option<RingSampling>,
+}
+
+impl PoseSetup {
+    fn cloud<'a>(&'a self, input: &'a LidarCalibInput) -> &'a PointCloud {
+        self.with_rings.as_ref().unwrap_or(&input.cloud)
+    }
+}
+
+fn setup(camera: &CameraModel, board: &BoardSpec, input: &LidarCalibInput) -> PoseSetup {
+    let drop = |message: String| DroppedPose {
         name: input.name.clone(),
-        reason,
+        reason: DropReason::NoCorners,
         message,
     };
-    let corners = input
+    let view = input
         .corners_px
         .as_ref()
-        .map_err(|m| drop(DropReason::NoCorners, m.clone()))?;
-    let view = board_pose_from_corners(camera, board, corners)
-        .map_err(|e| drop(DropReason::NoCorners, e.to_string()))?;
-    let rings = cloud_has_rings(&input.cloud);
+        .map_err(|m| drop(m.clone()))
+        .and_then(|c| board_pose_from_corners(camera, board, c).map_err(|e| drop(e.to_string())));
+    let xyz = input.cloud.xyz_m();
+    let (with_rings, sampling) = match input.cloud.ring() {
+        Some(ring) => (None, rings_from_field(xyz, ring, 1.0)),
+        None => match recover_rings(xyz, 1.0) {
+            Some((ring, s)) => (input.cloud.clone().with_ring(ring).ok(), Some(s)),
+            None => (None, None),
+        },
+    };
+    PoseSetup {
+        view,
+        with_rings,
+        sampling,
+    }
+}
+
+/// Searches one pose's cloud for the board (near where `prior` predicts it); the search and
+/// the scale (1, or 0.001 for a cloud in millimetres).
+fn search(
+    board: &BoardSpec,
+    input: &LidarCalibInput,
+    setup: &PoseSetup,
+    view: &BoardViewPose,
+    prior: Option<&Transform<Left, Lidar>>,
+) -> (BoardSearch, f64) {
+    let cloud = setup.cloud(input);
+    let scan = setup
+        .sampling
+        .as_ref()
+        .and_then(|s| cloud.ring().map(|ring| RingScan { ring, sampling: s }));
     let cfg = BoardSearchConfig {
-        ring_gap_rad: rings.then_some(0.045),
-        // Dense (rosette) clouds need no bridging across empty cells; rings are a few cells
-        // apart.
-        bridge_cells: if rings { 3 } else { 1 },
+        // Dense (rosette) clouds need no bridging across empty cells.
+        bridge_cells: if scan.is_some() { 3 } else { 1 },
         ..BoardSearchConfig::default()
     };
     let bp = prior.map(|p| prior_for(board, &view.left_from_board, p));
-    let mut scale = 1.0;
-    let mut search = find_board(input.cloud.xyz_m(), scale, board, bp.as_ref(), &cfg);
-    if search.board.is_none() && valid_median_range(&input.cloud) > 30.0 {
-        let mm = find_board(input.cloud.xyz_m(), 1e-3, board, bp.as_ref(), &cfg);
+    let found = find_board(cloud.xyz_m(), 1.0, board, bp.as_ref(), scan.as_ref(), &cfg);
+    if found.board.is_none() && valid_median_range(cloud) > 30.0 {
+        let mm = find_board(cloud.xyz_m(), 1e-3, board, bp.as_ref(), scan.as_ref(), &cfg);
         if mm.board.is_some() {
-            scale = 1e-3;
-            search = mm;
+            return (mm, 1e-3);
         }
     }
-    let Some(found) = search.board else {
-        return Err(drop(
-            DropReason::BoardNotFound,
-            format!(
-                "no planar patch of the board's size ({:.2} x {:.2} m) in {} points{}; patches refused: {}",
-                board.board_width_m,
-                board.board_height_m,
-                input.cloud.len(),
-                if prior.is_some() {
-                    " near the expected place"
-                } else {
-                    ""
-                },
-                if search.refused.is_empty() {
-                    "none".into()
-                } else {
-                    search.refused.join("; ")
-                }
-            ),
-        ));
-    };
+    (found, 1.0)
+}
+
+fn not_found(
+    board: &BoardSpec,
+    input: &LidarCalibInput,
+    s: &BoardSearch,
+    near: bool,
+) -> DroppedPose {
+    DroppedPose {
+        name: input.name.clone(),
+        reason: DropReason::BoardNotFound,
+        message: format!(
+            "no planar patch of the board's size ({:.2} x {:.2} m) in {} points{}; patches refused: {}",
+            board.board_width_m,
+            board.board_height_m,
+            input.cloud.len(),
+            if near { " near the expected place" } else { "" },
+            if s.refused.is_empty() {
+                "none".into()
+            } else {
+                s.refused.join("; ")
+            }
+        ),
+    }
+}
+
+/// Prepares one pose with the board found: its edges, rectangle and plane points.
+fn finish(
+    board: &BoardSpec,
+    input: &LidarCalibInput,
+    cloud: &PointCloud,
+    view: &BoardViewPose,
+    found: LidarBoard,
+    scale: f64,
+) -> Result<PreparedPose, DroppedPose> {
+    let corners = input.corners_px.as_ref().map_err(|m| DroppedPose {
+        name: input.name.clone(),
+        reason: DropReason::NoCorners,
+        message: m.clone(),
+    })?;
     let off_plane = (5.0 * found.plane_rms_m).max(0.1);
-    let edges = board_edge_points(&input.cloud, &found, scale, off_plane);
+    let edges = board_edge_points(cloud, &found, scale, off_plane);
     let flat: Vec<Point2<f64>> = edges
         .points_m
         .iter()
@@ -167,7 +228,7 @@ fn prepare(
     let pts: Vec<Point3<f64>> = found
         .indices
         .iter()
-        .filter_map(|&i| input.cloud.xyz_m().get(i))
+        .filter_map(|&i| cloud.xyz_m().get(i))
         .map(|p| Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])) * scale)
         .filter(|p| {
             found.plane.ray_intersection(&p.coords).is_some_and(|q| {
@@ -180,7 +241,7 @@ fn prepare(
     Ok(PreparedPose {
         pose: ExtrinsicPose {
             name: input.name.clone(),
-            view,
+            view: view.clone(),
             observation: PoseObservation {
                 corners_px: corners.clone(),
                 plane_points_m,
@@ -194,24 +255,37 @@ fn prepare(
     })
 }
 
-/// True when the cloud has at least 4 distinct rings.
-fn cloud_has_rings(cloud: &PointCloud) -> bool {
-    cloud.ring().is_some_and(|r| {
-        let set: std::collections::BTreeSet<u16> = r.iter().copied().collect();
-        set.len() >= 4
-    })
+/// Prepares one pose with its board searched for near where `prior` predicts it (anywhere
+/// without one); `Err` is the pose dropped and why.
+fn prepare(
+    board: &BoardSpec,
+    input: &LidarCalibInput,
+    setup: &PoseSetup,
+    prior: Option<&Transform<Left, Lidar>>,
+) -> Result<PreparedPose, DroppedPose> {
+    let view = setup.view.as_ref().map_err(Clone::clone)?;
+    let (s, scale) = search(board, input, setup, view, prior);
+    let Some(found) = s.board.clone() else {
+        return Err(not_found(board, input, &s, prior.is_some()));
+    };
+    finish(board, input, setup.cloud(input), view, found, scale)
 }
 
 fn prepare_all(
-    camera: &CameraModel,
     board: &BoardSpec,
     inputs: &[LidarCalibInput],
+    setups: &[PoseSetup],
     prior: Option<&Transform<Left, Lidar>>,
 ) -> (Vec<PreparedPose>, Vec<DroppedPose>) {
+    let results: Vec<Result<PreparedPose, DroppedPose>> = inputs
+        .par_iter()
+        .zip(setups)
+        .map(|(input, s)| prepare(board, input, s, prior))
+        .collect();
     let mut ok = Vec::new();
     let mut dropped = Vec::new();
-    for input in inputs {
-        match prepare(camera, board, input, prior) {
+    for r in results {
+        match r {
             Ok(p) => ok.push(p),
             Err(d) => dropped.push(d),
         }
@@ -219,12 +293,85 @@ fn prepare_all(
     (ok, dropped)
 }
 
+/// The start without a prior: blind searches in every pose, then the consensus of their
+/// candidates with the camera's board poses.
+fn blind_start(
+    board: &BoardSpec,
+    inputs: &[LidarCalibInput],
+    setups: &[PoseSetup],
+) -> Result<Transform<Left, Lidar>, LidarCalibError> {
+    let searched: Vec<Option<(BoardSearch, f64)>> = inputs
+        .par_iter()
+        .zip(setups)
+        .map(|(input, s)| {
+            let view = s.view.as_ref().ok()?;
+            Some(search(board, input, s, view, None))
+        })
+        .collect();
+    let o = board.outline_board_m();
+    let centre_board = Point3::from((o[0].coords + o[2].coords) / 2.0);
+    let mut poses = Vec::new();
+    let mut refused = Vec::new();
+    for ((found, s), input) in searched.iter().zip(setups).zip(inputs) {
+        let (Some((search, _)), Ok(view)) = (found, &s.view) else {
+            continue;
+        };
+        let t = view.left_from_board;
+        let Some(camera_plane) =
+            Plane::through(&t.translation_m(), &t.transform_vector(&Vector3::z()))
+        else {
+            continue;
+        };
+        let candidates: Vec<(Plane, Point3<f64>)> = search
+            .board
+            .iter()
+            .chain(&search.other_candidates)
+            .map(|b| (b.plane, b.centre_m()))
+            .collect();
+        if candidates.is_empty() && refused.len() < 3 {
+            refused.push(not_found(board, input, search, false).message);
+        }
+        poses.push(ConsensusPose {
+            camera_plane,
+            camera_centre_m: t.transform_point(&centre_board),
+            candidates,
+        });
+    }
+    let with = poses.iter().filter(|p| !p.candidates.is_empty()).count();
+    if with < 3 {
+        return Err(LidarCalibError::BoardNotFound {
+            found: with,
+            poses: poses.len(),
+            width_m: board.board_width_m,
+            height_m: board.board_height_m,
+            examples: refused.join(" | "),
+        });
+    }
+    // Near-parallel boards determine no extrinsic, whichever candidates are right.
+    let normals: Vec<Vector3<f64>> = poses
+        .iter()
+        .filter(|p| !p.candidates.is_empty())
+        .map(|p| p.camera_plane.normal)
+        .collect();
+    check_normal_spread(&normals)?;
+    let c = pose_consensus(&poses, &ConsensusConfig::default());
+    match c {
+        Some(c) if c.agreeing() >= 3 => Ok(c.left_from_lidar),
+        c => Err(LidarCalibError::NoConsensus {
+            agreeing: c.map_or(0, |c| c.agreeing()),
+            with_board: with,
+        }),
+    }
+}
+
 /// Calibrates `left_from_lidar`. `initial`: a coarse prior (the board is searched for within
-/// about half a metre of where it predicts).
+/// about half a metre of where it predicts); without one the start is the poses' consensus.
 ///
 /// # Errors
-/// As [`estimate_left_from_lidar`]; [`LidarCalibError::TooFewPoses`] when fewer than 3 poses
-/// have both the corners and the LiDAR board.
+/// As [`estimate_left_from_lidar`]; [`LidarCalibError::BoardNotFound`] when fewer than 3 poses'
+/// clouds hold a board-sized patch, [`LidarCalibError::NoConsensus`] when fewer than 3 poses
+/// agree on an extrinsic, [`LidarCalibError::TooFewPoses`] when fewer than 3 poses have both
+/// the corners and the LiDAR board.
 pub fn calibrate_lidar(
     camera: &CameraModel,
     board: &BoardSpec,
@@ -232,35 +379,48 @@ pub fn calibrate_lidar(
     initial: Option<&Transform<Left, Lidar>>,
     opts: &ExtrinsicOptions,
 ) -> Result<LidarCalibration, LidarCalibError> {
-    let (mut prepared, mut dropped) = prepare_all(camera, board, inputs, initial);
+    let setups: Vec<PoseSetup> = inputs
+        .par_iter()
+        .map(|input| setup(camera, board, input))
+        .collect();
+    let start = match initial {
+        Some(t) => *t,
+        None => blind_start(board, inputs, &setups)?,
+    };
     let too_few = |n: usize| LidarCalibError::TooFewPoses {
         found: n,
         needed: 3,
     };
+    // The first estimate only serves the second search: no uncertainty yet.
+    let first_opts = ExtrinsicOptions {
+        folds: 0,
+        jackknife: false,
+        ..opts.clone()
+    };
+    let (prepared, _) = prepare_all(board, inputs, &setups, Some(&start));
     if prepared.len() < 3 {
         return Err(too_few(prepared.len()));
     }
     let poses: Vec<ExtrinsicPose> = prepared.iter().map(|p| p.pose.clone()).collect();
-    // Without a prior, the first estimate only serves the second search: no uncertainty yet.
-    let first_opts = if initial.is_none() {
-        ExtrinsicOptions {
-            folds: 0,
-            jackknife: false,
-            ..opts.clone()
-        }
-    } else {
-        opts.clone()
-    };
-    let mut solution = estimate_left_from_lidar(camera, board, &poses, &first_opts)?;
-    if initial.is_none() {
-        let first = solution.left_from_lidar;
-        let (again, dropped2) = prepare_all(camera, board, inputs, Some(&first));
-        if again.len() >= 3 {
-            let poses: Vec<ExtrinsicPose> = again.iter().map(|p| p.pose.clone()).collect();
-            solution = estimate_left_from_lidar(camera, board, &poses, opts)?;
-            prepared = again;
-            dropped = dropped2;
-        }
+    let first = estimate_left_from_lidar(camera, board, &poses, &first_opts)?;
+    let (prepared, dropped) = prepare_all(board, inputs, &setups, Some(&first.left_from_lidar));
+    if prepared.len() < 3 {
+        return Err(too_few(prepared.len()));
+    }
+    let poses: Vec<ExtrinsicPose> = prepared.iter().map(|p| p.pose.clone()).collect();
+    let mut solution = estimate_left_from_lidar(camera, board, &poses, opts)?;
+    let recovered: Vec<&str> = inputs
+        .iter()
+        .zip(&setups)
+        .filter(|(_, s)| s.sampling.as_ref().is_some_and(|r| r.recovered))
+        .map(|(i, _)| i.name.as_str())
+        .collect();
+    if !recovered.is_empty() {
+        solution.quality.notes.push(format!(
+            "rings recovered from elevation angles (the cloud has no ring field) in {} of {} poses",
+            recovered.len(),
+            inputs.len()
+        ));
     }
     let scaled: Vec<&str> = prepared
         .iter()

@@ -39,6 +39,33 @@ pub enum LidarCalibError {
         /// The threshold it fell below.
         threshold: f64,
     },
+    /// The board was found in too few clouds: most often the board file's backing size is not
+    /// the board's.
+    #[error(
+        "the board ({width_m:.2} x {height_m:.2} m backing) was found in the clouds of only {found} of {poses} poses with corners (3 needed): check the board file's board_width_m and board_height_m against the backing board; {examples}"
+    )]
+    BoardNotFound {
+        /// Poses whose cloud held a board-sized patch.
+        found: usize,
+        /// Poses with corners.
+        poses: usize,
+        /// Backing width, metres.
+        width_m: f64,
+        /// Backing height, metres.
+        height_m: f64,
+        /// A few poses' refusals.
+        examples: String,
+    },
+    /// The poses' LiDAR boards agree on no extrinsic with the camera's board poses.
+    #[error(
+        "the LiDAR boards of only {agreeing} of {with_board} poses agree on one extrinsic with the camera's board poses (3 needed): the clouds may not belong to their images (shuffled, or recorded at another time), or the board in the clouds is not the one in the images"
+    )]
+    NoConsensus {
+        /// Poses agreeing with the best hypothesis.
+        agreeing: usize,
+        /// Poses whose cloud held a board-sized patch.
+        with_board: usize,
+    },
     /// The least-squares solver failed.
     #[error("solver: {0}")]
     Solve(#[from] SolveError),
