@@ -11,8 +11,11 @@ use clap::{Args, Subcommand};
 use super::output;
 use lidarstereo::camera::Rig;
 use lidarstereo::io::{self, PcdEncoding, Provenance};
+use lidarstereo::synth::board_holder::Holder;
+use lidarstereo::synth::calib_room::Room;
 use lidarstereo::synth::calib_scene::{CalibOptions, write_calib_view};
 use lidarstereo::synth::rig_size::rig_for_render;
+use lidarstereo::synth::ring_presets::LidarModel;
 use lidarstereo::synth::writer::{
     WriteOptions, prepare_out_dir, write_field_capture, write_rig_file,
 };
@@ -62,9 +65,10 @@ pub struct CommonArgs {
     /// No wind (leaves and fruit stay still during the LiDAR window).
     #[arg(long)]
     pub no_wind: bool,
-    /// LiDAR integration window, seconds.
-    #[arg(long, default_value_t = 3.0)]
-    pub window_s: f64,
+    /// LiDAR integration window, seconds [default: 3 for the rosette; one 0.1 s turn for
+    /// `synth calib --lidar vlp16|ouster64`, whose window is rounded to whole turns].
+    #[arg(long)]
+    pub window_s: Option<f64>,
     /// Anti-aliasing: `quincunx` (centre + shared corners, about 2 rays per pixel; the field
     /// default) or N for an N×N grid per pixel (1..=8; the calib default is 3).
     #[arg(long, value_parser = parse_supersample)]
@@ -170,6 +174,116 @@ pub struct CalibArgs {
     /// calib/boards/checker-8x5-80mm.json].
     #[arg(long)]
     pub board: Option<PathBuf>,
+    /// The LiDAR: `mid70` (Livox rosette), `vlp16` (Velodyne VLP-16: 16 rings ±15°, one full
+    /// turn, about 24k points) or `ouster64` (Ouster OS1-64: 64 rings ±22.5°, 1024 columns).
+    /// Ring LiDARs write `ring` and `time` fields, as their drivers do.
+    #[arg(long, default_value = "mid70", value_parser = parse_lidar)]
+    pub lidar: LidarModel,
+    /// What holds the board: `none`, `person` (standing 0.2–0.4 m behind it, hands on its
+    /// edges) or `stand` (an easel, a wall 0.3–1 m behind the board).
+    #[arg(long, default_value = "none", value_parser = parse_holder)]
+    pub holder: Holder,
+    /// The room: `plain` (a floor and a wall 6 m ahead) or `furnished` (closed, 7.5 m deep, a
+    /// table, a cabinet and a shelf) [default: plain for the mid70 without a holder, else
+    /// furnished].
+    #[arg(long, value_parser = parse_room)]
+    pub room: Option<Room>,
+    /// In-plane rotation of the board, degrees: `A` for ±A or `A,B` for a range (up to ±180);
+    /// every fourth view is a whole quarter turn [default: about ±17°].
+    #[arg(long, value_parser = parse_range, allow_negative_numbers = true)]
+    pub roll_deg: Option<[f64; 2]>,
+    /// Board distances from the left camera, metres: `A,B` [default: 1.5,3.5]; the far end is
+    /// pulled in until a square spans --min-square-px.
+    #[arg(long, value_parser = parse_range)]
+    pub distance_m: Option<[f64; 2]>,
+    /// The smallest square side a view may show, pixels [default: 12].
+    #[arg(long)]
+    pub min_square_px: Option<f64>,
+    /// Largest board tilt about its in-plane axes, degrees [default: 35].
+    #[arg(long)]
+    pub max_tilt_deg: Option<f64>,
+}
+
+/// The rosette's integration window when none is given, seconds.
+const ROSETTE_WINDOW_S: f64 = 3.0;
+
+/// A LiDAR model name.
+fn parse_lidar(s: &str) -> Result<LidarModel, String> {
+    LidarModel::from_name(s).ok_or_else(|| format!("expected mid70, vlp16 or ouster64, got `{s}`"))
+}
+
+/// A holder name.
+fn parse_holder(s: &str) -> Result<Holder, String> {
+    Holder::from_name(s).ok_or_else(|| format!("expected none, person or stand, got `{s}`"))
+}
+
+/// A room name.
+fn parse_room(s: &str) -> Result<Room, String> {
+    match s {
+        "plain" => Ok(Room::Plain),
+        "furnished" => Ok(Room::Furnished),
+        _ => Err(format!("expected plain or furnished, got `{s}`")),
+    }
+}
+
+/// `A` (the range ±A) or `A,B` (finite, A ≤ B).
+fn parse_range(s: &str) -> Result<[f64; 2], String> {
+    let nums: Result<Vec<f64>, _> = s.split(',').map(|p| p.trim().parse::<f64>()).collect();
+    let range = match nums.as_deref() {
+        Ok([a]) => [-a.abs(), a.abs()],
+        Ok([a, b]) => [*a, *b],
+        _ => return Err(format!("expected A or A,B (numbers), got `{s}`")),
+    };
+    if range.iter().all(|v| v.is_finite()) && range[0] <= range[1] {
+        Ok(range)
+    } else {
+        Err(format!("expected finite A ≤ B, got `{s}`"))
+    }
+}
+
+impl CalibArgs {
+    /// The session flags over the calibration defaults.
+    fn apply(&self, opts: &mut CalibOptions) -> anyhow::Result<()> {
+        let window = self.common.window_s;
+        opts.lidar.window_s = window.unwrap_or(ROSETTE_WINDOW_S);
+        opts.rings = self.lidar.ring_config().map(|mut r| {
+            if let Some(w) = window {
+                r.sweeps = (w / 0.1).round().max(1.0) as u32;
+            }
+            r
+        });
+        opts.holder = self.holder;
+        let plain = self.lidar == LidarModel::Mid70 && self.holder == Holder::None;
+        opts.room = self
+            .room
+            .unwrap_or(if plain { Room::Plain } else { Room::Furnished });
+        if let Some(r) = self.roll_deg {
+            anyhow::ensure!(
+                r[0] >= -180.0 && r[1] <= 180.0,
+                "--roll-deg must lie within ±180, got {r:?}"
+            );
+        }
+        opts.roll_deg = self.roll_deg;
+        if let Some(d) = self.distance_m {
+            anyhow::ensure!(d[0] > 0.0, "--distance-m must be > 0, got {d:?}");
+            opts.distance_m = d;
+        }
+        if let Some(m) = self.min_square_px {
+            anyhow::ensure!(
+                m.is_finite() && m >= 0.0,
+                "--min-square-px must be ≥ 0, got {m}"
+            );
+            opts.min_square_px = m;
+        }
+        if let Some(t) = self.max_tilt_deg {
+            anyhow::ensure!(
+                (0.0..90.0).contains(&t),
+                "--max-tilt-deg must be in [0, 90), got {t}"
+            );
+            opts.max_tilt_deg = t;
+        }
+        Ok(())
+    }
 }
 
 /// Runs `synth field` or `synth calib`.
@@ -216,7 +330,7 @@ fn run_field(a: &FieldArgs) -> anyhow::Result<ExitCode> {
         effects: c.effects(),
         ..FieldOptions::default()
     };
-    opts.lidar.window_s = c.window_s;
+    opts.lidar.window_s = c.window_s.unwrap_or(ROSETTE_WINDOW_S);
     c.apply_render(&mut opts.render)?;
     prepare_out_dir(&c.out, c.output.force)?;
     let provenance = Provenance::for_run(super::flags::command_line(), &inputs(&[&c.rig]))?;
@@ -250,7 +364,7 @@ fn run_calib(a: &CalibArgs) -> anyhow::Result<ExitCode> {
         effects: c.effects(),
         ..CalibOptions::default()
     };
-    opts.lidar.window_s = c.window_s;
+    a.apply(&mut opts)?;
     c.apply_render(&mut opts.render)?;
     prepare_out_dir(&c.out, c.output.force)?;
     let provenance =
@@ -291,7 +405,7 @@ mod tests {
             no_noise: false,
             no_tailing: false,
             no_wind: false,
-            window_s: 1.0,
+            window_s: Some(1.0),
             supersample: Some(Supersample::Grid(2)),
             exposure_diff: -0.25,
             blur_px: Some(0.5),

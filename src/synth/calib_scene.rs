@@ -10,9 +10,12 @@ use parry3d::shape::Cuboid;
 use serde::{Deserialize, Serialize};
 
 use super::SynthError;
+use super::board_holder::{Holder, add_holder};
+use super::calib_room::{Room, add_furnished_room, iso_f32, matte};
 use super::field::{render_pair, rig_poses};
 use super::hash::{hash_keys, stream, unit_f64};
 use super::lidar_effects::scan;
+use super::ring_lidar::{RingLidarConfig, scan_ring_lidar};
 use super::scene::{CheckerPattern, Lighting, Material, ObjectClass, Scene, SceneBuilder, Sway};
 use super::scene_config::{Effects, LidarConfig, RenderConfig, Supersample};
 use super::shape::Shape;
@@ -23,6 +26,7 @@ use super::writer::{
 };
 use crate::calib::BoardSpec;
 use crate::camera::{CameraModel, Rig};
+use crate::cloud::PointCloud;
 use crate::io::TransformFile;
 use crate::io::{self, Provenance};
 
@@ -51,6 +55,29 @@ pub struct CalibOptions {
     pub lidar: LidarConfig,
     /// Effects switched on (wind has no effect: nothing sways indoors).
     pub effects: Effects,
+    /// A ring LiDAR scanning instead of the rosette `lidar` (none: the rosette). A board pose
+    /// then keeps the whole backing within the rings' elevations, half a ring spacing inside.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rings: Option<RingLidarConfig>,
+    /// What holds the board (nothing). A holder also keeps the board's centre at the height it
+    /// holds it ([`Holder::centre_height_m`]).
+    #[serde(skip_serializing_if = "is_default")]
+    pub holder: Holder,
+    /// The room (plain: a floor and one wall).
+    #[serde(skip_serializing_if = "is_default")]
+    pub room: Room,
+    /// In-plane rotation of the board about its normal, degrees, drawn uniformly from this
+    /// range; every fourth view (k = 1, 5, 9, …) is snapped to the multiple of 90° in the range
+    /// nearest its draw, so that quarter and half turns are among the views (none: ±0.3 rad,
+    /// about ±17°, as the plain scenes draw).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub roll_deg: Option<[f64; 2]>,
+}
+
+/// For `skip_serializing_if`: the options' files stay as they were when a field is at its
+/// default.
+fn is_default<T: Default + PartialEq>(v: &T) -> bool {
+    *v == T::default()
 }
 
 impl Default for CalibOptions {
@@ -67,6 +94,10 @@ impl Default for CalibOptions {
             },
             lidar: LidarConfig::default(),
             effects: Effects::default(),
+            rings: None,
+            holder: Holder::None,
+            room: Room::Plain,
+            roll_deg: None,
         }
     }
 }
@@ -119,6 +150,40 @@ pub fn board_distance_range_m(rig: &Rig, board: &BoardSpec, opts: &CalibOptions)
     [opts.distance_m[0].min(far), far]
 }
 
+/// The roll of view `k` from the uniform draw `u`: `range[0] + u · (range[1] − range[0])`,
+/// snapped for `k % 4 == 1` to the multiple of 90° in the range nearest it (when there is one).
+fn roll_draw_deg(range: [f64; 2], k: u32, u: f64) -> f64 {
+    let (lo, hi) = (range[0].min(range[1]), range[0].max(range[1]));
+    let r = lo + (hi - lo) * u;
+    if k % 4 != 1 {
+        return r;
+    }
+    let q = (r / 90.0).round() * 90.0;
+    let inside = [q, q - 90.0, q + 90.0]
+        .into_iter()
+        .filter(|c| (lo..=hi).contains(c))
+        .min_by(|a, b| (a - r).abs().total_cmp(&(b - r).abs()));
+    inside.unwrap_or(r)
+}
+
+/// True when every outline point (left frame) lies within the rings' elevations, half a ring
+/// spacing inside the outermost rings (always true for the rosette).
+fn within_rings(
+    rings: Option<&RingLidarConfig>,
+    lidar_from_left: &crate::geom::Transform<crate::geom::Lidar, crate::geom::Left>,
+    outline_left: &[Point3<f64>],
+) -> bool {
+    let Some(cfg) = rings else {
+        return true;
+    };
+    let margin = cfg.ring_spacing_deg() / 2.0;
+    outline_left.iter().all(|p| {
+        let q = lidar_from_left.transform_point(p);
+        let el = q.z.atan2(q.x.hypot(q.y)).to_degrees();
+        el > cfg.elevation_deg[0] + margin && el < cfg.elevation_deg[1] - margin
+    })
+}
+
 /// Draws view `k`'s board pose (`left_from_board`): the whole backing board in front of both
 /// cameras with every corner inside both images, and its centre within 30° of the LiDAR's axis.
 ///
@@ -155,13 +220,27 @@ pub fn board_pose(
             ))
         };
         let d = range[0] + (range[1] - range[0]) * u(0);
-        let lateral = Vector3::new((u(1) - 0.5) * d * 0.8, (u(2) - 0.5) * d * 0.5, d);
-        let rvec = Vector3::new(
-            tilt * (2.0 * u(3) - 1.0),
-            tilt * (2.0 * u(4) - 1.0),
-            0.3 * (2.0 * u(5) - 1.0),
-        );
-        let rot = Rotation3::new(rvec);
+        let mut lateral = Vector3::new((u(1) - 0.5) * d * 0.8, (u(2) - 0.5) * d * 0.5, d);
+        if let Some([h0, h1]) = opts.holder.centre_height_m() {
+            // The camera's y axis points down the room's z.
+            lateral.y = room_from_left().translation.vector.z - (h0 + (h1 - h0) * u(2));
+        }
+        let rot = match opts.roll_deg {
+            None => Rotation3::new(Vector3::new(
+                tilt * (2.0 * u(3) - 1.0),
+                tilt * (2.0 * u(4) - 1.0),
+                0.3 * (2.0 * u(5) - 1.0),
+            )),
+            Some(roll) => {
+                let tilt_rot = Rotation3::new(Vector3::new(
+                    tilt * (2.0 * u(3) - 1.0),
+                    tilt * (2.0 * u(4) - 1.0),
+                    0.0,
+                ));
+                let r = roll_draw_deg(roll, k, u(5));
+                tilt_rot * Rotation3::from_axis_angle(&Vector3::z_axis(), r.to_radians())
+            }
+        };
         let t = lateral - rot * centre_board.coords;
         let left_from_board = IsometryMatrix3::from_parts(Translation3::from(t), rot);
         let in_left: Vec<_> = corners
@@ -178,6 +257,11 @@ pub fn board_pose(
         if corners_visible(&rig.left, &in_left)
             && corners_visible(right, &in_right)
             && lidar_angle < 30f64.to_radians()
+            && within_rings(
+                opts.rings.as_ref(),
+                &lidar_from_left,
+                &in_left[corners.len()..],
+            )
         {
             return Ok(left_from_board);
         }
@@ -198,6 +282,37 @@ pub fn calib_scene(
     room_from_board: &IsometryMatrix3<f64>,
     seed: u64,
 ) -> Result<Scene, SynthError> {
+    let b = board_floor_wall(board, room_from_board, Room::Plain)?;
+    Ok(b.build(calib_lighting(), hash_keys(seed, &[stream::TEXTURE])))
+}
+
+/// The scene of view `k` with the board at `room_from_board`: the room and holder of `opts`
+/// ([`calib_scene`] for the plain room without a holder).
+///
+/// # Errors
+/// [`SynthError::BadConfig`] for a held board facing straight up or down;
+/// [`SynthError::TooManyObjects`] never in practice.
+pub fn calib_scene_for(
+    board: &BoardSpec,
+    room_from_board: &IsometryMatrix3<f64>,
+    opts: &CalibOptions,
+    k: u32,
+) -> Result<Scene, SynthError> {
+    let mut b = board_floor_wall(board, room_from_board, opts.room)?;
+    if opts.room == Room::Furnished {
+        add_furnished_room(&mut b)?;
+    }
+    let key = hash_keys(opts.seed, &[stream::SCENE, u64::from(k)]);
+    add_holder(&mut b, opts.holder, board, room_from_board, key)?;
+    Ok(b.build(calib_lighting(), hash_keys(opts.seed, &[stream::TEXTURE])))
+}
+
+/// The board, the floor and (in the plain room) the wall 6 m ahead.
+fn board_floor_wall(
+    board: &BoardSpec,
+    room_from_board: &IsometryMatrix3<f64>,
+    room: Room,
+) -> Result<SceneBuilder, SynthError> {
     let mut b = SceneBuilder::default();
     let [o0, _, o2, _] = board.outline_board_m();
     let half = Vector3::new(
@@ -212,10 +327,7 @@ pub fn calib_scene(
     );
     let room_from_box =
         room_from_board * IsometryMatrix3::from_parts(centre, Rotation3::identity());
-    let to_f32 = |iso: &IsometryMatrix3<f64>| {
-        let q = nalgebra::UnitQuaternion::from_rotation_matrix(&iso.rotation.cast::<f32>());
-        nalgebra::Isometry3::from_parts(iso.translation.cast::<f32>(), q)
-    };
+    let to_f32 = iso_f32;
     let pattern = CheckerPattern {
         board_from_scene: to_f32(&room_from_board.inverse()),
         cols: board.cols,
@@ -235,11 +347,6 @@ pub fn calib_scene(
             cuboid: Cuboid::new(half.cast::<f32>()),
         },
     );
-    let matte = |albedo: [f32; 3], freq: f32| Material::Textured {
-        albedo,
-        freq_per_m: freq,
-        contrast: 0.35,
-    };
     let floor = b.add_object(
         ObjectClass::Floor,
         matte([0.45, 0.42, 0.38], 8.0),
@@ -253,27 +360,33 @@ pub fn calib_scene(
             cuboid: Cuboid::new(Vector3::new(8.0, 8.0, 0.05)),
         },
     );
-    let wall = b.add_object(
-        ObjectClass::Wall,
-        matte([0.70, 0.69, 0.66], 5.0),
-        Sway::default(),
-        0.5,
-    )?;
-    b.add_shape(
-        wall,
-        Shape::Cuboid {
-            pose: nalgebra::Isometry3::translation(0.0, 6.05, 2.0),
-            cuboid: Cuboid::new(Vector3::new(8.0, 0.05, 3.0)),
-        },
-    );
-    let lighting = Lighting {
+    if room == Room::Plain {
+        let wall = b.add_object(
+            ObjectClass::Wall,
+            matte([0.70, 0.69, 0.66], 5.0),
+            Sway::default(),
+            0.5,
+        )?;
+        b.add_shape(
+            wall,
+            Shape::Cuboid {
+                pose: nalgebra::Isometry3::translation(0.0, 6.05, 2.0),
+                cuboid: Cuboid::new(Vector3::new(8.0, 0.05, 3.0)),
+            },
+        );
+    }
+    Ok(b)
+}
+
+/// The lamp-lit indoor lighting of calibration rooms.
+fn calib_lighting() -> Lighting {
+    Lighting {
         sun_dir: Vector3::new(0.3, -0.5, 0.8).normalize(),
         ambient: 0.45,
         direct: 0.25,
         outdoor: false,
         lamp: Some((Point3::new(1.8, 0.5, 2.4), 2.5)),
-    };
-    Ok(b.build(lighting, hash_keys(seed, &[stream::TEXTURE])))
+    }
 }
 
 /// Corner pixels as CSV `index,row,col,u_px,v_px`: `NaN` for a corner behind the camera or
@@ -305,6 +418,32 @@ pub fn corners_csv(
     s
 }
 
+/// The LiDAR scan of view `k` from `scene_from_lidar`: the ring LiDAR of `opts.rings`, or the
+/// rosette.
+///
+/// # Errors
+/// The scanners' [`SynthError::BadConfig`].
+pub fn scan_view(
+    scene: &Scene,
+    scene_from_lidar: &IsometryMatrix3<f64>,
+    opts: &CalibOptions,
+    k: u32,
+) -> Result<PointCloud, SynthError> {
+    let seed = hash_keys(opts.seed, &[u64::from(k)]);
+    match &opts.rings {
+        Some(rings) => scan_ring_lidar(scene, scene_from_lidar, rings, &opts.effects, seed),
+        None => scan(scene, scene_from_lidar, &opts.lidar, &opts.effects, seed),
+    }
+}
+
+/// Seconds of LiDAR data per view.
+#[must_use]
+pub fn lidar_window_s(opts: &CalibOptions) -> f64 {
+    opts.rings
+        .as_ref()
+        .map_or(opts.lidar.window_s, RingLidarConfig::window_s)
+}
+
 /// Renders and writes calibration view `k` into `out`.
 ///
 /// # Errors
@@ -332,7 +471,7 @@ pub fn write_calib_view(
     };
     let left_from_board = board_pose(rig, board, opts, k)?;
     let room_from_left = room_from_left();
-    let scene = calib_scene(board, &(room_from_left * left_from_board), opts.seed)?;
+    let scene = calib_scene_for(board, &(room_from_left * left_from_board), opts, k)?;
     let poses = rig_poses(rig, &room_from_left)?;
     let ((left, right_img), truth) = render_pair(
         &scene,
@@ -343,13 +482,7 @@ pub fn write_calib_view(
         opts.seed,
         k,
     )?;
-    let cloud = scan(
-        &scene,
-        &poses.scene_from_lidar,
-        &opts.lidar,
-        &opts.effects,
-        hash_keys(opts.seed, &[u64::from(k)]),
-    )?;
+    let cloud = scan_view(&scene, &poses.scene_from_lidar, opts, k)?;
     let truth = truth.unwrap_or_else(|| render_left_truth(&scene, &rig.left, &room_from_left));
     let disp = render_disparity(&scene, rect, &room_from_left, &poses.right_centre_left);
 
@@ -361,7 +494,7 @@ pub fn write_calib_view(
         &cloud,
         SynthCaptureInfo {
             kind: "calib".into(),
-            lidar_window_s: [0.0, opts.lidar.window_s],
+            lidar_window_s: [0.0, lidar_window_s(opts)],
             scene_from_left: transform_file(&room_from_left),
             field: None,
             calib: Some(opts.clone()),

@@ -10,7 +10,10 @@
 //! are at wind time 0 (the camera's exposure); the LiDAR integrates over `[0, window_s]` while
 //! leaves and fruit sway.
 
+pub mod board_holder;
+pub mod calib_room;
 pub mod calib_scene;
+pub mod calib_session;
 mod error;
 pub mod field;
 pub mod hash;
@@ -22,6 +25,7 @@ pub mod raycast;
 pub mod render_camera;
 pub mod rig_size;
 pub mod ring_lidar;
+pub mod ring_presets;
 pub mod scene;
 pub mod scene_config;
 pub mod shading;

@@ -36,6 +36,12 @@ pub enum ObjectClass {
     Floor,
     /// The wall of a calibration scene.
     Wall,
+    /// A person holding the calibration board.
+    Person,
+    /// A stand holding the calibration board.
+    Stand,
+    /// Furniture in a calibration room.
+    Furniture,
 }
 
 impl ObjectClass {
@@ -53,6 +59,9 @@ impl ObjectClass {
             Self::Board => "board",
             Self::Floor => "floor",
             Self::Wall => "wall",
+            Self::Person => "person",
+            Self::Stand => "stand",
+            Self::Furniture => "furniture",
         }
     }
 }
