@@ -34,5 +34,7 @@ mod suite {
     mod sor_reference;
     mod synth_cli;
     mod synth_detect;
+    mod synth_fisheye_cli;
+    mod synth_session;
     mod threads;
 }

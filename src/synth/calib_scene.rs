@@ -151,19 +151,27 @@ pub fn board_distance_range_m(rig: &Rig, board: &BoardSpec, opts: &CalibOptions)
 }
 
 /// The roll of view `k` from the uniform draw `u`: `range[0] + u · (range[1] − range[0])`,
-/// snapped for `k % 4 == 1` to the multiple of 90° in the range nearest it (when there is one).
+/// except for `k % 4 == 1`: those views take the whole quarter turns in the range in turn
+/// (90°, 180°, −90°, 0°; −180° when 180° is outside), so that every session of 6 or more
+/// views shows the board turned by 90° and by 180° when the range allows.
 fn roll_draw_deg(range: [f64; 2], k: u32, u: f64) -> f64 {
     let (lo, hi) = (range[0].min(range[1]), range[0].max(range[1]));
     let r = lo + (hi - lo) * u;
     if k % 4 != 1 {
         return r;
     }
-    let q = (r / 90.0).round() * 90.0;
-    let inside = [q, q - 90.0, q + 90.0]
+    let inside = |c: &f64| (lo..=hi).contains(c);
+    let mut quarters: Vec<f64> = [90.0, 180.0, -90.0, 0.0]
         .into_iter()
-        .filter(|c| (lo..=hi).contains(c))
-        .min_by(|a, b| (a - r).abs().total_cmp(&(b - r).abs()));
-    inside.unwrap_or(r)
+        .filter(inside)
+        .collect();
+    if !inside(&180.0) && inside(&-180.0) {
+        quarters.push(-180.0);
+    }
+    quarters
+        .get((k / 4) as usize % quarters.len().max(1))
+        .copied()
+        .unwrap_or(r)
 }
 
 /// True when every outline point (left frame) lies within the rings' elevations, half a ring
@@ -220,7 +228,15 @@ pub fn board_pose(
             ))
         };
         let d = range[0] + (range[1] - range[0]) * u(0);
-        let mut lateral = Vector3::new((u(1) - 0.5) * d * 0.8, (u(2) - 0.5) * d * 0.5, d);
+        // A ring LiDAR sees only its elevation band: the board's height is drawn within half
+        // of it (a quarter of the span above or below the horizon), else 500 draws may miss.
+        let vertical = opts.rings.as_ref().map_or(0.5, |r| {
+            (2.0 * ((r.elevation_deg[1] - r.elevation_deg[0]) / 4.0)
+                .to_radians()
+                .tan())
+            .min(0.5)
+        });
+        let mut lateral = Vector3::new((u(1) - 0.5) * d * 0.8, (u(2) - 0.5) * d * vertical, d);
         if let Some([h0, h1]) = opts.holder.centre_height_m() {
             // The camera's y axis points down the room's z.
             lateral.y = room_from_left().translation.vector.z - (h0 + (h1 - h0) * u(2));
