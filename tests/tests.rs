@@ -8,6 +8,7 @@ mod suite {
     mod calib_cli;
     mod calib_lidar;
     mod calib_lidar_cli;
+    mod calib_lidar_sessions;
     mod calib_report;
     mod calib_solve;
     mod camera_opencv;

@@ -29,8 +29,9 @@ pub use lidar::{
     ExtrinsicPose, ExtrinsicQuality, ExtrinsicSolution, FoldResult, GateFailure, LidarBoard,
     LidarCalibError, LidarCalibInput, LidarCalibration, LidarGate, MAX_PLANE_POINTS,
     MIN_NORMAL_SPREAD_EIGENVALUE, NoiseLevels, NoiseReport, Plane, PoseObservation, PoseResidual,
-    PreparedPose, Rect2, RingSampling, RingScan, ScanOrder, StdSource, board_edge_points,
-    board_pose_from_corners, calibrate_lidar, check_gates, check_normal_spread,
+    PreparedPose, Rect2, RingSampling, RingScan, ScanOrder, StdSource, StereoCheck,
+    board_edge_points, board_pose_from_corners, calibrate_lidar, check_gates, check_normal_spread,
     closed_form_left_from_lidar, estimate_left_from_lidar, find_board, fit_plane, fit_rect,
-    min_area_rect, pose_consensus, ransac_plane, recover_rings, rings_from_field, to_2d, to_3d,
+    min_area_rect, pose_consensus, ransac_plane, recover_rings, rings_from_field, stereo_check,
+    to_2d, to_3d,
 };

@@ -15,7 +15,7 @@ use super::calib_lidar_report::write_report;
 use super::output;
 use lidarstereo::calib::{
     DetectConfig, ExtrinsicOptions, GrayF32, LidarCalibError, LidarCalibInput, LidarGate,
-    calibrate_lidar, check_gates, detect_checkerboard_f32,
+    calibrate_lidar, check_gates, detect_checkerboard_f32, stereo_check,
 };
 use lidarstereo::io::{self, Provenance};
 use rayon::prelude::*;
@@ -74,6 +74,8 @@ pub(crate) struct Capture {
     pub name: String,
     pub image: PathBuf,
     pub cloud: PathBuf,
+    /// The right image, when the folder has one: checks that the images are not swapped.
+    pub right: Option<PathBuf>,
 }
 
 fn find_file(dir: &Path, stem: &str, exts: &[&str]) -> Option<PathBuf> {
@@ -102,7 +104,12 @@ fn list_captures(dir: &Path) -> anyhow::Result<(Vec<Capture>, Vec<String>)> {
             find_file(&d, "left", &["png", "jpg", "jpeg"]),
             find_file(&d, "cloud", &["pcd", "ply", "bin"]),
         ) {
-            (Some(image), Some(cloud)) => out.push(Capture { name, image, cloud }),
+            (Some(image), Some(cloud)) => out.push(Capture {
+                name,
+                image,
+                cloud,
+                right: find_file(&d, "right", &["png", "jpg", "jpeg"]),
+            }),
             _ => missing.push(name),
         }
     }
@@ -134,10 +141,20 @@ pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let cam = rig.left;
-    let inputs = captures
+    let loaded = captures
         .par_iter()
-        .map(|c| load_input(c, &cam, &board))
-        .collect::<anyhow::Result<Vec<LidarCalibInput>>>()?;
+        .map(|c| load_input(c, &rig, &board))
+        .collect::<anyhow::Result<Vec<(LidarCalibInput, Option<Corners>)>>>()?;
+    let (inputs, rights): (Vec<LidarCalibInput>, Vec<Option<Corners>>) = loaded.into_iter().unzip();
+    if let Some(check) = swapped_images(&rig, &board, &inputs, &rights) {
+        output::warn(&format!(
+            "calib lidar: {}: left and right images appear swapped: in {} poses the camera's board poses measure the baseline at {:.2} times the rig's right_from_left (about -1: reversed); nothing written",
+            a.captures.display(),
+            check.poses,
+            check.baseline_ratio
+        ));
+        return Ok(ExitCode::from(1));
+    }
     let cal = match calibrate_lidar(
         &cam,
         &board,
@@ -246,31 +263,67 @@ pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Reads one capture: the left image's corners (or why there are none) and the cloud.
-fn load_input(
-    c: &Capture,
+type Corners = Vec<Point2<f64>>;
+
+/// The stereo check when the images are swapped (`None` when they are not, or cannot tell).
+fn swapped_images(
+    rig: &lidarstereo::camera::Rig,
+    board: &lidarstereo::calib::BoardSpec,
+    inputs: &[LidarCalibInput],
+    rights: &[Option<Corners>],
+) -> Option<lidarstereo::calib::StereoCheck> {
+    let (right, right_from_left) = (rig.right.as_ref()?, rig.right_from_left?);
+    let pairs: Vec<(Corners, Corners)> = inputs
+        .iter()
+        .zip(rights)
+        .filter_map(|(i, r)| Some((i.corners_px.clone().ok()?, r.clone()?)))
+        .collect();
+    let check = stereo_check(&rig.left, right, &right_from_left, board, &pairs)?;
+    (check.poses >= 3 && check.swapped()).then_some(check)
+}
+
+fn corners_of(
+    path: &Path,
     cam: &lidarstereo::camera::CameraModel,
     board: &lidarstereo::calib::BoardSpec,
-) -> anyhow::Result<LidarCalibInput> {
-    let img = io::read_image(&c.image)?;
+) -> anyhow::Result<Result<Corners, String>> {
+    let img = io::read_image(path)?;
     if (img.width(), img.height()) != (cam.width, cam.height) {
         anyhow::bail!(
-            "{}: image is {}x{}, the rig's left camera is {}x{}",
-            c.image.display(),
+            "{}: image is {}x{}, the rig's camera is {}x{}",
+            path.display(),
             img.width(),
             img.height(),
             cam.width,
             cam.height
         );
     }
-    let corners_px =
+    Ok(
         detect_checkerboard_f32(&GrayF32::from_any(&img), board, &DetectConfig::default())
             .map(|d| d.corners_px.iter().map(|p| Point2::new(p.x, p.y)).collect())
-            .map_err(|e| format!("{}: {e}", e.code()));
+            .map_err(|e| format!("{}: {e}", e.code())),
+    )
+}
+
+/// Reads one capture: the left image's corners (or why there are none), the cloud, and the
+/// right image's corners when there is a right image and camera.
+fn load_input(
+    c: &Capture,
+    rig: &lidarstereo::camera::Rig,
+    board: &lidarstereo::calib::BoardSpec,
+) -> anyhow::Result<(LidarCalibInput, Option<Corners>)> {
+    let corners_px = corners_of(&c.image, &rig.left, board)?;
+    let right = match (&c.right, &rig.right) {
+        (Some(p), Some(cam)) => corners_of(p, cam, board)?.ok(),
+        _ => None,
+    };
     let (cloud, _) = io::read_cloud(&c.cloud)?;
-    Ok(LidarCalibInput {
-        name: c.name.clone(),
-        corners_px,
-        cloud,
-    })
+    Ok((
+        LidarCalibInput {
+            name: c.name.clone(),
+            corners_px,
+            cloud,
+        },
+        right,
+    ))
 }
