@@ -30,6 +30,7 @@ mod suite {
     mod otsu_reference;
     mod pcl_fixtures;
     mod project_cli;
+    mod reliability;
     mod rosbag_ingest;
     mod sor_reference;
     mod synth_cli;

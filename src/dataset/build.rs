@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use super::capture_problem::CaptureProblem;
 use super::frame::{FrameContext, FrameFailure, build_frame, input_hashes, sha256_hex};
-use super::layout::{frame_files, tree_root, under};
+use super::layout::{frame_files, listed_under, tree_root};
 use super::manifest::manifest_text;
 use super::{
     BuildConfig, Capture, DatasetError, FrameRecord, MANIFEST_NAME, MANIFEST_SCHEMA, Manifest,
@@ -89,14 +89,26 @@ fn is_nonempty_dir(p: &Path) -> Result<bool, IoError> {
     Ok(it.next().is_some())
 }
 
-/// Removes the files an earlier manifest lists (and its split files and itself).
-fn remove_listed(out: &Path, old: &Manifest) {
-    for f in &old.frames {
-        for v in &f.variants {
-            for o in &v.outputs {
-                let _ = std::fs::remove_file(under(out, &o.path));
-            }
+/// The paths of `records`' outputs under `out`, every one checked to stay under it (all are
+/// checked before any is used).
+fn listed_outputs<'a>(
+    out: &Path,
+    records: impl IntoIterator<Item = &'a FrameRecord>,
+) -> Result<Vec<std::path::PathBuf>, DatasetError> {
+    let manifest = out.join(MANIFEST_NAME);
+    let mut paths = Vec::new();
+    for f in records {
+        for o in f.variants.iter().flat_map(|v| &v.outputs) {
+            paths.push(listed_under(out, &o.path, &manifest)?);
         }
+    }
+    Ok(paths)
+}
+
+/// Removes the files an earlier manifest lists (and its split files and itself).
+fn remove_listed(out: &Path, old: &Manifest) -> Result<(), DatasetError> {
+    for p in listed_outputs(out, &old.frames)? {
+        let _ = std::fs::remove_file(p);
     }
     for v in &old.settings.config.variants {
         let root = tree_root(out, *v, old.settings.config.variants.len());
@@ -105,14 +117,16 @@ fn remove_listed(out: &Path, old: &Manifest) {
         }
     }
     let _ = std::fs::remove_file(out.join(MANIFEST_NAME));
+    Ok(())
 }
 
-/// True when every output of `rec` is present with its recorded hash.
+/// True when every output of `rec` is present with its recorded hash (and under `out`).
 fn outputs_intact(out: &Path, rec: &FrameRecord) -> bool {
-    rec.variants
-        .iter()
-        .flat_map(|v| &v.outputs)
-        .all(|o| io::sha256_file(&under(out, &o.path)).is_ok_and(|h| h == o.sha256))
+    let manifest = out.join(MANIFEST_NAME);
+    rec.variants.iter().flat_map(|v| &v.outputs).all(|o| {
+        listed_under(out, &o.path, &manifest)
+            .is_ok_and(|p| io::sha256_file(&p).is_ok_and(|h| h == o.sha256))
+    })
 }
 
 /// Checks what can be checked cheaply before anything is written (for `--strict`).
@@ -203,7 +217,12 @@ pub fn build(
 
     let manifest_path = req.out.join(MANIFEST_NAME);
     let mut prior: BTreeMap<u32, FrameRecord> = BTreeMap::new();
-    let old = read_manifest(&manifest_path).ok();
+    let old = match read_manifest(&manifest_path) {
+        Ok(m) => Some(m),
+        // A manifest listing paths outside `out` is refused, --force or not.
+        Err(e @ DatasetError::Io(IoError::UnsafePath { .. })) => return Err(e),
+        Err(_) => None,
+    };
     if is_nonempty_dir(req.out)? {
         let same = old.as_ref().is_some_and(|m| {
             m.schema == MANIFEST_SCHEMA && m.settings == settings && m.shard == req.shard
@@ -222,7 +241,7 @@ pub fn build(
                     path: req.out.to_path_buf(),
                 });
             }
-            (Some(m), _, true) => remove_listed(req.out, m),
+            (Some(m), _, true) => remove_listed(req.out, m)?,
             (None, _, true) => {}
         }
     }
@@ -306,12 +325,12 @@ pub fn build(
     }
     // Frames of an earlier build that are not part of this one.
     let kept: std::collections::BTreeSet<u32> = frames.iter().map(|f| f.frame).collect();
-    for (k, old_rec) in &prior {
-        if !kept.contains(k) {
-            for o in old_rec.variants.iter().flat_map(|v| &v.outputs) {
-                let _ = std::fs::remove_file(under(req.out, &o.path));
-            }
-        }
+    let gone = prior
+        .iter()
+        .filter(|(k, _)| !kept.contains(k))
+        .map(|(_, r)| r);
+    for p in listed_outputs(req.out, gone)? {
+        let _ = std::fs::remove_file(p);
     }
     let mut manifest = Manifest {
         schema: MANIFEST_SCHEMA.to_owned(),

@@ -41,7 +41,17 @@ pub(crate) fn frame_files(layout: Layout, frame: u32) -> [String; 4] {
     }
 }
 
-/// Path of `rel` (a `/`-separated relative path) under `root`.
+/// Path of `rel`, a `/`-separated relative path read from the manifest `listed_in`, under
+/// `root`: checked to be a plain relative path that stays under `root`.
+pub(crate) fn listed_under(
+    root: &Path,
+    rel: &str,
+    listed_in: &Path,
+) -> Result<PathBuf, crate::io::IoError> {
+    crate::io::join_relative(root, rel, listed_in)
+}
+
+/// Path of `rel` (a `/`-separated relative path this crate made) under `root`.
 #[must_use]
 pub(crate) fn under(root: &Path, rel: &str) -> PathBuf {
     rel.split('/').fold(root.to_path_buf(), |p, c| p.join(c))

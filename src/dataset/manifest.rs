@@ -155,7 +155,8 @@ pub struct Manifest {
 /// Reads a manifest.
 ///
 /// # Errors
-/// [`DatasetError::Io`] when it cannot be read or parsed.
+/// [`DatasetError::Io`] when it cannot be read or parsed, or lists a path that is not a plain
+/// relative path ([`IoError::UnsafePath`]).
 pub fn read_manifest(path: &Path) -> Result<Manifest, DatasetError> {
     let meta = std::fs::metadata(path).map_err(|e| IoError::os("read", path, e))?;
     if meta.len() > MAX_MANIFEST_BYTES {
@@ -169,15 +170,20 @@ pub fn read_manifest(path: &Path) -> Result<Manifest, DatasetError> {
         .into());
     }
     let text = std::fs::read_to_string(path).map_err(|e| IoError::os("read", path, e))?;
-    serde_json::from_str(&text).map_err(|e| {
-        IoError::Format {
-            format: "manifest JSON",
-            location: Some(format!("line {}", e.line())),
-            reason: e.to_string(),
-            path: path.into(),
+    let m: Manifest = serde_json::from_str(&text).map_err(|e| IoError::Format {
+        format: "manifest JSON",
+        location: Some(format!("line {}", e.line())),
+        reason: e.to_string(),
+        path: path.into(),
+    })?;
+    // Its paths are later read, written or deleted: none may point outside its folder.
+    for f in &m.frames {
+        let outputs = f.variants.iter().flat_map(|v| &v.outputs);
+        for h in f.inputs.iter().chain(outputs) {
+            crate::io::check_relative(&h.path, path)?;
         }
-        .into()
-    })
+    }
+    Ok(m)
 }
 
 /// The manifest as written: pretty JSON, trailing newline.

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use super::build::finish;
 use super::frame::sha256_hex;
-use super::layout::under;
+use super::layout::listed_under;
 use super::{DatasetError, MANIFEST_NAME, Manifest, read_manifest};
 use crate::io::{self, IoError};
 
@@ -19,6 +19,21 @@ pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> Result<Manifest, Da
     let mut manifests = Vec::with_capacity(shards.len());
     for dir in shards {
         manifests.push((dir, read_manifest(&dir.join(MANIFEST_NAME))?));
+    }
+    // The shard's manifest bounds `count`: a shard lists at least one frame per shard index
+    // it could hold, and no count above the frames found can be real.
+    if let Some((dir, m)) = manifests
+        .iter()
+        .find(|(_, m)| m.shard.is_some_and(|s| s.count as usize > shards.len()))
+    {
+        return Err(DatasetError::Merge {
+            reason: format!(
+                "its manifest says {} shards but {} shard directories were given",
+                m.shard.map_or(0, |s| s.count),
+                shards.len()
+            ),
+            path: dir.to_path_buf(),
+        });
     }
     let Some((first_dir, first)) = manifests.first() else {
         return Err(DatasetError::Config("no shard directories given".into()));
@@ -47,7 +62,11 @@ pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> Result<Manifest, Da
                 dir,
             ));
         }
-        match seen.get_mut(s.index as usize - 1) {
+        match s
+            .index
+            .checked_sub(1)
+            .and_then(|i| seen.get_mut(i as usize))
+        {
             Some(slot) if !*slot => *slot = true,
             _ => return Err(merr(format!("shard {}/{count} given twice", s.index), dir)),
         }
@@ -78,9 +97,10 @@ pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> Result<Manifest, Da
         ..first.clone()
     };
     for (dir, m) in &manifests {
+        let listed_in = dir.join(MANIFEST_NAME);
         for f in &m.frames {
             for o in f.variants.iter().flat_map(|v| &v.outputs) {
-                let src = under(dir, &o.path);
+                let src = listed_under(dir, &o.path, &listed_in)?;
                 let bytes = std::fs::read(&src).map_err(|e| IoError::os("read", &src, e))?;
                 if sha256_hex(&bytes) != o.sha256 {
                     return Err(merr(
@@ -88,7 +108,7 @@ pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> Result<Manifest, Da
                         dir,
                     ));
                 }
-                let dst = under(out, &o.path);
+                let dst = listed_under(out, &o.path, &listed_in)?;
                 if let Some(parent) = dst.parent() {
                     std::fs::create_dir_all(parent)
                         .map_err(|e| IoError::os("create directory", parent, e))?;

@@ -52,6 +52,18 @@ pub enum IoError {
         /// The file.
         path: PathBuf,
     },
+    /// A path read from a file is not a plain relative path under its folder.
+    #[error(
+        "path {rel:?} {reason}: it must be a relative path under its folder, without .. or a root: {listed_in}"
+    )]
+    UnsafePath {
+        /// The path as the file gives it.
+        rel: String,
+        /// What is wrong with it.
+        reason: String,
+        /// The file that lists it.
+        listed_in: PathBuf,
+    },
     /// The file's format could not be recognised from its name or content.
     #[error("unrecognised file format ({reason}): {path}")]
     UnknownFormat {

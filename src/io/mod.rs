@@ -14,6 +14,7 @@ mod image;
 mod labels;
 mod provenance;
 mod recording;
+mod rel_path;
 
 pub use self::image::disparity_file::{DisparityFormat, read_disparity, write_disparity};
 pub use self::image::disparity_kitti::{
@@ -101,6 +102,7 @@ pub use recording::messages::{
 /// (`Value`, `MsgHeader`, `Stamp`) are ROS's and would be vague at the top of `io`.
 pub use recording::ros;
 pub use recording::rosbag_read::{BagMessages, looks_like_rosbag, read_rosbag, rosbag_topics};
+pub use rel_path::{check_relative, join_relative};
 // The format names errors use, for `capture` extraction's own errors about the same files.
 pub(crate) use recording::mcap_read::FORMAT as MCAP_FORMAT;
 pub(crate) use recording::rosbag_read::FORMAT as ROSBAG_FORMAT;
