@@ -26,5 +26,7 @@ pub use project::ProjectionJacobians;
 pub use rectify::{PixelRect, StereoRectification, stereo_rectify};
 pub use rig::{Rectification, Rig, RigQuality, q_from_projections};
 pub use side::Side;
-pub use undistort_map::{MAX_MAP_PIXELS, MapPair, rectification_maps, undistort_rectify_map};
+pub use undistort_map::{
+    MAX_MAP_PIXELS, MapPair, map_size_fits, rectification_maps, undistort_rectify_map,
+};
 pub use unproject::UNPROJECT_TOL_PX;

@@ -13,6 +13,15 @@ pub type MapPair = (ImageBuf<f32>, ImageBuf<f32>);
 /// The largest map this module allocates, in pixels (2^28: 1 GiB per f32 map).
 pub const MAX_MAP_PIXELS: u64 = 1 << 28;
 
+/// Whether a `width × height` image or map is non-empty and within [`MAX_MAP_PIXELS`]: the one
+/// bound every reader of an image size (rig, rectification, `--image-size`) applies before
+/// anything of that size is allocated.
+#[must_use]
+pub fn map_size_fits(width: u32, height: u32) -> bool {
+    let pixels = u64::from(width) * u64::from(height);
+    pixels > 0 && pixels <= MAX_MAP_PIXELS
+}
+
 /// `cv2.initUndistortRectifyMap(K, D, R, newK, (width, height), cv2.CV_32FC1)` for
 /// Brown–Conrady and rational cameras, `cv2.fisheye.initUndistortRectifyMap(...)` for fisheye.
 ///

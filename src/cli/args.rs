@@ -5,6 +5,7 @@ use std::str::FromStr;
 
 use clap::{Args, ValueEnum};
 
+use lidarstereo::camera::{MAX_MAP_PIXELS, map_size_fits};
 use lidarstereo::io::CalibReadOptions;
 use lidarstereo::io::LengthUnit;
 
@@ -30,7 +31,13 @@ impl FromStr for ImageSize {
                 .filter(|&n| n > 0 && n <= 1 << 16)
         };
         match (parse(w), parse(h)) {
-            (Some(width), Some(height)) => Ok(Self { width, height }),
+            // The bound every image or map of the tool is allocated under.
+            (Some(width), Some(height)) if map_size_fits(width, height) => {
+                Ok(Self { width, height })
+            }
+            (Some(_), Some(_)) => Err(format!(
+                "{s} is over {MAX_MAP_PIXELS} pixels, the largest image this tool allocates"
+            )),
             _ => Err(format!(
                 "expected WIDTHxHEIGHT with sides in 1..=65536, got \"{s}\""
             )),

@@ -72,10 +72,13 @@ impl RectifiedGeometry {
                 g.fx_px, g.fy_px
             )));
         }
-        if g.width == 0 || g.height == 0 {
+        // Checked before any image of this size is allocated.
+        if !crate::camera::map_size_fits(g.width, g.height) {
             return Err(bad(format!(
-                "the rectified size is {}x{}",
-                g.width, g.height
+                "the rectified size is {}x{} (empty or over {} pixels)",
+                g.width,
+                g.height,
+                crate::camera::MAX_MAP_PIXELS
             )));
         }
         Ok(g)

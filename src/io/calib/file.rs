@@ -179,7 +179,30 @@ pub fn read_calibration(
             rig_from_mrcal(&left, right.as_ref())
         }
     };
+    if let Some(reason) = oversized(&rig) {
+        return Err(IoError::format(format.name(), path, None, reason));
+    }
     Ok((rig, format))
+}
+
+/// Why the rig's image or rectification size is beyond what the tool allocates, if it is:
+/// every image and map it leads to is sized by these.
+fn oversized(rig: &Rig) -> Option<String> {
+    let cams = [Some(&rig.left), rig.right.as_ref()];
+    let sizes = cams
+        .into_iter()
+        .flatten()
+        .map(|c| ("camera", c.width, c.height))
+        .chain(rig.rectification.map(|r| ("rectified", r.width, r.height)));
+    for (what, w, h) in sizes {
+        if !crate::camera::map_size_fits(w, h) {
+            return Some(format!(
+                "{what} image size {w}x{h} is empty or over {} pixels",
+                crate::camera::MAX_MAP_PIXELS
+            ));
+        }
+    }
+    None
 }
 
 /// Writes a rig in the given format. Formats without provenance fields (KITTI, OpenCV, ROS)
@@ -194,6 +217,14 @@ pub fn write_calibration(
     format: CalibFormat,
     provenance: Provenance,
 ) -> Result<(), IoError> {
+    // A file the readers would refuse is not written.
+    if let Some(reason) = oversized(rig) {
+        return Err(IoError::Unrepresentable {
+            format: format.name(),
+            reason,
+            path: path.to_path_buf(),
+        });
+    }
     match format {
         CalibFormat::Rig => rig_file::write_rig(path, rig, Some(provenance)),
         CalibFormat::KittiObject => write_kitti_object_calib(path, rig),

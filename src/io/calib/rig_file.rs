@@ -7,7 +7,10 @@ use std::path::Path;
 use nalgebra::{Matrix3, Matrix3x4, Matrix4, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::camera::{CameraModel, Distortion, ModelKind, Rectification, Rig, RigQuality};
+use crate::camera::{
+    CameraModel, Distortion, MAX_MAP_PIXELS, ModelKind, Rectification, Rig, RigQuality,
+    map_size_fits,
+};
 use crate::geom::rotation::FILE_ROTATION_TOL;
 use crate::geom::{Frame, Transform};
 use crate::io::IoError;
@@ -150,9 +153,11 @@ impl CameraFile {
             || self.height == 0
             || self.width > MAX_SIDE_PX
             || self.height > MAX_SIDE_PX
+            || !map_size_fits(self.width, self.height)
         {
             return Err(format!(
-                "cameras.{which}: image size {}x{} is outside 1..={MAX_SIDE_PX}",
+                "cameras.{which}: image size {}x{} is outside 1..={MAX_SIDE_PX} per side or \
+                 over {MAX_MAP_PIXELS} pixels",
                 self.width, self.height
             ));
         }
@@ -309,9 +314,10 @@ fn rectification_from_file(r: &RectificationFile) -> Result<Rectification, Strin
     if !r.alpha.is_finite() || flat.into_iter().any(|x| !x.is_finite()) {
         return Err("rectification has a non-finite value".to_owned());
     }
-    if r.width == 0 || r.height == 0 || r.width > MAX_SIDE_PX || r.height > MAX_SIDE_PX {
+    if r.width > MAX_SIDE_PX || r.height > MAX_SIDE_PX || !map_size_fits(r.width, r.height) {
         return Err(format!(
-            "rectification size {}x{} is outside 1..={MAX_SIDE_PX}",
+            "rectification size {}x{} is outside 1..={MAX_SIDE_PX} per side or over \
+             {MAX_MAP_PIXELS} pixels",
             r.width, r.height
         ));
     }
@@ -367,15 +373,20 @@ pub fn rig_to_json(file: &RigFile) -> String {
     s
 }
 
-/// Writes a rig file atomically.
+/// Writes a rig file atomically, after checking that it reads back: a rig [`read_rig`] would
+/// refuse (an image size over the bound, a non-finite value) is not written.
 ///
 /// # Errors
+/// [`IoError::Unrepresentable`] naming the offending key when the rig would not read back;
 /// [`IoError::Os`] when the file cannot be written.
 pub fn write_rig(path: &Path, rig: &Rig, provenance: Option<Provenance>) -> Result<(), IoError> {
-    crate::io::write_atomic(
-        path,
-        rig_to_json(&RigFile::from_rig(rig, provenance, Vec::new())).as_bytes(),
-    )
+    let file = RigFile::from_rig(rig, provenance, Vec::new());
+    file.to_rig().map_err(|reason| IoError::Unrepresentable {
+        format: FORMAT,
+        reason,
+        path: path.to_path_buf(),
+    })?;
+    crate::io::write_atomic(path, rig_to_json(&file).as_bytes())
 }
 
 #[cfg(test)]
