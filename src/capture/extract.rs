@@ -7,13 +7,14 @@
 //! capture that needs it is written. The plan sorts by stamp, so the captures do not depend on
 //! the order the file holds its messages in. `dataset build` calls it with a recording as input.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use crate::capture::accumulate::CloudPiece;
 use crate::capture::extract_account::{TopicSeen, cloud_account};
 use crate::capture::extract_assembly::Assembly;
 use crate::capture::extract_job::{Job, Kind, finish_rest};
+use crate::capture::extract_marker::{EXTRACTION_MARKER_NAME, write_marker};
 use crate::capture::extract_options::{
     ExtractError, ExtractOptions, ExtractProgress, ExtractReport,
 };
@@ -58,9 +59,13 @@ pub fn capture_extract_with_progress(
         out: out.display().to_string(),
         ..ExtractReport::default()
     };
+    // Captures go to a sibling folder that replaces `out` only once all are written: a failed
+    // run leaves `out` as it was.
+    let staging = staging_dir(out);
+    remove_if_present(&staging)?;
     let mut job = Job {
         input,
-        out,
+        out: &staging,
         opts,
         provenance,
         report: &mut report,
@@ -68,13 +73,85 @@ pub fn capture_extract_with_progress(
         format: "",
         written: 0,
     };
-    match kind {
-        Kind::Lvx => extract_lvx(&mut job, &pairing)?,
-        Kind::Mcap | Kind::Bag => {
-            extract_recording(&mut job, kind, &pairing)?;
+    let result = match kind {
+        Kind::Lvx => extract_lvx(&mut job, &pairing),
+        Kind::Mcap | Kind::Bag => extract_recording(&mut job, kind, &pairing).map(|_| ()),
+    };
+    let provenance = job.provenance.clone();
+    let result = result.and_then(|()| {
+        let recording_sha256 = provenance
+            .inputs
+            .first()
+            .map(|h| h.sha256.clone())
+            .unwrap_or_default();
+        std::fs::create_dir_all(&staging)
+            .map_err(|e| IoError::os("create directory", &staging, e))?;
+        write_marker(&staging, &provenance, &recording_sha256, report.captures)?;
+        publish(&staging, out)?;
+        Ok(())
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&staging);
+    }
+    result.map(|()| report)
+}
+
+/// `.NAME.partial-PID` beside `out`.
+fn staging_dir(out: &Path) -> PathBuf {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    out.with_file_name(format!(".{name}.partial-{}", std::process::id()))
+}
+
+fn remove_if_present(dir: &Path) -> Result<(), IoError> {
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).map_err(|e| IoError::os("remove", dir, e))?;
+    }
+    Ok(())
+}
+
+/// Moves the finished extraction in `staging` to `out`. An absent or empty `out` is replaced
+/// by one rename. A non-empty one (`--force`) loses its marker first, then its capture folders
+/// (six-digit names: what an earlier extraction wrote; other files are left alone), then gets
+/// the new captures and, last, the new marker.
+fn publish(staging: &Path, out: &Path) -> Result<(), IoError> {
+    if out.exists() {
+        // Fails when not empty, which the per-entry path below handles.
+        let _ = std::fs::remove_dir(out);
+    }
+    if !out.exists() {
+        return std::fs::rename(staging, out).map_err(|e| IoError::os("rename into place", out, e));
+    }
+    let marker = out.join(EXTRACTION_MARKER_NAME);
+    if marker.exists() {
+        std::fs::remove_file(&marker).map_err(|e| IoError::os("remove", &marker, e))?;
+    }
+    let entries = std::fs::read_dir(out).map_err(|e| IoError::os("read directory", out, e))?;
+    for entry in entries {
+        let entry = entry.map_err(|e| IoError::os("read directory", out, e))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.len() == 6 && name.bytes().all(|b| b.is_ascii_digit()) && entry.path().is_dir() {
+            remove_if_present(&entry.path())?;
         }
     }
-    Ok(report)
+    let mut names: Vec<_> = std::fs::read_dir(staging)
+        .map_err(|e| IoError::os("read directory", staging, e))?
+        .filter_map(Result::ok)
+        .map(|e| e.file_name())
+        .filter(|n| n != EXTRACTION_MARKER_NAME)
+        .collect();
+    names.sort();
+    names.push(EXTRACTION_MARKER_NAME.into());
+    for n in names {
+        let (from, to) = (staging.join(&n), out.join(&n));
+        if to.is_dir() {
+            remove_if_present(&to)?;
+        }
+        std::fs::rename(&from, &to).map_err(|e| IoError::os("rename into place", &to, e))?;
+    }
+    std::fs::remove_dir(staging).map_err(|e| IoError::os("remove", staging, e))
 }
 
 fn ms_to_ns(v: f64) -> i64 {

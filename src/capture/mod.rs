@@ -11,6 +11,7 @@ mod extract;
 mod extract_account;
 mod extract_assembly;
 mod extract_job;
+mod extract_marker;
 mod extract_options;
 mod extract_recording;
 mod meta;
@@ -20,6 +21,10 @@ mod pairing_props;
 
 pub use accumulate::{CloudPiece, accumulate};
 pub use extract::{capture_extract, capture_extract_with_progress};
+pub use extract_marker::{
+    EXTRACTION_MARKER_NAME, EXTRACTION_MARKER_SCHEMA, ExtractionMarker, ExtractionState,
+    extraction_state,
+};
 pub use extract_options::{
     ExtractError, ExtractOptions, ExtractProgress, ExtractReport, TopicAccount,
 };

@@ -10,7 +10,9 @@ use clap::{Args, Subcommand};
 use super::capture_extract::extract_with_progress_bar;
 use super::dataset_settings::BuildSettings;
 use super::output;
-use lidarstereo::capture::ExtractOptions;
+use lidarstereo::capture::{
+    EXTRACTION_MARKER_NAME, ExtractOptions, ExtractionState, extraction_state,
+};
 use lidarstereo::dataset::{self, BuildRequest, DatasetError, Manifest, Shard};
 use lidarstereo::io;
 
@@ -159,6 +161,15 @@ fn run_build(a: &BuildArgs) -> anyhow::Result<ExitCode> {
     for s in &m.skipped {
         output::warn(&format!("skipped capture {}: {}", s.capture, s.reason));
     }
+    // A shard may own no capture; a build that had captures to build and built none failed.
+    if m.frames.is_empty() && (m.captures_found == 0 || !m.skipped.is_empty()) {
+        anyhow::bail!(
+            "no frame was built: {} captures found, {} skipped (reasons above): {}",
+            m.captures_found,
+            m.skipped.len(),
+            a.captures.display()
+        );
+    }
     if a.output.json {
         output::json(m)?;
     } else {
@@ -186,13 +197,29 @@ fn captures_folder(a: &BuildArgs, args: &[String]) -> anyhow::Result<PathBuf> {
         name.push("-captures");
         a.out.with_file_name(name)
     });
-    if super::flags::holds_entries(&out) && !a.output.force {
-        output::warn(&format!(
-            "reusing the captures extracted earlier in {} (--force extracts {} again)",
-            out.display(),
-            a.captures.display()
-        ));
-        return Ok(out);
+    // Only a completed extraction of this very recording is reused.
+    match (extraction_state(&out, &a.captures)?, a.output.force) {
+        (ExtractionState::Complete, false) => {
+            output::warn(&format!(
+                "reusing the captures extracted earlier in {} (--force extracts {} again)",
+                out.display(),
+                a.captures.display()
+            ));
+            return Ok(out);
+        }
+        (ExtractionState::OtherRecording, false) => anyhow::bail!(
+            "the captures folder holds an extraction of another recording than {}; give \
+             --force to extract again: {}",
+            a.captures.display(),
+            out.display()
+        ),
+        (ExtractionState::Incomplete, false) => anyhow::bail!(
+            "the captures folder holds no completed extraction (no {EXTRACTION_MARKER_NAME}); \
+             give --force to extract {} again: {}",
+            a.captures.display(),
+            out.display()
+        ),
+        _ => {}
     }
     let opts = ExtractOptions {
         left_topic: r.left_topic.clone(),

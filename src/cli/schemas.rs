@@ -119,6 +119,12 @@ pub fn all() -> Vec<(&'static str, Schema)> {
             "capture-extract.v1.json",
             schema_of::<ExtractReport>("lidarstereo/capture-extract/v1"),
         ),
+        (
+            "capture-extraction.v1.json",
+            schema_of::<lidarstereo::capture::ExtractionMarker>(
+                lidarstereo::capture::EXTRACTION_MARKER_SCHEMA,
+            ),
+        ),
     ]
 }
 

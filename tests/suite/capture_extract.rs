@@ -265,10 +265,13 @@ fn rgb(img: &AnyImage) -> Vec<u8> {
 /// Checks the captures folder against [`expected`].
 fn check_captures(out: &Path) {
     let want = expected();
+    // The captures, beside the completion marker.
     let dirs: Vec<_> = std::fs::read_dir(out)
         .unwrap()
-        .map(|e| e.unwrap().file_name())
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir())
         .collect();
+    assert!(out.join("extraction.json").is_file());
     assert_eq!(dirs.len(), want.len());
     for (n, (k, stamp, clouds)) in want.iter().enumerate() {
         let dir = out.join(format!("{n:06}"));
@@ -568,6 +571,119 @@ fn skip_bad_keeps_the_good_messages_and_counts_the_bad() {
     assert_eq!(r.bad_messages, 1);
     assert_eq!(r.captures, expected().len() as u64);
     assert!(r.bad_reasons[0].contains("message 10"));
+}
+
+/// The recording of `messages` with cloud message `k` corrupt (row_step claims more points
+/// than its data holds): reading fails there, after earlier captures are complete.
+fn recording_with_bad_cloud(k: i64) -> Vec<u8> {
+    let mut msgs = messages(false);
+    let bad = msgs
+        .iter()
+        .position(|m| m.topic == 2 && m.stamp_ns == T0 + (k * 100 + 50) * MS)
+        .unwrap();
+    let fields = [("x", 0, 7, 1), ("y", 4, 7, 1), ("z", 8, 7, 1)];
+    let stamp = split(msgs[bad].stamp_ns);
+    msgs[bad].data = fx::pointcloud2(
+        &mut Ser::cdr(),
+        stamp,
+        1,
+        50,
+        &fields,
+        false,
+        12,
+        600,
+        &[0; 24],
+    );
+    write_mcap(&msgs, 4096)
+}
+
+fn entries(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .map(|it| {
+            it.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_failed_extraction_leaves_nothing_and_only_a_completed_one_is_reused() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("run.mcap");
+    let out = dir.path().join("caps");
+    // Message 40 of the clouds is bad: the captures of the first 4 s are complete by then.
+    std::fs::write(&input, recording_with_bad_cloud(40)).unwrap();
+    let err = capture_extract(&input, &out, &options()).unwrap_err();
+    assert!(err.to_string().contains("message 40"), "{err}");
+    assert!(!out.exists(), "partial output: {:?}", entries(&out));
+    assert_eq!(
+        entries(dir.path()),
+        ["run.mcap"],
+        "a staging folder was left"
+    );
+    // The same through dataset build: exit 2, and nothing a rerun could mistake for captures.
+    let rig = Path::new(env!("CARGO_MANIFEST_DIR")).join("calib/zed2i-mid70.json");
+    let ds = dir.path().join("ds");
+    let build = |force: bool| {
+        let mut args = vec![
+            "dataset".to_string(),
+            "build".into(),
+            "--rig".into(),
+            rig.to_str().unwrap().into(),
+            "--captures".into(),
+            input.to_str().unwrap().into(),
+            "--out".into(),
+            ds.to_str().unwrap().into(),
+        ];
+        for (f, v) in [
+            ("--left-topic", 0),
+            ("--right-topic", 1),
+            ("--cloud-topic", 2),
+        ] {
+            args.push(f.into());
+            args.push(TOPICS[v].into());
+        }
+        args.extend(["--window-s".into(), "0.5".into(), "--quiet".into()]);
+        if force {
+            args.push("--force".into());
+        }
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        cli(&refs)
+    };
+    let (code, _, stderr) = build(false);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(entries(&dir.path().join("ds-captures")).is_empty());
+    // A rerun on the repaired recording works, and marks its extraction complete.
+    std::fs::write(&input, write_mcap(&messages(false), 4096)).unwrap();
+    let r = capture_extract(&input, &out, &options()).unwrap();
+    assert_eq!(r.captures, expected().len() as u64);
+    assert!(entries(&out).contains(&"extraction.json".to_string()));
+    check_captures(&out);
+    build(false);
+    let (_, _, again) = build(false);
+    assert!(again.contains("reusing the captures"), "{again}");
+    // Another recording at the same path is not mistaken for the extracted one.
+    let mut other = messages(false);
+    other.truncate(other.len() / 2);
+    std::fs::write(&input, write_mcap(&other, 4096)).unwrap();
+    let (code, _, stderr) = build(false);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("another recording"), "{stderr}");
+    // A captures folder without the marker is not reused either.
+    std::fs::remove_file(dir.path().join("ds-captures").join("extraction.json")).unwrap();
+    let (code, _, stderr) = build(false);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("no completed extraction"), "{stderr}");
+    let (_, _, forced) = build(true);
+    assert!(!forced.contains("reusing"), "{forced}");
+    assert!(
+        dir.path()
+            .join("ds-captures")
+            .join("extraction.json")
+            .exists()
+    );
 }
 
 #[test]
