@@ -9,6 +9,7 @@ use rayon::prelude::*;
 
 use super::capture_problem::CaptureProblem;
 use super::frame::{FrameContext, FrameFailure, build_frame, input_hashes, sha256_hex};
+use super::journal::{Journal, read_journal, remove_stale_temporaries};
 use super::layout::{frame_files, listed_under, tree_root};
 use super::manifest::manifest_text;
 use super::{
@@ -223,6 +224,8 @@ pub fn build(
         Err(e @ DatasetError::Io(IoError::UnsafePath { .. })) => return Err(e),
         Err(_) => None,
     };
+    // Frames a killed build of the same settings completed.
+    let journalled = read_journal(req.out, &settings, req.shard)?;
     if is_nonempty_dir(req.out)? {
         let same = old.as_ref().is_some_and(|m| {
             m.schema == MANIFEST_SCHEMA && m.settings == settings && m.shard == req.shard
@@ -231,6 +234,7 @@ pub fn build(
             (Some(m), true, false) => {
                 prior = m.frames.iter().map(|f| (f.frame, f.clone())).collect()
             }
+            (_, _, false) if journalled.is_some() => {}
             (_, _, false) => {
                 return Err(DatasetError::Exists {
                     reason: if old.is_some() {
@@ -246,6 +250,12 @@ pub fn build(
         }
     }
     std::fs::create_dir_all(req.out).map_err(|e| IoError::os("create directory", req.out, e))?;
+    let carried = journalled.unwrap_or_default();
+    if !carried.is_empty() {
+        remove_stale_temporaries(req.out, cfg);
+    }
+    let journal = Journal::start(req.out, &provenance, &settings, req.shard, &carried)?;
+    prior.extend(carried.into_iter().map(|f| (f.frame, f)));
 
     let mine: Vec<(u32, &Capture)> = captures
         .iter()
@@ -285,7 +295,7 @@ pub fn build(
                         Ok(Outcome::Reused(p.clone()))
                     }
                     _ => match build_frame(&ctx, cap, k, inputs) {
-                        Ok(rec) => Ok(Outcome::Built(rec)),
+                        Ok(rec) => journal.record(&rec).map(|()| Outcome::Built(rec)),
                         Err(FrameFailure::Bad(problem)) => skipped(problem),
                         Err(FrameFailure::Fatal(e)) => Err(e),
                     },
@@ -343,6 +353,7 @@ pub fn build(
         split: None,
     };
     finish(req.out, &mut manifest)?;
+    journal.remove()?;
     Ok(BuildOutcome {
         manifest,
         built,

@@ -11,6 +11,7 @@ mod captures;
 mod config;
 mod error;
 mod frame;
+mod journal;
 mod layout;
 mod manifest;
 mod merge;
