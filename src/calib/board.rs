@@ -127,8 +127,8 @@ impl BoardSpec {
     #[must_use]
     pub fn pattern_size_m(&self) -> (f64, f64) {
         (
-            f64::from(self.cols + 1) * self.square_m,
-            f64::from(self.rows + 1) * self.square_m,
+            (f64::from(self.cols) + 1.0) * self.square_m,
+            (f64::from(self.rows) + 1.0) * self.square_m,
         )
     }
 

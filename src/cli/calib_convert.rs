@@ -87,10 +87,12 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
     let (mut rig, from) = io::read_calibration(&args.input, &options).context("calib convert")?;
     if !rig.images_rectified && (args.alpha.is_some() || rig.rectification.is_none()) {
         let alpha = args.alpha.unwrap_or(0.0);
-        if let Some(rect) = rig
-            .derive_rectification(alpha)
-            .context("stereo rectification")?
-        {
+        if let Some(rect) = rig.derive_rectification(alpha).with_context(|| {
+            format!(
+                "stereo rectification with alpha {alpha}: {}",
+                args.input.display()
+            )
+        })? {
             rig.rectification = Some(rect);
             output::line(&format!("Rectification computed with alpha {alpha}"));
         }

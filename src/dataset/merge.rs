@@ -28,7 +28,8 @@ pub fn merge(shards: &[PathBuf], out: &Path, force: bool) -> Result<Manifest, Da
     {
         return Err(DatasetError::Merge {
             reason: format!(
-                "its manifest says {} shards but {} shard directories were given",
+                "its manifest says {} shards but only {} shard directories were given (shards \
+                 are missing)",
                 m.shard.map_or(0, |s| s.count),
                 shards.len()
             ),

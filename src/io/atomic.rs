@@ -21,10 +21,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
         .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     let result = (|| {
-        let mut f = std::fs::File::create(&tmp).map_err(|e| IoError::os("create", &tmp, e))?;
+        // Errors name the file asked for: the temporary name is ours, not the user's.
+        let mut f = std::fs::File::create(&tmp).map_err(|e| IoError::os("create", path, e))?;
         f.write_all(bytes)
-            .map_err(|e| IoError::os("write", &tmp, e))?;
-        f.sync_all().map_err(|e| IoError::os("sync", &tmp, e))?;
+            .map_err(|e| IoError::os("write", path, e))?;
+        f.sync_all().map_err(|e| IoError::os("sync", path, e))?;
         std::fs::rename(&tmp, path).map_err(|e| IoError::os("rename into place", path, e))
     })();
     if result.is_err() {
@@ -50,6 +51,8 @@ mod tests {
     #[test]
     fn failure_names_the_path() {
         let err = write_atomic(Path::new("/nonexistent-dir/x.txt"), b"x").unwrap_err();
-        assert!(err.to_string().contains("/nonexistent-dir"), "{err}");
+        let msg = err.to_string();
+        assert!(msg.ends_with("/nonexistent-dir/x.txt"), "{msg}");
+        assert!(!msg.contains(".tmp-"), "{msg}");
     }
 }

@@ -75,14 +75,14 @@ pub fn join_relative(base: &Path, rel: &str, listed_in: &Path) -> Result<PathBuf
     let joined = rel.split('/').fold(base.to_path_buf(), |p, c| p.join(c));
     // Lexically the join cannot leave `base`; a symlink inside `base` still could.
     // A base that does not exist yet holds nothing, symlinks included.
-    if let (Ok(b), Some(j)) = (base.canonicalize(), resolved_existing(&joined)) {
-        if !j.starts_with(&b) {
-            return Err(IoError::UnsafePath {
-                rel: rel.to_owned(),
-                reason: format!("leads outside {} through a symlink", base.display()),
-                listed_in: listed_in.to_path_buf(),
-            });
-        }
+    if let (Ok(b), Some(j)) = (base.canonicalize(), resolved_existing(&joined))
+        && !j.starts_with(&b)
+    {
+        return Err(IoError::UnsafePath {
+            rel: rel.to_owned(),
+            reason: format!("leads outside {} through a symlink", base.display()),
+            listed_in: listed_in.to_path_buf(),
+        });
     }
     Ok(joined)
 }

@@ -46,6 +46,9 @@ impl RectifiedGeometry {
                     .into(),
             ));
         }
+        if let (Some(t), false) = (rig.right_from_left, rig.images_rectified) {
+            check_agreement(&t, rect).map_err(bad)?;
+        }
         let rotation = rect.r1 * left_from_lidar.rotation().into_inner();
         let translation_m = rect.r1 * left_from_lidar.translation_m();
         let fx_b = rect.fx_px() * rect.baseline_m();
@@ -129,4 +132,37 @@ impl RectifiedGeometry {
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         inside.then_some((x as u32, y as u32))
     }
+}
+
+/// Relative baseline difference and rotation difference (largest matrix entry) allowed between
+/// a stored rectification and `right_from_left`: KITTI's own files differ by about 2 % in
+/// baseline; a rectification made for another rig differs by far more.
+const AGREEMENT_BASELINE_REL: f64 = 0.05;
+const AGREEMENT_ROTATION: f64 = 0.05;
+
+/// Checks that `rect` is a rectification of the stereo pair `right_from_left` describes: the
+/// projection uses the rectification's baseline, so a disagreement would go unnoticed.
+fn check_agreement(
+    right_from_left: &crate::geom::Transform<crate::geom::Right, crate::geom::Left>,
+    rect: &Rectification,
+) -> Result<(), String> {
+    let b = right_from_left.translation_m().norm();
+    let rb = rect.baseline_m();
+    // Written so that a NaN disagrees too.
+    let agrees = (rb - b).abs() <= AGREEMENT_BASELINE_REL * b;
+    if !agrees {
+        return Err(format!(
+            "its rectification's baseline {rb} m disagrees with right_from_left's {b} m"
+        ));
+    }
+    // Both rectified frames are parallel: R2 · R = R1.
+    let r = right_from_left.rotation().into_inner();
+    let diff = (rect.r2 * r - rect.r1).abs().max();
+    let agrees = diff <= AGREEMENT_ROTATION;
+    if !agrees {
+        return Err(format!(
+            "its rectification's R1/R2 disagree with right_from_left's rotation by {diff:.3}"
+        ));
+    }
+    Ok(())
 }

@@ -352,6 +352,36 @@ fn writing_commands_refuse_existing_outputs_without_force() {
             ],
             "is not empty (give --force",
         ),
+        (
+            vec![
+                "calib",
+                "stereo",
+                "--board",
+                board,
+                "--left",
+                left,
+                "--right",
+                right,
+                "--out",
+                "unused.json",
+                "--export-opencv",
+                t,
+            ],
+            "exists; give --force",
+        ),
+        (
+            vec![
+                "eval",
+                "stereo",
+                "--pred",
+                "unused-pred",
+                "--gt",
+                "unused-gt",
+                "--error-maps",
+                f,
+            ],
+            "is not empty (give --force",
+        ),
     ];
     for (args, says) in cases {
         let a = bin().args(&args).assert().code(2);

@@ -220,3 +220,230 @@ fn a_huge_rectified_size_is_refused_before_allocating() {
     );
     assert!(!conv.exists());
 }
+
+/// `n` captures made of copies of the two synth ones, in `dir/captures`.
+fn many_captures(dir: &Path, n: usize) -> PathBuf {
+    let root = dir.join("captures");
+    for k in 0..n {
+        let src = field().join("captures").join(format!("{:06}", k % 2));
+        let dst = root.join(format!("cap{k:02}"));
+        std::fs::create_dir_all(&dst).unwrap();
+        for f in ["left.png", "right.png", "cloud.pcd"] {
+            std::fs::copy(src.join(f), dst.join(f)).unwrap();
+        }
+    }
+    root
+}
+
+#[cfg(unix)]
+#[test]
+fn a_killed_build_resumes_to_the_bytes_of_an_uninterrupted_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let caps = many_captures(tmp.path(), 8);
+    let rig = field().join("rig.json");
+    let args = |out: &Path| -> Vec<String> {
+        [
+            "--threads",
+            "1",
+            "dataset",
+            "build",
+            "--rig",
+            &s(&rig),
+            "--captures",
+            &s(&caps),
+        ]
+        .iter()
+        .map(|a| (*a).to_owned())
+        .chain([
+            "--out".into(),
+            s(out),
+            "--variant".into(),
+            "all".into(),
+            "--quiet".into(),
+        ])
+        .collect()
+    };
+    let whole = tmp.path().join("whole");
+    bin().args(args(&whole)).assert().success();
+
+    let out = tmp.path().join("killed");
+    let exe = assert_cmd::cargo::cargo_bin("lidarstereo");
+    let mut child = std::process::Command::new(&exe)
+        .args(args(&out))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // The journal's header line, then at least one frame line.
+    let journal = out.join(".build-journal.jsonl");
+    let started = std::time::Instant::now();
+    loop {
+        let lines = std::fs::read(&journal)
+            .map(|b| b.iter().filter(|&&c| c == b'\n').count())
+            .unwrap_or(0);
+        if lines >= 2 {
+            break;
+        }
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the build ended ({status}) before a frame was journalled");
+        }
+        assert!(started.elapsed().as_secs() < 300, "no frame journalled");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !out.join("manifest.json").exists(),
+        "the build finished before it was killed"
+    );
+
+    let a = bin().args(args(&out)).assert().success();
+    let _ = a;
+    assert!(!journal.exists(), "the journal outlived the build");
+    let (w, k) = (files_under(&whole), files_under(&out));
+    assert_eq!(w.keys().collect::<Vec<_>>(), k.keys().collect::<Vec<_>>());
+    for (name, bytes) in &w {
+        assert!(k[name] == *bytes, "{name} differs after the resume");
+    }
+}
+
+#[test]
+fn a_board_with_u32_max_columns_does_not_fit() {
+    let json = br#"{"schema": "lidarstereo/board/v1", "kind": "checkerboard", "cols": 4294967295,
+        "rows": 6, "square_m": 0.025, "board_width_m": 0.297, "board_height_m": 0.21}"#;
+    let err = lidarstereo::io::board_from_json(json, Path::new("big.json")).unwrap_err();
+    assert!(err.to_string().contains("big.json"), "{err}");
+}
+
+#[test]
+fn merge_refuses_a_shard_count_beyond_the_shards_given() {
+    let tmp = tempfile::tempdir().unwrap();
+    let shards: Vec<PathBuf> = (1..=2).map(|k| tmp.path().join(format!("s{k}"))).collect();
+    for (k, d) in shards.iter().enumerate() {
+        build(d, &["--shard", &format!("{}/2", k + 1)]).success();
+        edit_json(&d.join("manifest.json"), |m| {
+            m["shard"]["count"] = u32::MAX.into()
+        });
+    }
+    let a = bin()
+        .args(["dataset", "merge", &s(&shards[0]), &s(&shards[1])])
+        .args(["--out", &s(&tmp.path().join("m"))])
+        .assert()
+        .code(2);
+    let err = stderr(&a);
+    assert!(err.contains("4294967295 shards"), "{err}");
+}
+
+/// A change to a rig's JSON.
+type Edit = fn(&mut serde_json::Value);
+
+#[test]
+fn implausible_rigs_are_refused_naming_the_key() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cloud = field().join("captures").join("000000").join("cloud.pcd");
+    let cases: [(&str, Edit); 6] = [
+        ("baseline", |r| {
+            r["right_from_left"]["translation_m"] = serde_json::json!([0.0, 0.0, 0.0])
+        }),
+        ("baseline", |r| {
+            r["right_from_left"]["translation_m"] = serde_json::json!([-1e6, 0.0, 0.0])
+        }),
+        ("fy_px", |r| r["cameras"]["left"]["fy_px"] = 1e-300.into()),
+        ("cx_px", |r| r["cameras"]["right"]["cx_px"] = 1e300.into()),
+        // A rectification made for another baseline than right_from_left's.
+        ("disagrees", |r| {
+            let t = &mut r["right_from_left"]["translation_m"][0];
+            *t = (t.as_f64().unwrap() * 2.0).into();
+        }),
+        ("disagrees", |r| {
+            r["rectification"]["R2"] =
+                serde_json::json!([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]);
+        }),
+    ];
+    for (k, (key, edit)) in cases.iter().enumerate() {
+        let rig = tmp.path().join(format!("rig{k}.json"));
+        std::fs::copy(field().join("rig.json"), &rig).unwrap();
+        edit_json(&rig, edit);
+        let out = tmp.path().join(format!("d{k}.pfm"));
+        let a = bin()
+            .args([
+                "project",
+                "disparity",
+                "--rig",
+                &s(&rig),
+                "--cloud",
+                &s(&cloud),
+            ])
+            .args(["--out", &s(&out)])
+            .assert()
+            .code(2);
+        let err = stderr(&a);
+        assert!(
+            err.contains(key) && err.contains(&format!("rig{k}.json")),
+            "{k}: {err}"
+        );
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn a_build_that_builds_no_frame_fails_with_the_reason() {
+    let tmp = tempfile::tempdir().unwrap();
+    let caps = many_captures(tmp.path(), 2);
+    for k in 0..2 {
+        std::fs::remove_file(caps.join(format!("cap{k:02}")).join("cloud.pcd")).unwrap();
+    }
+    let a = bin()
+        .args(["dataset", "build", "--rig", &s(&field().join("rig.json"))])
+        .args(["--captures", &s(&caps), "--out", &s(&tmp.path().join("ds"))])
+        .assert()
+        .code(2);
+    let err = stderr(&a);
+    assert!(
+        err.contains("no frame was built") && err.contains("2 skipped"),
+        "{err}"
+    );
+}
+
+/// A PNG chunk: length, type, data, CRC-32 (ISO 3309, as PNG defines it).
+fn png_chunk(kind: &[u8; 4], data: &[u8]) -> Vec<u8> {
+    let mut crc = 0xffff_ffff_u32;
+    for &b in kind.iter().chain(data) {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 {
+                (crc >> 1) ^ 0xedb8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    let mut v = (data.len() as u32).to_be_bytes().to_vec();
+    v.extend(kind);
+    v.extend(data);
+    v.extend((!crc).to_be_bytes());
+    v
+}
+
+#[test]
+fn a_huge_png_header_is_reported_with_the_limit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut ihdr = 60_000_u32.to_be_bytes().to_vec();
+    ihdr.extend(60_000_u32.to_be_bytes());
+    ihdr.extend([16, 6, 0, 0, 0]); // 16-bit RGBA: 28.8 GB decoded
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    png.extend(png_chunk(b"IHDR", &ihdr));
+    png.extend(png_chunk(
+        b"IDAT",
+        &[0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01],
+    ));
+    png.extend(png_chunk(b"IEND", &[]));
+    let p = tmp.path().join("huge.png");
+    std::fs::write(&p, &png).unwrap();
+    let err = lidarstereo::io::read_image(&p).unwrap_err().to_string();
+    assert!(!err.contains("claims 0"), "{err}");
+    assert!(
+        err.contains("huge.png") && (err.contains("60000") || err.contains("limit")),
+        "{err}"
+    );
+}

@@ -21,6 +21,15 @@ pub const RIG_SCHEMA: &str = "lidarstereo/rig/v1";
 const FORMAT: &str = "rig.json";
 /// Largest image side accepted in a rig (pixels).
 const MAX_SIDE_PX: u32 = 1 << 16;
+/// Focal lengths accepted, pixels: below 1 px a pixel spans more than a radian; 10^6 px is a
+/// 65536-px image seeing 3.7°, narrower than any lens this tool serves.
+const MIN_FOCAL_PX: f64 = 1.0;
+const MAX_FOCAL_PX: f64 = 1e6;
+/// How far outside the image the principal point may lie, in image sizes (a decentred or
+/// cropped sensor stays well within one).
+const PRINCIPAL_POINT_REACH: f64 = 10.0;
+/// Shortest stereo baseline accepted, metres (a rig's cameras are at least this far apart).
+const MIN_BASELINE_M: f64 = 1e-3;
 
 /// The rig file as written on disk.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -162,15 +171,22 @@ impl CameraFile {
             ));
         }
         for (name, v) in [("fx_px", self.fx_px), ("fy_px", self.fy_px)] {
-            if !(v.is_finite() && v > 0.0) {
+            if !(v.is_finite() && (MIN_FOCAL_PX..=MAX_FOCAL_PX).contains(&v)) {
                 return Err(format!(
-                    "cameras.{which}.{name} must be a positive number, got {v}"
+                    "cameras.{which}.{name} must be in {MIN_FOCAL_PX}..={MAX_FOCAL_PX} px, got {v}"
                 ));
             }
         }
-        for (name, v) in [("cx_px", self.cx_px), ("cy_px", self.cy_px)] {
-            if !v.is_finite() {
-                return Err(format!("cameras.{which}.{name} must be finite, got {v}"));
+        for (name, v, side) in [
+            ("cx_px", self.cx_px, self.width),
+            ("cy_px", self.cy_px, self.height),
+        ] {
+            let reach = PRINCIPAL_POINT_REACH * f64::from(side);
+            if !(v.is_finite() && v.abs() <= reach) {
+                return Err(format!(
+                    "cameras.{which}.{name} must be within ±{reach} px \
+                     ({PRINCIPAL_POINT_REACH} image sizes), got {v}"
+                ));
             }
         }
         // rig.json lists exactly the model's coefficients (OpenCV files may give fewer).
@@ -277,6 +293,15 @@ impl RigFile {
             .as_ref()
             .map(|t| t.to_transform("right_from_left"))
             .transpose()?;
+        if let Some(t) = &right_from_left {
+            let b = t.translation_m().norm();
+            let max = crate::io::MAX_BASELINE_M;
+            if !(MIN_BASELINE_M..=max).contains(&b) {
+                return Err(format!(
+                    "right_from_left.translation_m: baseline {b} m is outside {MIN_BASELINE_M}..={max} m"
+                ));
+            }
+        }
         if right.is_some() != right_from_left.is_some() {
             return Err("cameras.right and right_from_left must be given together".to_owned());
         }

@@ -153,13 +153,15 @@ fn jpeg_is_complete(bytes: &[u8]) -> bool {
 /// Maps a decoder error to ours: limits become `TooLarge`, everything else a format error.
 fn image_error(format: &'static str, path: &Path, e: ImageError) -> IoError {
     match e {
-        ImageError::Limits(l) => IoError::TooLarge {
+        // The decoder stops before it reports the size it read: say what the limit is.
+        ImageError::Limits(l) => IoError::format(
             format,
-            what: "bytes",
-            claimed: 0,
-            limit: format!("the decoder's limit was exceeded ({l})"),
-            path: path.into(),
-        },
+            path,
+            Some("header".into()),
+            format!(
+                "the image needs more than the limit of {MAX_DECODED_BYTES} decoded bytes ({l})"
+            ),
+        ),
         ImageError::IoError(io) => IoError::format(format, path, None, io.to_string()),
         other => IoError::format(format, path, None, other.to_string()),
     }
