@@ -28,6 +28,7 @@ mod suite {
     mod mcap_ingest;
     mod mrcal_compare;
     mod otsu_reference;
+    mod parser_fuzz;
     mod pcl_fixtures;
     mod project_cli;
     mod reliability;
