@@ -351,11 +351,11 @@ fn implausible_rigs_are_refused_naming_the_key() {
         ("fy_px", |r| r["cameras"]["left"]["fy_px"] = 1e-300.into()),
         ("cx_px", |r| r["cameras"]["right"]["cx_px"] = 1e300.into()),
         // A rectification made for another baseline than right_from_left's.
-        ("disagrees", |r| {
+        ("disagree", |r| {
             let t = &mut r["right_from_left"]["translation_m"][0];
             *t = (t.as_f64().unwrap() * 2.0).into();
         }),
-        ("disagrees", |r| {
+        ("disagree", |r| {
             r["rectification"]["R2"] =
                 serde_json::json!([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]);
         }),
