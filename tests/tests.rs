@@ -29,8 +29,10 @@ mod suite {
     mod mcap_ingest;
     mod mrcal_compare;
     mod otsu_reference;
+    mod parser_fuzz;
     mod pcl_fixtures;
     mod project_cli;
+    mod reliability;
     mod rosbag_ingest;
     mod sor_reference;
     mod synth_cli;

@@ -9,7 +9,8 @@ use rayon::prelude::*;
 
 use super::capture_problem::CaptureProblem;
 use super::frame::{FrameContext, FrameFailure, build_frame, input_hashes, sha256_hex};
-use super::layout::{frame_files, tree_root, under};
+use super::journal::{Journal, read_journal, remove_stale_temporaries};
+use super::layout::{frame_files, listed_under, tree_root};
 use super::manifest::manifest_text;
 use super::{
     BuildConfig, Capture, DatasetError, FrameRecord, MANIFEST_NAME, MANIFEST_SCHEMA, Manifest,
@@ -89,14 +90,26 @@ fn is_nonempty_dir(p: &Path) -> Result<bool, IoError> {
     Ok(it.next().is_some())
 }
 
-/// Removes the files an earlier manifest lists (and its split files and itself).
-fn remove_listed(out: &Path, old: &Manifest) {
-    for f in &old.frames {
-        for v in &f.variants {
-            for o in &v.outputs {
-                let _ = std::fs::remove_file(under(out, &o.path));
-            }
+/// The paths of `records`' outputs under `out`, every one checked to stay under it (all are
+/// checked before any is used).
+fn listed_outputs<'a>(
+    out: &Path,
+    records: impl IntoIterator<Item = &'a FrameRecord>,
+) -> Result<Vec<std::path::PathBuf>, DatasetError> {
+    let manifest = out.join(MANIFEST_NAME);
+    let mut paths = Vec::new();
+    for f in records {
+        for o in f.variants.iter().flat_map(|v| &v.outputs) {
+            paths.push(listed_under(out, &o.path, &manifest)?);
         }
+    }
+    Ok(paths)
+}
+
+/// Removes the files an earlier manifest lists (and its split files and itself).
+fn remove_listed(out: &Path, old: &Manifest) -> Result<(), DatasetError> {
+    for p in listed_outputs(out, &old.frames)? {
+        let _ = std::fs::remove_file(p);
     }
     for v in &old.settings.config.variants {
         let root = tree_root(out, *v, old.settings.config.variants.len());
@@ -105,14 +118,16 @@ fn remove_listed(out: &Path, old: &Manifest) {
         }
     }
     let _ = std::fs::remove_file(out.join(MANIFEST_NAME));
+    Ok(())
 }
 
-/// True when every output of `rec` is present with its recorded hash.
+/// True when every output of `rec` is present with its recorded hash (and under `out`).
 fn outputs_intact(out: &Path, rec: &FrameRecord) -> bool {
-    rec.variants
-        .iter()
-        .flat_map(|v| &v.outputs)
-        .all(|o| io::sha256_file(&under(out, &o.path)).is_ok_and(|h| h == o.sha256))
+    let manifest = out.join(MANIFEST_NAME);
+    rec.variants.iter().flat_map(|v| &v.outputs).all(|o| {
+        listed_under(out, &o.path, &manifest)
+            .is_ok_and(|p| io::sha256_file(&p).is_ok_and(|h| h == o.sha256))
+    })
 }
 
 /// Checks what can be checked cheaply before anything is written (for `--strict`).
@@ -203,7 +218,14 @@ pub fn build(
 
     let manifest_path = req.out.join(MANIFEST_NAME);
     let mut prior: BTreeMap<u32, FrameRecord> = BTreeMap::new();
-    let old = read_manifest(&manifest_path).ok();
+    let old = match read_manifest(&manifest_path) {
+        Ok(m) => Some(m),
+        // A manifest listing paths outside `out` is refused, --force or not.
+        Err(e @ DatasetError::Io(IoError::UnsafePath { .. })) => return Err(e),
+        Err(_) => None,
+    };
+    // Frames a killed build of the same settings completed.
+    let journalled = read_journal(req.out, &settings, req.shard)?;
     if is_nonempty_dir(req.out)? {
         let same = old.as_ref().is_some_and(|m| {
             m.schema == MANIFEST_SCHEMA && m.settings == settings && m.shard == req.shard
@@ -212,6 +234,7 @@ pub fn build(
             (Some(m), true, false) => {
                 prior = m.frames.iter().map(|f| (f.frame, f.clone())).collect()
             }
+            (_, _, false) if journalled.is_some() => {}
             (_, _, false) => {
                 return Err(DatasetError::Exists {
                     reason: if old.is_some() {
@@ -222,11 +245,17 @@ pub fn build(
                     path: req.out.to_path_buf(),
                 });
             }
-            (Some(m), _, true) => remove_listed(req.out, m),
+            (Some(m), _, true) => remove_listed(req.out, m)?,
             (None, _, true) => {}
         }
     }
     std::fs::create_dir_all(req.out).map_err(|e| IoError::os("create directory", req.out, e))?;
+    let carried = journalled.unwrap_or_default();
+    if !carried.is_empty() {
+        remove_stale_temporaries(req.out, cfg);
+    }
+    let journal = Journal::start(req.out, &provenance, &settings, req.shard, &carried)?;
+    prior.extend(carried.into_iter().map(|f| (f.frame, f)));
 
     let mine: Vec<(u32, &Capture)> = captures
         .iter()
@@ -266,7 +295,7 @@ pub fn build(
                         Ok(Outcome::Reused(p.clone()))
                     }
                     _ => match build_frame(&ctx, cap, k, inputs) {
-                        Ok(rec) => Ok(Outcome::Built(rec)),
+                        Ok(rec) => journal.record(&rec).map(|()| Outcome::Built(rec)),
                         Err(FrameFailure::Bad(problem)) => skipped(problem),
                         Err(FrameFailure::Fatal(e)) => Err(e),
                     },
@@ -306,12 +335,12 @@ pub fn build(
     }
     // Frames of an earlier build that are not part of this one.
     let kept: std::collections::BTreeSet<u32> = frames.iter().map(|f| f.frame).collect();
-    for (k, old_rec) in &prior {
-        if !kept.contains(k) {
-            for o in old_rec.variants.iter().flat_map(|v| &v.outputs) {
-                let _ = std::fs::remove_file(under(req.out, &o.path));
-            }
-        }
+    let gone = prior
+        .iter()
+        .filter(|(k, _)| !kept.contains(k))
+        .map(|(_, r)| r);
+    for p in listed_outputs(req.out, gone)? {
+        let _ = std::fs::remove_file(p);
     }
     let mut manifest = Manifest {
         schema: MANIFEST_SCHEMA.to_owned(),
@@ -324,6 +353,7 @@ pub fn build(
         split: None,
     };
     finish(req.out, &mut manifest)?;
+    journal.remove()?;
     Ok(BuildOutcome {
         manifest,
         built,

@@ -7,7 +7,10 @@ use std::path::Path;
 use nalgebra::{Matrix3, Matrix3x4, Matrix4, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::camera::{CameraModel, Distortion, ModelKind, Rectification, Rig, RigQuality};
+use crate::camera::{
+    CameraModel, Distortion, MAX_MAP_PIXELS, ModelKind, Rectification, Rig, RigQuality,
+    map_size_fits,
+};
 use crate::geom::rotation::FILE_ROTATION_TOL;
 use crate::geom::{Frame, Transform};
 use crate::io::IoError;
@@ -18,6 +21,15 @@ pub const RIG_SCHEMA: &str = "lidarstereo/rig/v1";
 const FORMAT: &str = "rig.json";
 /// Largest image side accepted in a rig (pixels).
 const MAX_SIDE_PX: u32 = 1 << 16;
+/// Focal lengths accepted, pixels: below 1 px a pixel spans more than a radian; 10^6 px is a
+/// 65536-px image seeing 3.7°, narrower than any lens this tool serves.
+const MIN_FOCAL_PX: f64 = 1.0;
+const MAX_FOCAL_PX: f64 = 1e6;
+/// How far outside the image the principal point may lie, in image sizes (a decentred or
+/// cropped sensor stays well within one).
+const PRINCIPAL_POINT_REACH: f64 = 10.0;
+/// Shortest stereo baseline accepted, metres (a rig's cameras are at least this far apart).
+const MIN_BASELINE_M: f64 = 1e-3;
 
 /// The rig file as written on disk.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -150,22 +162,31 @@ impl CameraFile {
             || self.height == 0
             || self.width > MAX_SIDE_PX
             || self.height > MAX_SIDE_PX
+            || !map_size_fits(self.width, self.height)
         {
             return Err(format!(
-                "cameras.{which}: image size {}x{} is outside 1..={MAX_SIDE_PX}",
+                "cameras.{which}: image size {}x{} is outside 1..={MAX_SIDE_PX} per side or \
+                 over {MAX_MAP_PIXELS} pixels",
                 self.width, self.height
             ));
         }
         for (name, v) in [("fx_px", self.fx_px), ("fy_px", self.fy_px)] {
-            if !(v.is_finite() && v > 0.0) {
+            if !(v.is_finite() && (MIN_FOCAL_PX..=MAX_FOCAL_PX).contains(&v)) {
                 return Err(format!(
-                    "cameras.{which}.{name} must be a positive number, got {v}"
+                    "cameras.{which}.{name} must be in {MIN_FOCAL_PX}..={MAX_FOCAL_PX} px, got {v}"
                 ));
             }
         }
-        for (name, v) in [("cx_px", self.cx_px), ("cy_px", self.cy_px)] {
-            if !v.is_finite() {
-                return Err(format!("cameras.{which}.{name} must be finite, got {v}"));
+        for (name, v, side) in [
+            ("cx_px", self.cx_px, self.width),
+            ("cy_px", self.cy_px, self.height),
+        ] {
+            let reach = PRINCIPAL_POINT_REACH * f64::from(side);
+            if !(v.is_finite() && v.abs() <= reach) {
+                return Err(format!(
+                    "cameras.{which}.{name} must be within ±{reach} px \
+                     ({PRINCIPAL_POINT_REACH} image sizes), got {v}"
+                ));
             }
         }
         // rig.json lists exactly the model's coefficients (OpenCV files may give fewer).
@@ -272,6 +293,15 @@ impl RigFile {
             .as_ref()
             .map(|t| t.to_transform("right_from_left"))
             .transpose()?;
+        if let Some(t) = &right_from_left {
+            let b = t.translation_m().norm();
+            let max = crate::io::MAX_BASELINE_M;
+            if !(MIN_BASELINE_M..=max).contains(&b) {
+                return Err(format!(
+                    "right_from_left.translation_m: baseline {b} m is outside {MIN_BASELINE_M}..={max} m"
+                ));
+            }
+        }
         if right.is_some() != right_from_left.is_some() {
             return Err("cameras.right and right_from_left must be given together".to_owned());
         }
@@ -309,9 +339,10 @@ fn rectification_from_file(r: &RectificationFile) -> Result<Rectification, Strin
     if !r.alpha.is_finite() || flat.into_iter().any(|x| !x.is_finite()) {
         return Err("rectification has a non-finite value".to_owned());
     }
-    if r.width == 0 || r.height == 0 || r.width > MAX_SIDE_PX || r.height > MAX_SIDE_PX {
+    if r.width > MAX_SIDE_PX || r.height > MAX_SIDE_PX || !map_size_fits(r.width, r.height) {
         return Err(format!(
-            "rectification size {}x{} is outside 1..={MAX_SIDE_PX}",
+            "rectification size {}x{} is outside 1..={MAX_SIDE_PX} per side or over \
+             {MAX_MAP_PIXELS} pixels",
             r.width, r.height
         ));
     }
@@ -367,15 +398,20 @@ pub fn rig_to_json(file: &RigFile) -> String {
     s
 }
 
-/// Writes a rig file atomically.
+/// Writes a rig file atomically, after checking that it reads back: a rig [`read_rig`] would
+/// refuse (an image size over the bound, a non-finite value) is not written.
 ///
 /// # Errors
+/// [`IoError::Unrepresentable`] naming the offending key when the rig would not read back;
 /// [`IoError::Os`] when the file cannot be written.
 pub fn write_rig(path: &Path, rig: &Rig, provenance: Option<Provenance>) -> Result<(), IoError> {
-    crate::io::write_atomic(
-        path,
-        rig_to_json(&RigFile::from_rig(rig, provenance, Vec::new())).as_bytes(),
-    )
+    let file = RigFile::from_rig(rig, provenance, Vec::new());
+    file.to_rig().map_err(|reason| IoError::Unrepresentable {
+        format: FORMAT,
+        reason,
+        path: path.to_path_buf(),
+    })?;
+    crate::io::write_atomic(path, rig_to_json(&file).as_bytes())
 }
 
 #[cfg(test)]
