@@ -95,6 +95,35 @@ fn calib_lidar_recovers_the_synthetic_extrinsic_and_gates() {
     assert!(!out.exists());
     run(&["--max-rms-mm", "1", "--no-gate"]).assert().success();
     assert!(out.is_file());
+    // Left and right images swapped: exit 1 naming the cause, nothing written.
+    let swapped = tmp.path().join("swapped");
+    for entry in std::fs::read_dir(synth.join("captures")).unwrap() {
+        let src = entry.unwrap().path();
+        let dst = swapped.join(src.file_name().unwrap());
+        std::fs::create_dir_all(&dst).unwrap();
+        std::fs::copy(src.join("left.png"), dst.join("right.png")).unwrap();
+        std::fs::copy(src.join("right.png"), dst.join("left.png")).unwrap();
+        std::fs::copy(src.join("cloud.pcd"), dst.join("cloud.pcd")).unwrap();
+    }
+    let out2 = tmp.path().join("swapped.json");
+    let a = bin()
+        .args([
+            "calib",
+            "lidar",
+            "--board",
+            "calib/boards/checker-8x5-80mm.json",
+            "--rig",
+        ])
+        .arg(synth.join("rig.json"))
+        .arg("--captures")
+        .arg(&swapped)
+        .arg("--out")
+        .arg(&out2)
+        .assert()
+        .code(1);
+    let err = String::from_utf8_lossy(&a.get_output().stderr).into_owned();
+    assert!(err.contains("appear swapped"), "{err}");
+    assert!(!out2.exists());
     // Bad input: an empty captures folder, exit 2 naming it.
     let empty = tmp.path().join("empty");
     std::fs::create_dir_all(&empty).unwrap();

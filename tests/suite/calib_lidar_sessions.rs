@@ -186,10 +186,14 @@ fn broken_sessions_fail_naming_the_cause() {
         None,
         &ExtrinsicOptions::default(),
     ) {
+        // Nothing board-sized, or board-sized clutter that agrees on nothing.
         Err(e @ LidarCalibError::BoardNotFound { .. }) => {
             assert!(e.to_string().contains("board_width_m"), "{e}");
         }
-        other => panic!("expected BoardNotFound, got {other:?}"),
+        Err(e @ LidarCalibError::NoConsensus { .. }) => {
+            assert!(e.to_string().contains("backing size"), "{e}");
+        }
+        other => panic!("expected BoardNotFound or NoConsensus, got {other:?}"),
     }
     // Clouds shuffled between poses: no extrinsic agrees with the camera's boards.
     let mut shuffled = Session {

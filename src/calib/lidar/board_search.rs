@@ -27,6 +27,33 @@ pub struct BoardPrior {
     pub normal: Vector3<f64>,
     /// Points farther than this from the expected centre are ignored, metres.
     pub radius_m: f64,
+    /// The expected backing board's corners (in order around it), LiDAR frame: points whose
+    /// ray meets the expected plane outside this rectangle grown by `outline_margin_m` are
+    /// ignored, which cuts the board from a person's arms, a stand or a wall around it.
+    pub outline_m: Option<[Point3<f64>; 4]>,
+    /// See `outline_m`, metres.
+    pub outline_margin_m: f64,
+}
+
+impl BoardPrior {
+    /// True when `p` is near enough to where the board is expected.
+    fn admits(&self, p: &Vector3<f64>) -> bool {
+        if (p - self.centre_m.coords).norm() > self.radius_m {
+            return false;
+        }
+        let Some([o, a, _, b]) = self.outline_m else {
+            return true;
+        };
+        let (ea, eb) = (a - o, b - o);
+        let (la, lb) = (ea.norm(), eb.norm());
+        let Some(plane) = Plane::through(&o.coords, &ea.cross(&eb)) else {
+            return true;
+        };
+        let q = plane.ray_intersection(p).map_or(*p, |q| q.coords) - o.coords;
+        let m = self.outline_margin_m;
+        let (u, v) = (q.dot(&ea) / la.max(1e-12), q.dot(&eb) / lb.max(1e-12));
+        (-m..=la + m).contains(&u) && (-m..=lb + m).contains(&v)
+    }
 }
 
 /// Knobs of the board search (defaults suit a Livox Mid-70 or a 16-ring LiDAR at 1–5 m).
@@ -376,7 +403,7 @@ pub fn find_board(
         if !(v.iter().all(|c| c.is_finite()) && v.norm_squared() > 1e-12) {
             continue;
         }
-        if prior.is_some_and(|pr| (v - pr.centre_m.coords).norm() > pr.radius_m) {
+        if prior.is_some_and(|pr| !pr.admits(&v)) {
             continue;
         }
         index.push(i);

@@ -36,6 +36,10 @@ use crate::geom::{Left, Lidar, Transform};
 /// spread over the board).
 pub const MAX_PLANE_POINTS: usize = 4000;
 
+/// Fewest board points away from the board's border for a pose to count (a plane from fewer
+/// is noise).
+const MIN_INTERIOR_POINTS: usize = 10;
+
 /// One pose's input.
 #[derive(Clone, Debug)]
 pub struct LidarCalibInput {
@@ -95,6 +99,10 @@ fn prior_for(
         centre_m: lidar_from_board.transform_point(&centre_board),
         normal: lidar_from_board.transform_vector(&Vector3::z()),
         radius_m: board.board_width_m.hypot(board.board_height_m) / 2.0 + 0.4,
+        // The camera's view predicts the whole outline; the margin covers the prediction's
+        // error with a coarse extrinsic and the mixed returns at the board's border.
+        outline_m: Some(o.map(|c| lidar_from_board.transform_point(&c))),
+        outline_margin_m: 0.08 + 0.02 * lidar_from_board.translation_m().norm(),
     }
 }
 
@@ -236,6 +244,17 @@ fn finish(
             })
         })
         .collect();
+    if pts.len() < MIN_INTERIOR_POINTS {
+        return Err(DroppedPose {
+            name: input.name.clone(),
+            reason: DropReason::BoardNotFound,
+            message: format!(
+                "the board patch has {} points, {} of them away from its border ({MIN_INTERIOR_POINTS} needed for its plane)",
+                found.indices.len(),
+                pts.len()
+            ),
+        });
+    }
     let stride = pts.len().div_ceil(MAX_PLANE_POINTS).max(1);
     let plane_points_m = pts.into_iter().step_by(stride).collect();
     Ok(PreparedPose {

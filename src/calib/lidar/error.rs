@@ -58,7 +58,7 @@ pub enum LidarCalibError {
     },
     /// The poses' LiDAR boards agree on no extrinsic with the camera's board poses.
     #[error(
-        "the LiDAR boards of only {agreeing} of {with_board} poses agree on one extrinsic with the camera's board poses (3 needed): the clouds may not belong to their images (shuffled, or recorded at another time), or the board in the clouds is not the one in the images"
+        "the LiDAR boards of only {agreeing} of {with_board} poses agree on one extrinsic with the camera's board poses (3 needed): the clouds may not belong to their images (shuffled, or recorded at another time), or the board file's backing size is not the board's"
     )]
     NoConsensus {
         /// Poses agreeing with the best hypothesis.
