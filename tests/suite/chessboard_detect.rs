@@ -115,12 +115,103 @@ fn a_board_cut_by_the_image_border_is_rejected() {
             "{e}"
         );
     }
-    // Only the outer squares cut: all inner corners in view, still rejected.
-    let (d, _) = detect(&view(b, 0.0, 0.0, 0.0, [0.185, 0.0, 0.6]));
+    // An inner corner 2 px from the border: no room for its refinement window.
+    let (d, _) = detect(&view(b, 0.0, 0.0, 0.0, [0.1975, 0.0, 0.6]));
     assert!(
         matches!(d, Err(DetectError::PartlyOutOfView { .. })),
         "{d:?}"
     );
+}
+
+#[test]
+fn a_board_whose_outer_squares_are_cut_is_found() {
+    // 30 px squares; the last corner column 14.5 px (right), 14.5 px (bottom) or 11 px (left
+    // and top) inside the image, the outer squares cut by 15 px or more: the refinement window
+    // (9 px) still fits around every corner.
+    let b = board(9, 6);
+    for (at, roll) in [
+        ([0.185, 0.0, 0.6], 0.0),
+        ([0.0, 0.150, 0.6], 0.0),
+        ([-0.1885, -0.1535, 0.6], 0.0),
+        ([0.183, 0.0, 0.6], 180.0),
+    ] {
+        let (d, truth) = detect(&view(b.clone(), roll, 0.0, 0.0, at));
+        let d = d.unwrap_or_else(|e| panic!("{at:?}: {e}"));
+        let worst = max_error(&d, &truth);
+        assert!(worst < 0.1, "{at:?}: worst {worst} px");
+        let nearest_border = truth
+            .iter()
+            .map(|p| p.x.min(p.y).min(639.0 - p.x).min(479.0 - p.y))
+            .fold(f64::INFINITY, f64::min);
+        // Closer to the border than a square (30 px): the outer squares leave the image.
+        assert!(
+            nearest_border < 30.0,
+            "{at:?}: {nearest_border} px: not cut"
+        );
+    }
+}
+
+/// The board index → truth index map of a detection whose every corner is within `tol` px of
+/// a distinct truth corner (the truth indexed `r * truth_cols + c`).
+fn truth_indices(d: &[Point2<f64>], truth: &[Point2<f64>], tol: f64) -> Vec<usize> {
+    let mut hit = vec![false; truth.len()];
+    d.iter()
+        .map(|p| {
+            let (k, e) = truth
+                .iter()
+                .enumerate()
+                .map(|(k, t)| (k, (p - t).norm()))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            assert!(e < tol && !hit[k], "corner {p:?} is {e} px from truth {k}");
+            hit[k] = true;
+            k
+        })
+        .collect()
+}
+
+#[test]
+fn every_quarter_turn_and_listing_order_gives_one_canonical_order() {
+    for (cols, rows) in [(9u32, 6u32), (7, 5), (8, 6)] {
+        let rendered = board(cols, rows);
+        for roll in [0.0, 90.0, 180.0, 270.0] {
+            let v = view(rendered.clone(), roll + 4.0, 12.0, -8.0, [0.0, 0.0, 0.75]);
+            let (img, truth) = render(&v);
+            for (fc, fr) in [(cols, rows), (rows, cols)] {
+                let spec = board(fc, fr);
+                let d = detect_checkerboard(&img, &spec, &DetectConfig::default())
+                    .unwrap_or_else(|e| panic!("{cols}x{rows} roll {roll} as {fc}x{fr}: {e}"));
+                assert_eq!((d.cols, d.rows), (fc as usize, fr as usize));
+                let idx = truth_indices(&d.corners_px, &truth, 0.1);
+                // Row-major over the file's cols, a right-handed board frame: corner (c, r) is
+                // truth corner t0 + c·e1 + r·e2 with e1, e2 unit steps of the rendered grid,
+                // e1 turning clockwise onto e2.
+                let grid = |k: usize| ((k % cols as usize) as i64, (k / cols as usize) as i64);
+                let t0 = grid(idx[0]);
+                let t1 = grid(idx[1]);
+                let t2 = grid(idx[fc as usize]);
+                let (e1, e2) = ((t1.0 - t0.0, t1.1 - t0.1), (t2.0 - t0.0, t2.1 - t0.1));
+                assert_eq!(e1.0.abs() + e1.1.abs(), 1, "{e1:?}");
+                assert_eq!(e1.0 * e2.1 - e1.1 * e2.0, 1, "mirrored: {e1:?} {e2:?}");
+                for (k, &t) in idx.iter().enumerate() {
+                    let (c, r) = ((k % fc as usize) as i64, (k / fc as usize) as i64);
+                    let want = (t0.0 + c * e1.0 + r * e2.0, t0.1 + c * e1.1 + r * e2.1);
+                    assert_eq!(grid(t), want, "{cols}x{rows} roll {roll} as {fc}x{fr}: {k}");
+                }
+                let even_odd = (cols + rows) % 2 == 1;
+                assert_eq!(d.orientation_ambiguous, !even_odd);
+                if even_odd && fc == cols {
+                    // The unique order is the rendered board's own.
+                    assert_eq!(idx, (0..truth.len()).collect::<Vec<_>>());
+                }
+                // Seen on its side when the file's x axis runs down the image.
+                let x_axis = d.corners_px[fc as usize - 1] - d.corners_px[0];
+                assert_eq!(d.rotated_90, x_axis.y.abs() > x_axis.x.abs());
+                let upright = roll == 0.0 || roll == 180.0;
+                assert_eq!(d.rotated_90, upright != (fc == cols));
+            }
+        }
+    }
 }
 
 #[test]
@@ -188,15 +279,18 @@ fn symmetric_boards_are_flagged_and_ordered_by_the_image_rule() {
                 );
                 hit[k] = true;
             }
-            // ...and the x axis points most nearly rightwards.
             let n = b.cols as usize;
             let x_axis = d.corners_px[n - 1] - d.corners_px[0];
             let y_axis = d.corners_px[(b.rows as usize - 1) * n] - d.corners_px[0];
             let cos_x = x_axis.x / x_axis.norm();
-            assert!(cos_x > 0.0, "roll {roll}: x axis {x_axis:?}");
             if b.cols == b.rows && b.cols % 2 == 0 {
-                // All four rotations fit the colours.
+                // All four rotations fit the colours: the x axis points most nearly rightwards.
+                assert!(cos_x > 0.0, "roll {roll}: x axis {x_axis:?}");
                 assert!(cos_x >= (y_axis.x / y_axis.norm()).abs() - 1e-9);
+            } else {
+                // A 180° pair: the x axis points most nearly up-right (right when upright,
+                // up when on its side).
+                assert!(x_axis.x - x_axis.y > 0.0, "roll {roll}: x axis {x_axis:?}");
             }
         }
     }

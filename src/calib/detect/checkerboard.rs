@@ -5,7 +5,7 @@
 use nalgebra::Point2;
 use rayon::prelude::*;
 
-use super::corner_refine::{Refined, refine_corner};
+use super::corner_refine::{Refined, refine_corner, window_inside, window_radius_px};
 use super::corner_response::candidates;
 use super::corner_ring::{ring_test, ring_test_loose};
 use super::detect_config::DetectConfig;
@@ -45,10 +45,16 @@ pub struct BoardDetection {
     pub corners_px: Vec<Point2<f64>>,
     /// Refinement quality per corner, same order.
     pub quality: Vec<CornerQuality>,
-    /// The board's symmetry left several orientations (cols + rows even, or a square board);
-    /// the order follows the image rule of [`super::grid_order`]: corner 0 is chosen so the
-    /// board's x axis points most nearly rightwards in the image.
+    /// The board's symmetry left several orientations (cols + rows even: an odd × odd or
+    /// even × even board turned by 180° looks the same; a square board also by 90°); the order
+    /// follows the image rule of [`super::grid_order`]: corner 0 is chosen so the board's x
+    /// axis points most nearly rightwards in the image (square boards) or most nearly along
+    /// the up-right diagonal (180° ambiguity). The choice is deterministic but not physical:
+    /// across images the same index may be the board's opposite corner.
     pub orientation_ambiguous: bool,
+    /// The board's x axis runs nearer the image's vertical than its horizontal: the
+    /// `cols × rows` board appears as a `rows × cols` grid (the same board, turned).
+    pub rotated_90: bool,
     /// Fraction of squares whose colour agrees with the labelling.
     pub colour_agreement: f64,
 }
@@ -277,7 +283,14 @@ fn evaluate(
                 .map_or(Point2::origin(), |c| c.pos)
         };
         let mut support = |side: usize| grower.side_support(grid, side);
-        beyond_grid(smooth, w, h, &pos, &mut support)
+        beyond_grid(
+            smooth,
+            config.refine_max_radius_px,
+            w,
+            h,
+            &pos,
+            &mut support,
+        )
     };
     let pos = |i: usize, j: usize| {
         grid.at(i, j)
@@ -308,7 +321,26 @@ fn evaluate(
             }
         });
     }
+    // The final refinement's window per grid corner, fitting well inside the squares around it.
+    let radius_at = |i: usize, j: usize| {
+        let p = pos(i, j);
+        let mut nearest = f64::INFINITY;
+        for (di, dj) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
+            let (ni, nj) = (i as i64 + di, j as i64 + dj);
+            if ni >= 0 && nj >= 0 && (ni as usize) < w && (nj as usize) < h {
+                nearest = nearest.min((pos(ni as usize, nj as usize) - p).norm());
+            }
+        }
+        (
+            window_radius_px(nearest, config.refine_max_radius_px),
+            nearest,
+        )
+    };
     match beyond {
+        // Only the outer squares are cut: the board, when every corner can still be refined.
+        Beyond::OutOfView
+            if (0..h)
+                .all(|j| (0..w).all(|i| window_inside(smooth, pos(i, j), radius_at(i, j).0))) => {}
         Beyond::OutOfView => {
             return Err(DetectError::PartlyOutOfView {
                 found_cols: w,
@@ -340,14 +372,7 @@ fn evaluate(
         .par_iter()
         .map(|&(i, j)| {
             let p = pos(i, j);
-            let mut nearest = f64::INFINITY;
-            for (di, dj) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
-                let (ni, nj) = (i as i64 + di, j as i64 + dj);
-                if ni >= 0 && nj >= 0 && (ni as usize) < w && (nj as usize) < h {
-                    nearest = nearest.min((pos(ni as usize, nj as usize) - p).norm());
-                }
-            }
-            let radius = (0.4 * nearest).clamp(2.0, config.refine_max_radius_px);
+            let (radius, nearest) = radius_at(i, j);
             let r = refine_corner(
                 smooth,
                 p,
@@ -377,6 +402,7 @@ fn evaluate(
         corners_px,
         quality,
         orientation_ambiguous: ordered.orientation_ambiguous,
+        rotated_90: ordered.rotated_90,
         colour_agreement: ordered.colour_agreement,
     })
 }

@@ -33,6 +33,26 @@ pub struct Refined {
     pub isotropy: f64,
 }
 
+/// The final refinement's window half-size for corners `spacing_px` apart: well inside the
+/// squares around the corner (0.4 of a square, so the window never reaches the next corner's
+/// edges), at least 2 px, at most `max_radius_px`.
+#[must_use]
+pub fn window_radius_px(spacing_px: f64, max_radius_px: f64) -> f64 {
+    (0.4 * spacing_px).clamp(2.0, max_radius_px)
+}
+
+/// Whether a refinement window of half-size `radius_px` around `p` lies inside the image, with
+/// the one-pixel rim the gradients need (the test [`refine_corner`] applies at every step).
+#[must_use]
+pub fn window_inside(img: &GrayF32, p: Point2<f64>, radius_px: f64) -> bool {
+    let reach = radius_px.ceil() as isize;
+    let (cx, cy) = (p.x.round() as isize, p.y.round() as isize);
+    cx - reach >= 1
+        && cy - reach >= 1
+        && cx + reach + 1 < img.width() as isize
+        && cy + reach + 1 < img.height() as isize
+}
+
 /// Refines a corner from `start` with a window of half-size `radius_px` on the smoothed image.
 /// `None` when the window leaves the image, the system is singular (an edge, not a corner) or
 /// the estimate runs away from the start by more than the radius.
@@ -56,11 +76,7 @@ pub fn refine_corner(
     while iterations < max_iterations.max(1) {
         iterations += 1;
         let (cx, cy) = (q.x.round() as isize, q.y.round() as isize);
-        if cx - reach < 1
-            || cy - reach < 1
-            || cx + reach + 1 >= img.width() as isize
-            || cy + reach + 1 >= img.height() as isize
-        {
+        if !window_inside(img, q, radius_px) {
             return None;
         }
         let mut a = Matrix2::zeros();

@@ -1,22 +1,22 @@
 //! Is the grid the whole board? One step beyond each border of a complete board lies the
-//! pattern's outer edge (where the outer squares meet the margin): it must be inside the image,
-//! and it must not look like more checkerboard corners (which it does when the board goes on,
-//! hidden from the grid by occlusion or by a larger board than the spec).
+//! pattern's outer edge (where the outer squares meet the margin): where it is inside the
+//! image it must not look like more checkerboard corners (which it does when the board goes
+//! on, hidden from the grid by occlusion or by a larger board than the spec). Where it leaves
+//! the image the board is cut by the border there: the caller decides whether the grid's
+//! corners keep enough room for their refinement (a grid of the board's size whose outer
+//! squares are cut is the board, as OpenCV takes it).
 
 use nalgebra::Point2;
 
+use super::corner_refine::{window_inside, window_radius_px};
 use crate::image::GrayF32;
-
-/// How far (fraction of a square) the pattern's extrapolated outer edge may lie outside the
-/// image.
-const OUT_OF_VIEW_TOLERANCE: f64 = 0.3;
 
 /// What lies beyond the grid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Beyond {
     /// The pattern ends inside the image on every side.
     Ends,
-    /// The pattern's outer edge leaves the image.
+    /// The pattern's outer edge leaves the image on some side, and it ends on every other.
     OutOfView,
     /// Checkerboard corners continue beyond the named side (0: top row, 1: bottom row,
     /// 2: left column, 3: right column of the grid).
@@ -24,10 +24,12 @@ pub enum Beyond {
 }
 
 /// Checks what lies one step beyond each side of a `w × h` grid; `side_support(side)` counts
-/// the corners found beyond a side (hits, looked for).
+/// the corners found beyond a side (hits, looked for); `max_radius_px` is the largest
+/// refinement window's half-size.
 #[must_use]
 pub fn beyond_grid(
     smooth: &GrayF32,
+    max_radius_px: f64,
     w: usize,
     h: usize,
     pos: &dyn Fn(usize, usize) -> Point2<f64>,
@@ -64,25 +66,28 @@ pub fn beyond_grid(
         );
         sides[3].push((out(a, b, c), (a - b).norm()));
     }
-    // The pattern's outer edge may leave the image by a little: the extrapolation is not exact
-    // under perspective and lens distortion, and nothing is hidden there that could be a
-    // further row of corners (a corner that close to the border could not be detected anyway).
-    let (wmax, hmax) = (
-        f64::from(smooth.width()) - 1.0,
-        f64::from(smooth.height()) - 1.0,
-    );
-    let inside = |p: Point2<f64>, spacing: f64| {
-        let tol = OUT_OF_VIEW_TOLERANCE * spacing;
-        p.x >= -tol && p.y >= -tol && p.x <= wmax + tol && p.y <= hmax + tol
+    // A side is cut where a further row of corners, were the board to go on, would have no room
+    // for the refinement window (as the final refinement sizes it): nothing could be found
+    // there, so the grid's end on that side is unseen.
+    let room = |p: Point2<f64>, spacing: f64| {
+        window_inside(smooth, p, window_radius_px(spacing, max_radius_px))
     };
-    if sides.iter().flatten().any(|&(p, s)| !inside(p, s)) {
-        return Beyond::OutOfView;
-    }
-    for side in 0..4 {
+    let cut = sides
+        .iter()
+        .map(|s| s.iter().any(|&(p, spacing)| !room(p, spacing)))
+        .collect::<Vec<_>>();
+    for (side, &side_cut) in cut.iter().enumerate() {
+        if side_cut {
+            continue;
+        }
         let (hits, n) = side_support(side);
         if hits > 0 && hits * 2 >= n {
             return Beyond::Continues(side);
         }
     }
-    Beyond::Ends
+    if cut.iter().any(|&c| c) {
+        Beyond::OutOfView
+    } else {
+        Beyond::Ends
+    }
 }

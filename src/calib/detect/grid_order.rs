@@ -3,13 +3,20 @@
 //! The board is never seen mirrored, so the grid is first made right-handed in the image (its
 //! i axis turns clockwise onto its j axis, as the board's x axis onto its y axis seen from the
 //! front). Of the four rotations of a right-handed grid, those whose size is `cols × rows`
-//! remain. The squares' colours then pick between them: the square between corners `(c, r)`
+//! remain: a grid that appears as `rows × cols` is the same board turned by 90°, as OpenCV
+//! takes it. The squares' colours then pick between them: the square between corners `(c, r)`
 //! and `(c+1, r+1)` is black when `c + r` is even (so the pattern's outer corner square at the
 //! origin is black, as on OpenCV's printed pattern). With `cols + rows` odd and `cols ≠ rows`
-//! exactly one rotation fits the colours. Otherwise (`cols + rows` even, or a square board)
-//! several do, and the documented image rule decides: corner 0 is the one whose board x axis
-//! (corner 0 → corner `cols − 1`) points most nearly along the image's +u (rightwards); the
-//! detection is flagged `orientation_ambiguous`.
+//! exactly one rotation fits the colours. An odd × odd board's four corner squares are black
+//! at one diagonal and white at the other, and which diagonal the board file's `cols` runs
+//! along is the user's choice (OpenCV's `(5, 7)` and `(7, 5)` name the same board): when no
+//! rotation puts a black square at the origin, the rotations with a white one are taken.
+//! With `cols + rows` even, or a square board, several rotations fit, and an image rule
+//! decides, flagging the detection `orientation_ambiguous`: corner 0 is the one whose board x
+//! axis (corner 0 → corner `cols − 1`) points most nearly along the image's +u (rightwards)
+//! when the rotations are 90° apart (a square board), and most nearly along the up-right
+//! diagonal (+u, −v) when they are 180° apart, so that a board seen upright (x rightwards)
+//! and one seen on its side (x upwards) are both far from a tie.
 
 use nalgebra::Point2;
 
@@ -22,6 +29,9 @@ pub struct Ordered {
     pub grid_ij: Vec<(usize, usize)>,
     /// Whether several orientations fit the colours and the image rule chose.
     pub orientation_ambiguous: bool,
+    /// Whether the board's x axis runs nearer the image's vertical than its horizontal: a
+    /// `cols × rows` board appears as a `rows × cols` grid.
+    pub rotated_90: bool,
     /// Fraction of squares whose colour agrees with the labelling.
     pub colour_agreement: f64,
 }
@@ -123,21 +133,36 @@ pub fn order_grid(
         let (a, b) = (rot.map(0, 0, gw, gh), rot.map(1, 1, gw, gh));
         (a.0.min(b.0) + a.1.min(b.1)) % 2
     };
-    let matching: Vec<Rotation> = fitting
-        .into_iter()
+    let mut matching: Vec<Rotation> = fitting
+        .iter()
+        .copied()
         .filter(|&r| cell_parity(r) == parity)
         .collect();
+    if matching.is_empty() {
+        // The board file's cols run along the white-cornered diagonal (odd × odd or even × even
+        // boards): the same board, with a white square at the origin.
+        matching = fitting;
+    }
     let ambiguous = matching.len() > 1;
-    // Image rule: the board x axis most nearly along +u.
-    let x_axis_u = |rot: Rotation| {
+    let x_axis = |rot: Rotation| {
         let (a, b) = (rot.map(0, 0, gw, gh), rot.map(cols - 1, 0, gw, gh));
         let d = gpos(b.0, b.1) - gpos(a.0, a.1);
-        d.x / d.norm().max(f64::MIN_POSITIVE)
+        d / d.norm().max(f64::MIN_POSITIVE)
+    };
+    // Image rule: along +u for rotations 90° apart, along the up-right diagonal for 180°.
+    let score = |rot: Rotation| {
+        let d = x_axis(rot);
+        if matching.len() > 2 { d.x } else { d.x - d.y }
     };
     let best = matching
-        .into_iter()
-        .max_by(|a, b| x_axis_u(*a).total_cmp(&x_axis_u(*b)))
+        .iter()
+        .copied()
+        .max_by(|a, b| score(*a).total_cmp(&score(*b)))
         .ok_or(OrderError::Size)?;
+    let rotated_90 = {
+        let d = x_axis(best);
+        d.y.abs() > d.x.abs()
+    };
     let grid_ij = (0..rows)
         .flat_map(|r| (0..cols).map(move |c| (c, r)))
         .map(|(c, r)| {
@@ -148,6 +173,7 @@ pub fn order_grid(
     Ok(Ordered {
         grid_ij,
         orientation_ambiguous: ambiguous,
+        rotated_90,
         colour_agreement: agreement,
     })
 }
