@@ -49,6 +49,24 @@ pub enum BoardError {
         /// Backing board height, metres.
         board_h_m: f64,
     },
+    /// The board file gives no backing size, and the caller needs it.
+    #[error(
+        "board file gives no backing size (board_width_m, board_height_m): {needed_by} needs it"
+    )]
+    NoBacking {
+        /// What needs it (`calib lidar`).
+        needed_by: &'static str,
+    },
+    /// Only one of the backing's two sides is given.
+    #[error(
+        "board file gives {given} but not {missing}: give both sides of the backing or neither"
+    )]
+    HalfBacking {
+        /// The key given.
+        given: &'static str,
+        /// The key missing.
+        missing: &'static str,
+    },
 }
 
 /// A calibration board (`calib/boards/*.json`, schema `lidarstereo/board/v1`).
@@ -68,10 +86,15 @@ pub struct BoardSpec {
     pub rows: u32,
     /// Side of one square, metres.
     pub square_m: f64,
-    /// Width of the backing board (along x), metres; the LiDAR sees this outline.
-    pub board_width_m: f64,
-    /// Height of the backing board (along y), metres.
-    pub board_height_m: f64,
+    /// Width of the backing board (along x), metres; the LiDAR sees this outline. Optional:
+    /// camera calibration needs only the pattern; `calib lidar` needs the backing
+    /// ([`BoardSpec::backing_m`]). Absent, the backing is taken as the pattern itself
+    /// ([`BoardSpec::backing_or_pattern_m`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub board_width_m: Option<f64>,
+    /// Height of the backing board (along y), metres; given with `board_width_m` or not at all.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub board_height_m: Option<f64>,
     /// Position of the pattern's outer top-left corner (one square up-left of the first inner
     /// corner) from the backing board's top-left corner, metres; absent when the pattern is
     /// centred.
@@ -94,33 +117,93 @@ impl BoardSpec {
                 rows: self.rows,
             });
         }
-        for (name, value) in [
-            ("square_m", self.square_m),
+        let lengths = [
+            ("square_m", Some(self.square_m)),
             ("board_width_m", self.board_width_m),
             ("board_height_m", self.board_height_m),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
+        ];
+        for (name, value) in lengths {
+            if let Some(value) = value
+                && !(value.is_finite() && value > 0.0)
+            {
                 return Err(BoardError::BadLength { name, value });
             }
         }
+        match (self.board_width_m, self.board_height_m) {
+            (Some(_), None) => {
+                return Err(BoardError::HalfBacking {
+                    given: "board_width_m",
+                    missing: "board_height_m",
+                });
+            }
+            (None, Some(_)) => {
+                return Err(BoardError::HalfBacking {
+                    given: "board_height_m",
+                    missing: "board_width_m",
+                });
+            }
+            _ => {}
+        }
         let [off_x_m, off_y_m] = self.pattern_offset_m();
         let (pattern_w_m, pattern_h_m) = self.pattern_size_m();
+        let [board_w_m, board_h_m] = self.backing_or_pattern_m();
         let eps = 1e-9;
         if off_x_m < -eps
             || off_y_m < -eps
-            || off_x_m + pattern_w_m > self.board_width_m + eps
-            || off_y_m + pattern_h_m > self.board_height_m + eps
+            || off_x_m + pattern_w_m > board_w_m + eps
+            || off_y_m + pattern_h_m > board_h_m + eps
         {
             return Err(BoardError::PatternOffBoard {
                 pattern_w_m,
                 pattern_h_m,
                 off_x_m,
                 off_y_m,
-                board_w_m: self.board_width_m,
-                board_h_m: self.board_height_m,
+                board_w_m,
+                board_h_m,
             });
         }
         Ok(())
+    }
+
+    /// The backing board's size `[width, height]` (along x, y), metres.
+    ///
+    /// # Errors
+    /// [`BoardError::NoBacking`] when the board file gives none (`needed_by` names what needs
+    /// it, for the message).
+    pub fn backing_m(&self, needed_by: &'static str) -> Result<[f64; 2], BoardError> {
+        match (self.board_width_m, self.board_height_m) {
+            (Some(w), Some(h)) => Ok([w, h]),
+            _ => Err(BoardError::NoBacking { needed_by }),
+        }
+    }
+
+    /// The backing board's size, or the pattern's (all squares) when the file gives none:
+    /// a pattern printed edge to edge.
+    #[must_use]
+    pub fn backing_or_pattern_m(&self) -> [f64; 2] {
+        match (self.board_width_m, self.board_height_m) {
+            (Some(w), Some(h)) => [w, h],
+            _ => {
+                let (w, h) = self.pattern_size_m();
+                [w, h]
+            }
+        }
+    }
+
+    /// This board with a backing: its own, or when the file gives none the pattern plus
+    /// `margin_m` on every side (centred, any `pattern_offset_m` dropped).
+    #[must_use]
+    pub fn with_backing_or_margin(&self, margin_m: f64) -> Self {
+        if self.board_width_m.is_some() && self.board_height_m.is_some() {
+            return self.clone();
+        }
+        let (w, h) = self.pattern_size_m();
+        Self {
+            board_width_m: Some(w + 2.0 * margin_m),
+            board_height_m: Some(h + 2.0 * margin_m),
+            pattern_offset_m: None,
+            ..self.clone()
+        }
     }
 
     /// Size of the printed pattern (all squares, `(cols + 1) × (rows + 1)` of them), metres.
@@ -137,10 +220,8 @@ impl BoardSpec {
     pub fn pattern_offset_m(&self) -> [f64; 2] {
         self.pattern_offset_m.unwrap_or_else(|| {
             let (w, h) = self.pattern_size_m();
-            [
-                (self.board_width_m - w) / 2.0,
-                (self.board_height_m - h) / 2.0,
-            ]
+            let [bw, bh] = self.backing_or_pattern_m();
+            [(bw - w) / 2.0, (bh - h) / 2.0]
         })
     }
 
@@ -168,14 +249,15 @@ impl BoardSpec {
     }
 
     /// The backing board's four outline corners in the board frame (z = 0), clockwise from the
-    /// top-left as printed.
+    /// top-left as printed (the pattern's outline when the file gives no backing).
     #[must_use]
     pub fn outline_board_m(&self) -> [Point3<f64>; 4] {
         let [ox, oy] = self.pattern_offset_m();
         // Board-frame origin is one square right and down of the pattern's outer corner.
         let x0 = -(ox + self.square_m);
         let y0 = -(oy + self.square_m);
-        let (x1, y1) = (x0 + self.board_width_m, y0 + self.board_height_m);
+        let [bw, bh] = self.backing_or_pattern_m();
+        let (x1, y1) = (x0 + bw, y0 + bh);
         [
             Point3::new(x0, y0, 0.0),
             Point3::new(x1, y0, 0.0),
@@ -196,8 +278,8 @@ mod tests {
             cols: 9,
             rows: 6,
             square_m: 0.025,
-            board_width_m: 0.3,
-            board_height_m: 0.2,
+            board_width_m: Some(0.3),
+            board_height_m: Some(0.2),
             pattern_offset_m: None,
         }
     }
@@ -217,9 +299,29 @@ mod tests {
     }
 
     #[test]
+    fn a_board_without_backing_is_its_pattern() {
+        let mut b = board();
+        b.board_width_m = None;
+        b.board_height_m = None;
+        b.validate().unwrap();
+        assert_eq!(b.pattern_offset_m(), [0.0, 0.0]);
+        let o = b.outline_board_m();
+        assert!((o[0] - Point3::new(-0.025, -0.025, 0.0)).norm() < 1e-12);
+        assert!((o[2] - Point3::new(0.225, 0.15, 0.0)).norm() < 1e-12);
+        let e = b.backing_m("calib lidar").unwrap_err().to_string();
+        assert!(
+            e.contains("board_width_m, board_height_m") && e.contains("calib lidar"),
+            "{e}"
+        );
+        let m = b.with_backing_or_margin(0.025);
+        assert_eq!(m.backing_m("x").unwrap(), [0.3, 0.225]);
+        assert_eq!(board().with_backing_or_margin(1.0), board());
+    }
+
+    #[test]
     fn rejects_bad_boards() {
         let mut b = board();
-        b.board_width_m = 0.2;
+        b.board_width_m = Some(0.2);
         assert!(matches!(
             b.validate(),
             Err(BoardError::PatternOffBoard { .. })
@@ -233,6 +335,9 @@ mod tests {
                 ..
             })
         ));
+        let mut b = board();
+        b.board_height_m = None;
+        assert!(matches!(b.validate(), Err(BoardError::HalfBacking { .. })));
         let mut b = board();
         b.rows = 1;
         assert!(matches!(

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Args;
+use rayon::prelude::*;
 use serde::Serialize;
 
 use super::output;
@@ -64,9 +65,17 @@ pub struct ImageDetection {
     pub message: Option<String>,
     /// Number of corners (cols × rows when found, else 0).
     pub corner_count: usize,
-    /// The board's symmetry left the orientation to the image rule (corner 0 chosen so the
-    /// board's x axis points most nearly rightwards).
+    /// The board's symmetry left the orientation to the image rule: an odd × odd or even ×
+    /// even board looks the same turned by 180° (a square board also by 90°), and corner 0 was
+    /// chosen so the board's x axis points most nearly up-right in the image (rightwards for a
+    /// square board); the same index may be the opposite physical corner in another image.
     pub orientation_ambiguous: bool,
+    /// The board's x axis runs nearer the image's vertical: the `cols × rows` board appears as
+    /// a `rows × cols` grid (the same board, turned; not an error).
+    pub rotated_90: bool,
+    /// What was found when it differs from the board file's listing, in words.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
     /// RMS of the corners' refinement residuals, px.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub residual_rms_px: Option<f64>,
@@ -95,6 +104,8 @@ fn detect_one(
         message: None,
         corner_count: 0,
         orientation_ambiguous: false,
+        rotated_90: false,
+        note: None,
         residual_rms_px: None,
         residual_max_px: None,
         corners_px: Vec::new(),
@@ -105,6 +116,13 @@ fn detect_one(
             entry.found = true;
             entry.corner_count = d.corners_px.len();
             entry.orientation_ambiguous = d.orientation_ambiguous;
+            entry.rotated_90 = d.rotated_90;
+            if d.rotated_90 && d.cols != d.rows {
+                entry.note = Some(format!(
+                    "found a {}x{} grid; the board file says {}x{}: the same board rotated",
+                    d.rows, d.cols, d.cols, d.rows
+                ));
+            }
             entry.residual_rms_px = Some(d.rms_residual_px());
             entry.residual_max_px = Some(d.max_residual_px());
             entry.corners_px = d.corners_px.iter().map(|p| [p.x, p.y]).collect();
@@ -157,10 +175,15 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
         super::flags::refuse_nonempty_dir(dir, args.output.force)?;
     }
     let board = io::read_board(&args.board)?;
-    let mut images = Vec::with_capacity(args.images.len());
-    for path in &args.images {
-        images.push(detect_one(path, &board)?);
-    }
+    // One image per task; the entries keep the order given, and an unreadable image is
+    // reported as the first one given.
+    let images = args
+        .images
+        .par_iter()
+        .map(|path| detect_one(path, &board))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .collect::<anyhow::Result<Vec<_>>>()?;
     if let Some(dir) = &args.out_dir {
         std::fs::create_dir_all(dir).map_err(|e| io::IoError::os("create directory", dir, e))?;
         let names = output_names(&args.images)?;
@@ -186,13 +209,16 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<ExitCode> {
         for d in &report.images {
             if d.found {
                 output::line(&format!(
-                    "{}: found {} corners, residual rms {:.3} px (max {:.3}){}",
+                    "{}: found {} corners, residual rms {:.3} px (max {:.3}){}{}",
                     d.path,
                     d.corner_count,
                     d.residual_rms_px.unwrap_or(f64::NAN),
                     d.residual_max_px.unwrap_or(f64::NAN),
+                    d.note
+                        .as_ref()
+                        .map_or_else(String::new, |n| format!("; {n}")),
                     if d.orientation_ambiguous {
-                        ", orientation ambiguous (image rule)"
+                        "; orientation ambiguous (the board looks the same turned; corner 0 by the image rule)"
                     } else {
                         ""
                     }

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::Args;
 use nalgebra::Point2;
+use rayon::prelude::*;
 
 use super::calib_lidar_report::write_report;
 use super::output;
@@ -89,6 +90,31 @@ fn list_captures(dir: &Path) -> anyhow::Result<(Vec<Capture>, Vec<String>)> {
     Ok((out, missing))
 }
 
+/// The board's corners in one capture's image, or why not; an error when the image is unreadable
+/// or not the camera's size.
+fn detect_capture(
+    c: &Capture,
+    cam: &lidarstereo::camera::CameraModel,
+    board: &lidarstereo::calib::BoardSpec,
+) -> anyhow::Result<Result<Vec<Point2<f64>>, String>> {
+    let img = io::read_image(&c.image)?;
+    if (img.width(), img.height()) != (cam.width, cam.height) {
+        anyhow::bail!(
+            "{}: image is {}x{}, the rig's left camera is {}x{}",
+            c.image.display(),
+            img.width(),
+            img.height(),
+            cam.width,
+            cam.height
+        );
+    }
+    Ok(
+        detect_checkerboard_f32(&GrayF32::from_any(&img), board, &DetectConfig::default())
+            .map(|d| d.corners_px.iter().map(|p| Point2::new(p.x, p.y)).collect())
+            .map_err(|e| format!("{}: {e}", e.code())),
+    )
+}
+
 /// Runs `calib lidar`.
 ///
 /// # Errors
@@ -100,6 +126,9 @@ pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
     }
     let rig = io::read_rig(&a.rig)?;
     let board = io::read_board(&a.board)?;
+    board
+        .backing_m("calib lidar")
+        .with_context(|| format!("{}", a.board.display()))?;
     let initial = match &a.initial {
         Some(p) => Some(io::read_rig(p)?.left_from_lidar.with_context(|| {
             format!("--initial {}: the rig has no left_from_lidar", p.display())
@@ -114,23 +143,16 @@ pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let cam = rig.left;
+    // The board in every image, one image per task (the first bad image in capture order is
+    // the one reported).
+    let detections = captures
+        .par_iter()
+        .map(|c| detect_capture(c, &cam, &board))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let mut inputs = Vec::new();
-    for c in &captures {
-        let img = io::read_image(&c.image)?;
-        if (img.width(), img.height()) != (cam.width, cam.height) {
-            anyhow::bail!(
-                "{}: image is {}x{}, the rig's left camera is {}x{}",
-                c.image.display(),
-                img.width(),
-                img.height(),
-                cam.width,
-                cam.height
-            );
-        }
-        let corners_px =
-            detect_checkerboard_f32(&GrayF32::from_any(&img), &board, &DetectConfig::default())
-                .map(|d| d.corners_px.iter().map(|p| Point2::new(p.x, p.y)).collect())
-                .map_err(|e| format!("{}: {e}", e.code()));
+    for (c, corners_px) in captures.iter().zip(detections) {
         let (cloud, _) = io::read_cloud(&c.cloud)?;
         inputs.push(LidarCalibInput {
             name: c.name.clone(),

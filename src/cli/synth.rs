@@ -167,7 +167,9 @@ pub struct CalibArgs {
     #[arg(long, default_value_t = 12)]
     pub views: u32,
     /// The board [default: the built-in 8×5-square, 80 mm checkerboard, the repository's
-    /// calib/boards/checker-8x5-80mm.json].
+    /// calib/boards/checker-8x5-80mm.json]. A board file without a backing size
+    /// (board_width_m, board_height_m) is rendered on a backing of the pattern plus one square
+    /// of margin each side.
     #[arg(long)]
     pub board: Option<PathBuf>,
 }
@@ -245,6 +247,9 @@ fn run_calib(a: &CalibArgs) -> anyhow::Result<ExitCode> {
         Some(p) => io::read_board(p)?,
         None => io::board_from_json(DEFAULT_BOARD.1.as_bytes(), Path::new(DEFAULT_BOARD.0))?,
     };
+    // A board file without a backing size: the renders need one, so the pattern gets one
+    // square of white margin each side (as printed boards have).
+    let board = board.with_backing_or_margin(board.square_m);
     let mut opts = CalibOptions {
         seed: c.seed,
         effects: c.effects(),

@@ -26,8 +26,8 @@ pub fn board() -> BoardSpec {
     b.cols = 16;
     b.rows = 12;
     b.square_m = 0.039_062_5;
-    b.board_width_m = 0.75;
-    b.board_height_m = 0.6;
+    b.board_width_m = Some(0.75);
+    b.board_height_m = Some(0.6);
     b.validate().unwrap();
     b
 }

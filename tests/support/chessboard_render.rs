@@ -22,8 +22,8 @@ pub fn board(cols: u32, rows: u32) -> BoardSpec {
         cols,
         rows,
         square_m,
-        board_width_m: f64::from(cols + 3) * square_m,
-        board_height_m: f64::from(rows + 3) * square_m,
+        board_width_m: Some(f64::from(cols + 3) * square_m),
+        board_height_m: Some(f64::from(rows + 3) * square_m),
         pattern_offset_m: None,
     }
 }
@@ -75,7 +75,8 @@ pub fn board_value(b: &BoardSpec, x: f64, y: f64) -> f64 {
     let s = b.square_m;
     let [ox, oy] = b.pattern_offset_m();
     let (bx0, by0) = (-(ox + s), -(oy + s));
-    if x < bx0 || y < by0 || x > bx0 + b.board_width_m || y > by0 + b.board_height_m {
+    let [bw, bh] = b.backing_or_pattern_m();
+    if x < bx0 || y < by0 || x > bx0 + bw || y > by0 + bh {
         return 110.0;
     }
     let (ix, iy) = ((x / s).floor() as i64 + 1, (y / s).floor() as i64 + 1);

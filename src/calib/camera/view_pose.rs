@@ -111,8 +111,8 @@ mod tests {
             cols: 9,
             rows: 6,
             square_m: 0.05,
-            board_width_m: 0.6,
-            board_height_m: 0.45,
+            board_width_m: Some(0.6),
+            board_height_m: Some(0.45),
             pattern_offset_m: None,
         };
         let cam = CameraModel {

@@ -200,7 +200,7 @@ fn evaluate(
     let flat: Vec<Point2<f64>> = patch.iter().map(|p| ray_projected(&plane, p)).collect();
     let rect = min_area_rect(&flat).ok_or_else(|| "degenerate patch".to_owned())?;
     let want = {
-        let (w, h) = (board.board_width_m, board.board_height_m);
+        let [w, h] = board.backing_or_pattern_m();
         [w.max(h), w.min(h)]
     };
     let range = plane
@@ -388,8 +388,8 @@ mod tests {
             cols: 8,
             rows: 5,
             square_m: 0.08,
-            board_width_m: 0.9,
-            board_height_m: 0.7,
+            board_width_m: Some(0.9),
+            board_height_m: Some(0.7),
             pattern_offset_m: None,
         }
     }

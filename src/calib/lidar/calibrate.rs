@@ -84,7 +84,10 @@ fn prior_for(
     BoardPrior {
         centre_m: lidar_from_board.transform_point(&centre_board),
         normal: lidar_from_board.transform_vector(&Vector3::z()),
-        radius_m: board.board_width_m.hypot(board.board_height_m) / 2.0 + 0.4,
+        radius_m: {
+            let [w, h] = board.backing_or_pattern_m();
+            w.hypot(h) / 2.0 + 0.4
+        },
     }
 }
 
@@ -124,13 +127,14 @@ fn prepare(
             search = mm;
         }
     }
+    let backing = board.backing_or_pattern_m();
     let Some(found) = search.board else {
         return Err(drop(
             DropReason::BoardNotFound,
             format!(
                 "no planar patch of the board's size ({:.2} x {:.2} m) in {} points{}; patches refused: {}",
-                board.board_width_m,
-                board.board_height_m,
+                backing[0],
+                backing[1],
                 input.cloud.len(),
                 if prior.is_some() {
                     " near the expected place"
@@ -153,7 +157,7 @@ fn prepare(
         .map(|q| to_2d(&found.plane, &q.coords))
         .collect();
     let size = {
-        let (w, h) = (board.board_width_m, board.board_height_m);
+        let [w, h] = board.backing_or_pattern_m();
         [w.max(h), w.min(h)]
     };
     let start = Rect2 { size, ..found.rect };

@@ -126,8 +126,8 @@ mod tests {
             cols: 8,
             rows: 5,
             square_m: 0.08,
-            board_width_m: 0.9,
-            board_height_m: 0.7,
+            board_width_m: Some(0.9),
+            board_height_m: Some(0.7),
             pattern_offset_m: None,
         }
     }
