@@ -1,21 +1,21 @@
 //! `lidarstereo calib stereo --board BOARD --left GLOB --right GLOB --out RIG …`: checkerboard
 //! detection in every image (in parallel), pairing by sorted name, stereo calibration, the rig
-//! with its quality block, optional OpenCV YAML, and the `--max-rms-px` gate.
+//! with its quality block, optional OpenCV YAML, and the `--max-rms-px` gate (on by default:
+//! a failed gate writes nothing).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use nalgebra::Point2;
 use rayon::prelude::*;
 use serde::Serialize;
 
 use super::calib_stereo_report::{ReportInput, write_report};
 use super::output;
 use lidarstereo::calib::{
-    BoardSpec, CalibConfig, CalibError, CalibFixes, DetectConfig, GrayF32, MIN_VIEWS,
-    StereoCalibration, calibrate_stereo, detect_checkerboard_f32,
+    BoardDetection, BoardSpec, CalibConfig, CalibError, CalibFixes, DetectConfig, GrayF32,
+    MIN_VIEWS, StereoCalibration, calibrate_stereo, detect_checkerboard_f32,
 };
 use lidarstereo::camera::ModelKind;
 use lidarstereo::io::{self, Provenance};
@@ -87,9 +87,16 @@ pub struct StereoArgs {
     /// coverage, quality numbers) and rectified.png.
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
-    /// Exit 1 when the stereo RMS exceeds this, px (the rig is still written).
-    #[arg(long, value_name = "X")]
-    pub max_rms_px: Option<f64>,
+    /// Quality gate: exit 1 and write nothing when the stereo RMS exceeds this, px. The
+    /// default, 1 px, is five times what OpenCV's own 13 sample pairs give (0.20 px) and six
+    /// times the bundled synthetic captures' (0.16 px): sharp, well-detected boards stay far
+    /// below it, while a wrong board spec, mismatched pairs or the wrong lens model go far
+    /// above.
+    #[arg(long, value_name = "X", default_value_t = 1.0)]
+    pub max_rms_px: f64,
+    /// Write the rig (and exit 0) even when the --max-rms-px gate fails.
+    #[arg(long)]
+    pub no_gate: bool,
     /// --force, --json, --quiet.
     #[command(flatten)]
     pub output: super::flags::OutputFlags,
@@ -137,8 +144,9 @@ pub struct CalibStereoReport {
     pub epipolar_rms_px: Option<f64>,
     /// Corners dropped as outliers.
     pub outlier_count: usize,
-    /// The `--max-rms-px` gate: absent without it.
-    pub gate_passed: Option<bool>,
+    /// Whether the stereo RMS is within the `--max-rms-px` gate (when not, nothing was written
+    /// unless `--no-gate`).
+    pub gate_passed: bool,
 }
 
 /// Expands quoted globs (patterns with `*`, `?` or `[`) and keeps plain paths; sorted by name.
@@ -166,14 +174,13 @@ fn expand(patterns: &[String], flag: &str) -> anyhow::Result<Vec<PathBuf>> {
 }
 
 /// Corners of the board in one image, or why not; with the image size.
-/// An image's size and its corners, or why the board was not found.
-type Detection = ((u32, u32), Result<Vec<Point2<f64>>, String>);
+/// An image's size and its board, or why the board was not found.
+type Detection = ((u32, u32), Result<BoardDetection, String>);
 
 fn detect(path: &Path, board: &BoardSpec) -> anyhow::Result<Detection> {
     let img = io::read_image(path)?;
     let gray = GrayF32::from_any(&img);
     let found = detect_checkerboard_f32(&gray, board, &DetectConfig::default())
-        .map(|d| d.corners_px)
         .map_err(|e| format!("{}: board not found ({}): {e}", path.display(), e.code()));
     Ok(((img.width(), img.height()), found))
 }
@@ -256,8 +263,10 @@ pub fn run(args: &StereoArgs) -> anyhow::Result<ExitCode> {
         match (&a.1, &b.1) {
             (Ok(cl), Ok(cr)) => {
                 used.push((lp.clone(), rp.clone()));
-                views_l.push(cl.clone());
-                views_r.push(cr.clone());
+                views_l.push(cl.corners_px.clone());
+                // A symmetric board's labelling follows an image rule that can tie between
+                // the two cameras: the right one is labelled as the left one is.
+                views_r.push(cr.aligned_to(cl).corners_px);
             }
             (l, r) => dropped.push(DroppedPair {
                 left: lp.display().to_string(),
@@ -294,16 +303,24 @@ pub fn run(args: &StereoArgs) -> anyhow::Result<ExitCode> {
     let calib: StereoCalibration =
         calibrate_stereo(&board, size_l, size_r, &views_l, &views_r, &config)
             .map_err(|e| anyhow::anyhow!(explain(&e, &used)))?;
+    let gate_passed = calib.rms_px <= args.max_rms_px;
+    let write = gate_passed || args.no_gate;
     let view_names: Vec<String> = used.iter().map(|(l, r)| names((l, r))).collect();
     let rig = calib.rig(&view_names);
     let mut inputs: Vec<&Path> = vec![args.board.as_path()];
     inputs.extend(used.iter().flat_map(|(l, r)| [l.as_path(), r.as_path()]));
     let provenance = Provenance::for_run(super::flags::command_line(), &inputs)?;
-    io::write_rig(&args.out, &rig, Some(provenance))?;
-    if let Some(yaml) = &args.export_opencv {
+    if write {
+        io::write_rig(&args.out, &rig, Some(provenance))?;
+    }
+    if let Some(yaml) = &args.export_opencv
+        && write
+    {
         io::write_opencv_stereo(yaml, &rig, calib.rms_px)?;
     }
-    if let Some(dir) = &args.report {
+    if let Some(dir) = &args.report
+        && write
+    {
         write_report(
             dir,
             &ReportInput {
@@ -315,7 +332,6 @@ pub fn run(args: &StereoArgs) -> anyhow::Result<ExitCode> {
             },
         )?;
     }
-    let gate_passed = args.max_rms_px.map(|x| calib.rms_px <= x);
     let report = CalibStereoReport {
         schema: "lidarstereo/calib-stereo/v1",
         rig: args.out.display().to_string(),
@@ -340,7 +356,7 @@ pub fn run(args: &StereoArgs) -> anyhow::Result<ExitCode> {
             output::warn(&format!("left out: {}", d.reason));
         }
         output::line(&format!(
-            "{} of {} pairs used; rms {:.4} px (left {:.4}, right {:.4}; MATLAB mean {:.4}); baseline {:.6} m ± {:.2e}; epipolar rms {}; {} outliers; wrote {}",
+            "{} of {} pairs used; rms {:.4} px (left {:.4}, right {:.4}; MATLAB mean {:.4}); baseline {:.6} m ± {:.2e}; epipolar rms {}; {} outliers; {} {}",
             report.views_used,
             report.pairs,
             report.rms_px,
@@ -353,16 +369,23 @@ pub fn run(args: &StereoArgs) -> anyhow::Result<ExitCode> {
                 .epipolar_rms_px
                 .map_or_else(|| "n/a".into(), |e| format!("{e:.4} px")),
             report.outlier_count,
+            if write { "wrote" } else { "did not write" },
             report.rig
         ));
     }
-    if gate_passed == Some(false) {
-        output::warn(&format!(
-            "rms {:.4} px exceeds --max-rms-px {}",
-            calib.rms_px,
-            args.max_rms_px.unwrap_or(f64::NAN)
-        ));
-        return Ok(ExitCode::from(1));
+    if !gate_passed {
+        if args.no_gate {
+            output::warn(&format!(
+                "quality gate: rms {:.4} px exceeds --max-rms-px {}; written anyway (--no-gate)",
+                calib.rms_px, args.max_rms_px
+            ));
+        } else {
+            output::warn(&format!(
+                "quality gate: rms {:.4} px exceeds --max-rms-px {}: nothing written (check the board file's size and square, the pairing of left and right images and the lens model; --no-gate writes anyway)",
+                calib.rms_px, args.max_rms_px
+            ));
+            return Ok(ExitCode::from(1));
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

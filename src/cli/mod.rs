@@ -162,7 +162,9 @@ pub enum CalibCommand {
     Detect(calib_detect::DetectArgs),
     /// Stereo calibration from checkerboard image pairs (paired by sorted name): both cameras,
     /// right_from_left, the rectification and a quality block (RMS, MATLAB mean, per-view RMS,
-    /// outliers, standard deviations, epipolar error). Exit 1 when --max-rms-px fails.
+    /// outliers, standard deviations, epipolar error). Exit 1, writing nothing, when the stereo
+    /// RMS exceeds --max-rms-px (default 1 px; --no-gate writes anyway). The board file needs
+    /// only the pattern (no backing size).
     ///
     /// Example: lidarstereo calib stereo --board calib/boards/checker-9x6-25mm.json --left 'cal/*/left.png' --right 'cal/*/right.png' --out rig.json
     Stereo(calib_stereo::StereoArgs),

@@ -3,7 +3,7 @@
 //! seconds), with the exit codes of bad input and of the `--max-rms-px` gate.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use crate::support::bin;
+use crate::support::{bin, repo};
 use lidarstereo::image::{AnyImage, ImageBuf};
 
 use crate::support::calib_pairs;
@@ -92,14 +92,76 @@ fn calib_stereo_writes_the_rig_quality_block_and_opencv_yaml() {
         assert!(fs.get(key).is_some(), "{key} missing from the OpenCV YAML");
     }
 
-    // The gate: exit 1, the rig still written.
+    // The gate: exit 1, nothing written; --no-gate writes anyway.
     std::fs::remove_file(&out).unwrap();
+    std::fs::remove_file(&yaml).unwrap();
     let gated = stereo_cmd(&dir, &out)
-        .args(["--max-rms-px", "1e-6"])
+        .args(["--max-rms-px", "1e-6", "--export-opencv"])
+        .arg(&yaml)
         .output()
         .unwrap();
     assert_eq!(gated.status.code(), Some(1));
+    let why = String::from_utf8_lossy(&gated.stderr);
+    assert!(
+        why.contains("exceeds --max-rms-px 0.000001: nothing written"),
+        "{why}"
+    );
+    assert!(!out.exists() && !yaml.exists());
+    let forced = stereo_cmd(&dir, &out)
+        .args(["--max-rms-px", "1e-6", "--no-gate"])
+        .output()
+        .unwrap();
+    assert_eq!(forced.status.code(), Some(0));
     assert!(out.is_file());
+
+    // A board file without the backing size: the cameras need only the pattern; calib lidar
+    // refuses it, naming the file.
+    let mut spec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(repo(BOARD)).unwrap()).unwrap();
+    let keys = spec.as_object_mut().unwrap();
+    keys.remove("board_width_m");
+    keys.remove("board_height_m");
+    keys.remove("pattern_offset_m");
+    let bare = tmp.path().join("pattern-only.json");
+    std::fs::write(&bare, spec.to_string()).unwrap();
+    let bare_rig = tmp.path().join("bare-rig.json");
+    let run = bin()
+        .args(["calib", "stereo", "--json", "--board"])
+        .arg(&bare)
+        .arg("--left")
+        .arg(format!("{}/*/left.png", dir.display()))
+        .arg("--right")
+        .arg(format!("{}/*/right.png", dir.display()))
+        .arg("--out")
+        .arg(&bare_rig)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let bare_report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(bare_report["rms_px"], report["rms_px"]);
+    let lidar = bin()
+        .args(["calib", "lidar", "--rig"])
+        .arg(&bare_rig)
+        .arg("--board")
+        .arg(&bare)
+        .arg("--captures")
+        .arg(&dir)
+        .arg("--out")
+        .arg(tmp.path().join("lidar-rig.json"))
+        .output()
+        .unwrap();
+    assert_eq!(lidar.status.code(), Some(2));
+    let why = String::from_utf8_lossy(&lidar.stderr);
+    assert!(
+        why.contains("pattern-only.json")
+            && why
+                .contains("no backing size (board_width_m, board_height_m): calib lidar needs it"),
+        "{why}"
+    );
 
     // compare: the calibration against the truth, left camera; identical files give 0.
     let truth_path = tmp.path().join("truth.json");

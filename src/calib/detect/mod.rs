@@ -10,6 +10,7 @@ mod detect_error;
 mod grid_check;
 mod grid_grow;
 mod grid_order;
+mod symmetry;
 
 pub use checkerboard::{
     BoardDetection, CornerQuality, detect_checkerboard, detect_checkerboard_f32,
