@@ -314,7 +314,11 @@ mod tests {
             "{e}"
         );
         let m = b.with_backing_or_margin(0.025);
-        assert_eq!(m.backing_m("x").unwrap(), [0.3, 0.225]);
+        let [w, h] = m.backing_m("x").unwrap();
+        assert!(
+            (w - 0.3).abs() < 1e-12 && (h - 0.225).abs() < 1e-12,
+            "{w} {h}"
+        );
         assert_eq!(board().with_backing_or_margin(1.0), board());
     }
 
