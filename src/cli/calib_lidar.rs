@@ -127,6 +127,9 @@ pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
     }
     let rig = io::read_rig(&a.rig)?;
     let board = io::read_board(&a.board)?;
+    board
+        .backing_m("calib lidar")
+        .with_context(|| format!("{}", a.board.display()))?;
     let initial = match &a.initial {
         Some(p) => Some(io::read_rig(p)?.left_from_lidar.with_context(|| {
             format!("--initial {}: the rig has no left_from_lidar", p.display())

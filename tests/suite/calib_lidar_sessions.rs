@@ -176,8 +176,8 @@ fn broken_sessions_fail_naming_the_cause() {
     let s = session(LidarModel::Vlp16, Holder::Person, 24, 7);
     // The board file gives a backing a third the size of the real one.
     let mut small = board();
-    small.board_width_m = 0.5;
-    small.board_height_m = 0.35;
+    small.board_width_m = Some(0.5);
+    small.board_height_m = Some(0.35);
     small.square_m = 0.05;
     match calibrate_lidar(
         &s.rig.left,

@@ -98,7 +98,10 @@ fn prior_for(
     BoardPrior {
         centre_m: lidar_from_board.transform_point(&centre_board),
         normal: lidar_from_board.transform_vector(&Vector3::z()),
-        radius_m: board.board_width_m.hypot(board.board_height_m) / 2.0 + 0.4,
+        radius_m: {
+            let [w, h] = board.backing_or_pattern_m();
+            w.hypot(h) / 2.0 + 0.4
+        },
         // The camera's view predicts the whole outline; the margin covers the prediction's
         // error with a coarse extrinsic and the mixed returns at the board's border.
         outline_m: Some(o.map(|c| lidar_from_board.transform_point(&c))),
@@ -187,8 +190,8 @@ fn not_found(
         reason: DropReason::BoardNotFound,
         message: format!(
             "no planar patch of the board's size ({:.2} x {:.2} m) in {} points{}; patches refused: {}",
-            board.board_width_m,
-            board.board_height_m,
+            board.backing_or_pattern_m()[0],
+            board.backing_or_pattern_m()[1],
             input.cloud.len(),
             if near { " near the expected place" } else { "" },
             if s.refused.is_empty() {
@@ -222,7 +225,7 @@ fn finish(
         .map(|q| to_2d(&found.plane, &q.coords))
         .collect();
     let size = {
-        let (w, h) = (board.board_width_m, board.board_height_m);
+        let [w, h] = board.backing_or_pattern_m();
         [w.max(h), w.min(h)]
     };
     let start = Rect2 { size, ..found.rect };
@@ -361,8 +364,8 @@ fn blind_start(
         return Err(LidarCalibError::BoardNotFound {
             found: with,
             poses: poses.len(),
-            width_m: board.board_width_m,
-            height_m: board.board_height_m,
+            width_m: board.backing_or_pattern_m()[0],
+            height_m: board.backing_or_pattern_m()[1],
             examples: refused.join(" | "),
         });
     }
@@ -398,6 +401,8 @@ pub fn calibrate_lidar(
     initial: Option<&Transform<Left, Lidar>>,
     opts: &ExtrinsicOptions,
 ) -> Result<LidarCalibration, LidarCalibError> {
+    // The LiDAR sees the backing board, not the pattern: its size must be given.
+    board.backing_m("calib lidar")?;
     let setups: Vec<PoseSetup> = inputs
         .par_iter()
         .map(|input| setup(camera, board, input))

@@ -66,6 +66,9 @@ pub enum LidarCalibError {
         /// Poses whose cloud held a board-sized patch.
         with_board: usize,
     },
+    /// The board file lacks what the LiDAR side needs (the backing size).
+    #[error("board file: {0}")]
+    Board(#[from] crate::calib::board::BoardError),
     /// The least-squares solver failed.
     #[error("solver: {0}")]
     Solve(#[from] SolveError),
