@@ -51,4 +51,5 @@ pub mod io;
 pub mod project;
 pub mod solve;
 pub mod stats;
+pub mod stereo;
 pub mod synth;

@@ -32,6 +32,7 @@ mod suite {
     mod project_cli;
     mod rosbag_ingest;
     mod sor_reference;
+    mod stereo_match;
     mod synth_cli;
     mod synth_detect;
     mod threads;

@@ -38,6 +38,7 @@ mod pr_curve_svg;
 mod project_disparity;
 #[cfg(test)]
 mod schemas;
+mod stereo_match;
 mod synth;
 
 use std::process::ExitCode;
@@ -88,6 +89,20 @@ pub enum Command {
     /// Recordings (MCAP, ROS 1 bags, Livox LVX) turned into capture folders.
     #[command(subcommand)]
     Capture(CaptureCommand),
+    /// Stereo matching: the reference matcher.
+    #[command(subcommand)]
+    Stereo(StereoCommand),
+}
+
+/// `lidarstereo stereo …`
+#[derive(Debug, Subcommand)]
+pub enum StereoCommand {
+    /// Disparity of a rectified pair (or a raw one with --rig, or two folders of them) by
+    /// census + semi-global matching: sub-pixel, left–right checked, speckle-filtered; pixels
+    /// without a disparity are +inf in PFM, 0 in KITTI PNG.
+    ///
+    /// Example: lidarstereo stereo match --left left.png --right right.png --out disp.pfm --max-disp-px 192
+    Match(stereo_match::MatchArgs),
 }
 
 /// `lidarstereo project …`
@@ -207,6 +222,7 @@ pub fn main() -> ExitCode {
         Command::Calib(CalibCommand::Stereo(args)) => calib_stereo::run(args),
         Command::Calib(CalibCommand::Compare(args)) => calib_compare::run(args),
         Command::Calib(CalibCommand::Lidar(args)) => calib_lidar::run(args),
+        Command::Stereo(StereoCommand::Match(args)) => stereo_match::run(args),
     };
     match result {
         Ok(code) => code,

@@ -9,6 +9,7 @@ pub mod field_cli;
 pub mod lvx_fixtures;
 pub mod recording_fixtures;
 pub mod rng;
+pub mod stereo_pairs;
 pub mod workdir;
 
 use std::path::{Path, PathBuf};

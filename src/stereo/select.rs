@@ -1,0 +1,239 @@
+//! Winner-take-all on the aggregated costs: the left disparity with its sub-pixel refinement,
+//! uniqueness and confidence, the right disparity read from the same volume (the right pixel
+//! `xr` at disparity `d` is the left pixel `xr + d`), and the left–right check.
+
+use rayon::prelude::*;
+
+use super::{SgmConfig, Subpixel};
+
+/// Why a pixel was left without a disparity by the selection.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Reject {
+    /// Kept.
+    None,
+    /// Its best match lies outside the right image.
+    Border,
+    /// Another disparity more than 1 px away was nearly as good.
+    Ambiguous,
+    /// The right image's disparity at its match disagrees.
+    LeftRight,
+}
+
+/// The selected disparities of both views (NaN: none) and the left view's confidence.
+pub(super) struct Selection {
+    pub left_px: Vec<f32>,
+    pub right_px: Vec<f32>,
+    pub confidence: Vec<u8>,
+    pub reject: Vec<Reject>,
+}
+
+/// The refined offset of the minimum at `c0` between neighbours `cm` (d − 1) and `cp` (d + 1).
+#[inline]
+fn subpixel_offset(kind: Subpixel, cm: u16, c0: u16, cp: u16) -> f32 {
+    let (cm, c0, cp) = (f32::from(cm), f32::from(c0), f32::from(cp));
+    match kind {
+        Subpixel::None => 0.0,
+        Subpixel::Parabola => {
+            let den = cm - 2.0 * c0 + cp;
+            if den > 0.0 {
+                (cm - cp) / (2.0 * den)
+            } else {
+                0.0
+            }
+        }
+        Subpixel::Equiangular => {
+            let den = cm.max(cp) - c0;
+            if den > 0.0 {
+                (cm - cp) / (2.0 * den)
+            } else {
+                0.0
+            }
+        }
+    }
+}
+
+/// Index of the first smallest value.
+#[inline]
+fn argmin(s: &[u16]) -> (usize, u16) {
+    let mut best = (0, u16::MAX);
+    for (i, &v) in s.iter().enumerate() {
+        if v < best.1 {
+            best = (i, v);
+        }
+    }
+    best
+}
+
+/// Selects both views' disparities from the aggregated volume of a `w × h` pair.
+/// The matching costs at disparities `b − 1`, `b`, `b + 1` summed over the window of radius `r`
+/// around `(x, y)` (clipped to the image).
+#[allow(clippy::too_many_arguments)]
+fn window_costs(
+    cost: &[u8],
+    w: usize,
+    h: usize,
+    nd: usize,
+    x: usize,
+    y: usize,
+    b: usize,
+    r: usize,
+) -> (u16, u16, u16) {
+    let (mut cm, mut c0, mut cp) = (0u32, 0u32, 0u32);
+    for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
+        for xx in x.saturating_sub(r)..(x + r + 1).min(w) {
+            let at = (yy * w + xx) * nd + b;
+            cm += u32::from(cost[at - 1]);
+            c0 += u32::from(cost[at]);
+            cp += u32::from(cost[at + 1]);
+        }
+    }
+    let c = |v: u32| u16::try_from(v).unwrap_or(u16::MAX);
+    (c(cm), c(c0), c(cp))
+}
+
+/// Selects both views' disparities from the aggregated volume of a `w × h` pair (`cost`: the
+/// matching costs, for the sub-pixel fit on a window).
+pub(super) fn select(
+    sum: &[u16],
+    cost: &[u8],
+    w: usize,
+    h: usize,
+    config: &SgmConfig,
+) -> Selection {
+    let r = config.subpixel_window_px as usize;
+    let nd = config.disparities();
+    let min_d = config.min_disp_px as usize;
+    let n = w * h;
+    let mut sel = Selection {
+        left_px: vec![f32::NAN; n],
+        right_px: vec![f32::NAN; n],
+        confidence: vec![0; n],
+        reject: vec![Reject::None; n],
+    };
+    if n == 0 {
+        return sel;
+    }
+    let u = u32::from(config.uniqueness_pct);
+    sel.left_px
+        .par_chunks_mut(w)
+        .zip(sel.right_px.par_chunks_mut(w))
+        .zip(sel.confidence.par_chunks_mut(w))
+        .zip(sel.reject.par_chunks_mut(w))
+        .enumerate()
+        .for_each(|(y, (((left, right), conf), reject))| {
+            let srow = &sum[y * w * nd..(y + 1) * w * nd];
+            let at = |x: usize, d: usize| srow[x * nd + d];
+            // Right view: right pixel xr matches left pixel xr + min_d + d.
+            let mut right_int = vec![usize::MAX; w];
+            for (xr, ri) in right_int.iter_mut().enumerate() {
+                let reach = w.saturating_sub(xr + min_d).min(nd);
+                let mut best = (usize::MAX, u16::MAX);
+                for d in 0..reach {
+                    let v = at(xr + min_d + d, d);
+                    if v < best.1 {
+                        best = (d, v);
+                    }
+                }
+                *ri = best.0;
+            }
+            let mut left_int = vec![usize::MAX; w];
+            for x in 0..w {
+                let s = &srow[x * nd..(x + 1) * nd];
+                let (b, m) = argmin(s);
+                left_int[x] = b;
+                let d_int = min_d + b;
+                if d_int > x {
+                    reject[x] = Reject::Border;
+                    continue;
+                }
+                let second = s
+                    .iter()
+                    .enumerate()
+                    .filter(|&(d, _)| d.abs_diff(b) > 1)
+                    .map(|(_, &v)| v)
+                    .min();
+                if let Some(second) = second {
+                    let (s2, m) = (u32::from(second), u32::from(m));
+                    if s2 * (100 - u) < m * 100 {
+                        reject[x] = Reject::Ambiguous;
+                        continue;
+                    }
+                    #[allow(clippy::cast_possible_truncation)] // ≤ 255
+                    let c = (255 * (s2 - m)).checked_div(s2).unwrap_or(0) as u8;
+                    conf[x] = c;
+                } else {
+                    conf[x] = 255;
+                }
+                if config.lr_max_diff_px >= 0 {
+                    let rb = right_int[x - d_int];
+                    #[allow(clippy::cast_possible_wrap)]
+                    let diff = (rb as isize - b as isize).unsigned_abs();
+                    #[allow(clippy::cast_sign_loss)]
+                    if rb == usize::MAX || diff > config.lr_max_diff_px as usize {
+                        reject[x] = Reject::LeftRight;
+                        conf[x] = 0;
+                        continue;
+                    }
+                }
+                let off = if b > 0 && b + 1 < nd {
+                    if r > 0 {
+                        let (cm, c0, cp) = window_costs(cost, w, h, nd, x, y, b, r);
+                        subpixel_offset(config.subpixel, cm, c0, cp)
+                    } else {
+                        subpixel_offset(config.subpixel, s[b - 1], m, s[b + 1])
+                    }
+                } else {
+                    0.0
+                };
+                #[allow(clippy::cast_precision_loss)]
+                let d = d_int as f32 + off;
+                left[x] = d;
+            }
+            for xr in 0..w {
+                let b = right_int[xr];
+                if b == usize::MAX {
+                    continue;
+                }
+                let x = xr + min_d + b;
+                if config.lr_max_diff_px >= 0 {
+                    #[allow(clippy::cast_possible_wrap)]
+                    let diff = (left_int[x] as isize - b as isize).unsigned_abs();
+                    #[allow(clippy::cast_sign_loss)]
+                    if diff > config.lr_max_diff_px as usize {
+                        continue;
+                    }
+                }
+                let off = if b > 0 && b + 1 < nd && x + 1 < w {
+                    subpixel_offset(
+                        config.subpixel,
+                        at(x - 1, b - 1),
+                        at(x, b),
+                        at(x + 1, b + 1),
+                    )
+                } else {
+                    0.0
+                };
+                #[allow(clippy::cast_precision_loss)]
+                let d = (min_d + b) as f32 + off;
+                right[xr] = d;
+            }
+        });
+    sel
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_fits_find_the_minimum_of_their_model() {
+        // Costs of |d − 0.25| sampled at −1, 0, 1 (a V): equiangular recovers 0.25 exactly.
+        let v = |d: f32| ((d - 0.25).abs() * 100.0) as u16;
+        let off = subpixel_offset(Subpixel::Equiangular, v(-1.0), v(0.0), v(1.0));
+        assert!((off - 0.25).abs() < 1e-6, "{off}");
+        // (d − 0.25)² sampled the same way: the parabola recovers it.
+        let q = |d: f32| ((d - 0.25) * (d - 0.25) * 160.0) as u16;
+        let off = subpixel_offset(Subpixel::Parabola, q(-1.0), q(0.0), q(1.0));
+        assert!((off - 0.25).abs() < 1e-2, "{off}");
+    }
+}
