@@ -16,6 +16,7 @@ use super::inspect_lvx::InspectLvx;
 use super::inspect_recording::InspectRecording;
 use super::mask_sky::MaskSkyReport;
 use super::project_disparity::ProjectDisparityReport;
+use super::stereo_match::StereoMatchReport;
 use lidarstereo::calib::BoardSpec;
 use lidarstereo::calib::ExtrinsicQuality;
 use lidarstereo::capture::ExtractReport;
@@ -102,6 +103,10 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "project-disparity.v1.json",
             schema_of::<ProjectDisparityReport>("lidarstereo/project-disparity/v1"),
+        ),
+        (
+            "stereo-match.v1.json",
+            schema_of::<StereoMatchReport>("lidarstereo/stereo-match/v1"),
         ),
         (
             "dataset.v1.json",

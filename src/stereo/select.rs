@@ -52,19 +52,13 @@ fn subpixel_offset(kind: Subpixel, cm: u16, c0: u16, cp: u16) -> f32 {
     }
 }
 
-/// Index of the first smallest value.
+/// Index of the first smallest value (a vectorised minimum, then its first position).
 #[inline]
 fn argmin(s: &[u16]) -> (usize, u16) {
-    let mut best = (0, u16::MAX);
-    for (i, &v) in s.iter().enumerate() {
-        if v < best.1 {
-            best = (i, v);
-        }
-    }
-    best
+    let m = s.iter().copied().min().unwrap_or(u16::MAX);
+    (s.iter().position(|&v| v == m).unwrap_or(0), m)
 }
 
-/// Selects both views' disparities from the aggregated volume of a `w × h` pair.
 /// The matching costs at disparities `b − 1`, `b`, `b + 1` summed over the window of radius `r`
 /// around `(x, y)` (clipped to the image).
 #[allow(clippy::too_many_arguments)]
@@ -124,18 +118,30 @@ pub(super) fn select(
             let srow = &sum[y * w * nd..(y + 1) * w * nd];
             let at = |x: usize, d: usize| srow[x * nd + d];
             // Right view: right pixel xr matches left pixel xr + min_d + d.
-            let mut right_int = vec![usize::MAX; w];
-            for (xr, ri) in right_int.iter_mut().enumerate() {
-                let reach = w.saturating_sub(xr + min_d).min(nd);
-                let mut best = (usize::MAX, u16::MAX);
-                for d in 0..reach {
-                    let v = at(xr + min_d + d, d);
-                    if v < best.1 {
-                        best = (d, v);
-                    }
+            // Keys `cost << 16 | d`: their minimum is the smallest cost at the smallest d. Each
+            // left pixel offers its costs to the right pixels x − min_d − d, a reversed run.
+            let mut right_key = vec![u32::MAX; w];
+            for x in min_d..w {
+                let s = &srow[x * nd..(x + 1) * nd];
+                let inside = (x - min_d + 1).min(nd);
+                let hi = x - min_d;
+                let keys = &mut right_key[hi + 1 - inside..=hi];
+                for (d, (k, &v)) in keys.iter_mut().rev().zip(&s[..inside]).enumerate() {
+                    #[allow(clippy::cast_possible_truncation)]
+                    let key = (u32::from(v) << 16) | d as u32;
+                    *k = (*k).min(key);
                 }
-                *ri = best.0;
             }
+            let right_int: Vec<usize> = right_key
+                .iter()
+                .map(|&k| {
+                    if k == u32::MAX {
+                        usize::MAX
+                    } else {
+                        (k & 0xFFFF) as usize
+                    }
+                })
+                .collect();
             let mut left_int = vec![usize::MAX; w];
             for x in 0..w {
                 let s = &srow[x * nd..(x + 1) * nd];
@@ -146,12 +152,12 @@ pub(super) fn select(
                     reject[x] = Reject::Border;
                     continue;
                 }
-                let second = s
-                    .iter()
-                    .enumerate()
-                    .filter(|&(d, _)| d.abs_diff(b) > 1)
-                    .map(|(_, &v)| v)
-                    .min();
+                let below = s[..b.saturating_sub(1)].iter().copied().min();
+                let above = s.get(b + 2..).and_then(|t| t.iter().copied().min());
+                let second = match (below, above) {
+                    (Some(a), Some(c)) => Some(a.min(c)),
+                    (a, c) => a.or(c),
+                };
                 if let Some(second) = second {
                     let (s2, m) = (u32::from(second), u32::from(m));
                     if s2 * (100 - u) < m * 100 {

@@ -201,3 +201,136 @@ fn bad_ranges_and_sizes_are_refused() {
     };
     assert!(match_stereo(&img, &img, &cfg).is_err());
 }
+
+mod cli {
+    use crate::support::{bin, workdir};
+
+    fn field(cwd: &std::path::Path) {
+        bin()
+            .current_dir(cwd)
+            .args([
+                "synth",
+                "field",
+                "--out",
+                "field",
+                "--captures",
+                "1",
+                "--seed",
+                "1",
+                "--width-px",
+                "640",
+                "--height-px",
+                "360",
+                "--window-s",
+                "0.2",
+            ])
+            .assert()
+            .success();
+    }
+
+    #[test]
+    fn a_synth_capture_matches_its_exact_truth() {
+        let tmp = workdir::with_samples();
+        let cwd = tmp.path();
+        field(cwd);
+        let out = bin()
+            .current_dir(cwd)
+            .args([
+                "stereo",
+                "match",
+                "--rig",
+                "field/rig.json",
+                "--left",
+                "field/captures/000000/left.png",
+                "--right",
+                "field/captures/000000/right.png",
+                "--out",
+                "d.pfm",
+                "--max-disp-px",
+                "128",
+                "--json",
+            ])
+            .assert()
+            .success();
+        let report: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+        assert_eq!(report["schema"], "lidarstereo/stereo-match/v1");
+        let pred = lidarstereo::io::read_disparity(&cwd.join("d.pfm")).unwrap();
+        let truth =
+            lidarstereo::io::read_disparity(&cwd.join("field/truth/000000/disparity_noc.pfm"))
+                .unwrap();
+        let s = crate::support::stereo_pairs::score(&pred, &truth, 3.0, |_, _| true);
+        eprintln!(
+            "synth: epe {:.3} bad3 {:.4} density {:.3}",
+            s.epe_px, s.bad, s.density
+        );
+        assert!(s.epe_px < 0.7, "EPE {}", s.epe_px);
+        assert!(s.density > 0.85, "density {}", s.density);
+        assert!(s.bad < 0.15, "bad-3 {}", s.bad);
+    }
+
+    fn refused(args: &[&str], names: &[&str]) {
+        let tmp = workdir::with_samples();
+        let out = bin().current_dir(tmp.path()).args(args).assert().code(2);
+        let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+        for n in names {
+            assert!(err.contains(n), "{err} lacks {n}");
+        }
+    }
+
+    #[test]
+    fn bad_inputs_exit_2_naming_the_file() {
+        let left = "samples/orchard/captures/000000/left.png";
+        // A right image of another size (a 640x360 calibration view).
+        refused(
+            &[
+                "stereo",
+                "match",
+                "--left",
+                left,
+                "--right",
+                "samples/calib/captures/000000/left.png",
+                "--out",
+                "d.pfm",
+            ],
+            &[left],
+        );
+        refused(
+            &[
+                "stereo",
+                "match",
+                "--left",
+                left,
+                "--right",
+                left,
+                "--out",
+                "d.pfm",
+                "--min-disp-px",
+                "64",
+                "--max-disp-px",
+                "32",
+            ],
+            &["[64, 32)"],
+        );
+        refused(
+            &[
+                "stereo",
+                "match",
+                "--left",
+                left,
+                "--right",
+                left,
+                "--out",
+                "d.pfm",
+                "--max-disp-px",
+                "5000",
+            ],
+            &[left, "5000", "width 1280"],
+        );
+        refused(
+            &[
+                "stereo", "match", "--left", left, "--right", left, "--out", "d.txt",
+            ],
+            &["d.txt"],
+        );
+    }
+}

@@ -1,6 +1,6 @@
 //! `-j/--threads N` changes only the speed: every output of synth, dataset build, calib stereo,
-//! cloud filter and mask sky is byte-identical at 1 and 3 threads (3: uneven work splits on a
-//! 2-core machine), provenance included (the flag is left out of the recorded command line).
+//! cloud filter, mask sky and stereo match is byte-identical at 1 and 3 threads (3: uneven work
+//! splits on a 2-core machine), provenance included (the flag is left out of the recorded command line).
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -68,6 +68,24 @@ fn outputs(threads: &str) -> BTreeMap<String, Vec<u8>> {
         "out/sky.png",
         "--thresholds-out",
         "out/thresholds.png",
+    ]);
+    run(&[
+        "stereo",
+        "match",
+        "--rig",
+        "out/field/rig.json",
+        "--left",
+        "out/field/captures/000000/left.png",
+        "--right",
+        "out/field/captures/000000/right.png",
+        "--out",
+        "out/sgm.pfm",
+        "--out-right",
+        "out/sgm_right.png",
+        "--confidence",
+        "out/sgm_confidence.png",
+        "--max-disp-px",
+        "64",
     ]);
     std::fs::create_dir_all(cwd.join("out/stereo")).unwrap();
     run(&[
