@@ -5,6 +5,7 @@ Rerun (from the repository root, after `cargo build --release`):
     python3 bench/peers/sgbm_middlebury.py                 # Middlebury pairs (fetched once)
     python3 bench/peers/sgbm_middlebury.py --synth 2       # `synth field` 1280x720 pairs too
     python3 bench/peers/sgbm_middlebury.py --only-synth 2  # offline: synth pairs only
+    python3 bench/peers/sgbm_middlebury.py --only-synth 1 --synth-dir data-samples/orchard
 
 It installs opencv-python-headless 4.10.0.84 and numpy into bench/peers/.venv (gitignored) and
 re-runs itself there. Middlebury data (D. Scharstein, R. Szeliski et al., vision.middlebury.edu;
@@ -102,8 +103,8 @@ def middlebury_pairs(cv2, np):
     return pairs
 
 
-def synth_pairs(cv2, np, n, work):
-    out = work / "synth"
+def synth_pairs(cv2, np, n, work, out=None):
+    out = Path(out) if out else work / "synth"
     if not (out / "rig.json").exists():
         subprocess.check_call([str(BIN), "synth", "field", "--out", str(out), "--captures", str(n),
                                "--seed", "1", "--quiet"], stdout=subprocess.DEVNULL)
@@ -180,6 +181,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--synth", type=int, default=0, help="also N synth field captures")
     ap.add_argument("--only-synth", type=int, default=0, help="only N synth field captures")
+    ap.add_argument("--synth-dir", help="an existing synth field output (e.g. data-samples/orchard)")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
@@ -188,7 +190,7 @@ def main():
     pairs = [] if a.only_synth else middlebury_pairs(cv2, np)
     n_synth = a.only_synth or a.synth
     if n_synth:
-        pairs += synth_pairs(cv2, np, n_synth, work)
+        pairs += synth_pairs(cv2, np, n_synth, work, a.synth_dir)
     modes = [("SGBM", cv2.STEREO_SGBM_MODE_SGBM), ("SGBM_3WAY", cv2.STEREO_SGBM_MODE_SGBM_3WAY),
              ("HH4", cv2.STEREO_SGBM_MODE_HH4)]
     rows = []
