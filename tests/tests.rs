@@ -35,6 +35,7 @@ mod suite {
     mod reliability;
     mod rosbag_ingest;
     mod sor_reference;
+    mod stereo_match;
     mod synth_cli;
     mod synth_detect;
     mod synth_fisheye_cli;
