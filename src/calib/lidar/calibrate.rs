@@ -87,11 +87,20 @@ fn valid_median_range(cloud: &PointCloud) -> f64 {
     crate::stats::median(&r).unwrap_or(0.0)
 }
 
+/// An extrinsic guiding the board search, and how far it may be trusted.
+#[derive(Clone, Copy)]
+struct Guide<'a> {
+    left_from_lidar: &'a Transform<Left, Lidar>,
+    /// A coarse start (a given `--initial` or the consensus), not an estimate.
+    coarse: bool,
+}
+
 fn prior_for(
     board: &BoardSpec,
     left_from_board: &Transform<Left, crate::geom::Board>,
-    left_from_lidar: &Transform<Left, Lidar>,
+    guide: Guide<'_>,
 ) -> BoardPrior {
+    let left_from_lidar = guide.left_from_lidar;
     let o = board.outline_board_m();
     let centre_board = Point3::from((o[0].coords + o[2].coords) / 2.0);
     let lidar_from_board = left_from_lidar.inverse() * *left_from_board;
@@ -103,9 +112,18 @@ fn prior_for(
             w.hypot(h) / 2.0 + 0.4
         },
         // The camera's view predicts the whole outline; the margin covers the prediction's
-        // error with a coarse extrinsic and the mixed returns at the board's border.
+        // error (centimetres and a degree from a coarse start, millimetres from an estimate)
+        // and the mixed returns at the board's border. Arms, hands and stands beyond it are cut
+        // off; within it they would make the board look too large.
         outline_m: Some(o.map(|c| lidar_from_board.transform_point(&c))),
-        outline_margin_m: 0.08 + 0.02 * lidar_from_board.translation_m().norm(),
+        outline_margin_m: {
+            let range = lidar_from_board.translation_m().norm();
+            if guide.coarse {
+                0.08 + 0.02 * range
+            } else {
+                0.03 + 0.005 * range
+            }
+        },
     }
 }
 
@@ -156,7 +174,7 @@ fn search(
     input: &LidarCalibInput,
     setup: &PoseSetup,
     view: &BoardViewPose,
-    prior: Option<&Transform<Left, Lidar>>,
+    prior: Option<Guide<'_>>,
 ) -> (BoardSearch, f64) {
     let cloud = setup.cloud(input);
     let scan = setup
@@ -283,7 +301,7 @@ fn prepare(
     board: &BoardSpec,
     input: &LidarCalibInput,
     setup: &PoseSetup,
-    prior: Option<&Transform<Left, Lidar>>,
+    prior: Option<Guide<'_>>,
 ) -> Result<PreparedPose, DroppedPose> {
     let view = setup.view.as_ref().map_err(Clone::clone)?;
     let (s, scale) = search(board, input, setup, view, prior);
@@ -297,7 +315,7 @@ fn prepare_all(
     board: &BoardSpec,
     inputs: &[LidarCalibInput],
     setups: &[PoseSetup],
-    prior: Option<&Transform<Left, Lidar>>,
+    prior: Option<Guide<'_>>,
 ) -> (Vec<PreparedPose>, Vec<DroppedPose>) {
     let results: Vec<Result<PreparedPose, DroppedPose>> = inputs
         .par_iter()
@@ -421,13 +439,21 @@ pub fn calibrate_lidar(
         jackknife: false,
         ..opts.clone()
     };
-    let (prepared, _) = prepare_all(board, inputs, &setups, Some(&start));
+    let coarse = Guide {
+        left_from_lidar: &start,
+        coarse: true,
+    };
+    let (prepared, _) = prepare_all(board, inputs, &setups, Some(coarse));
     if prepared.len() < 3 {
         return Err(too_few(prepared.len()));
     }
     let poses: Vec<ExtrinsicPose> = prepared.iter().map(|p| p.pose.clone()).collect();
     let first = estimate_left_from_lidar(camera, board, &poses, &first_opts)?;
-    let (prepared, dropped) = prepare_all(board, inputs, &setups, Some(&first.left_from_lidar));
+    let fine = Guide {
+        left_from_lidar: &first.left_from_lidar,
+        coarse: false,
+    };
+    let (prepared, dropped) = prepare_all(board, inputs, &setups, Some(fine));
     if prepared.len() < 3 {
         return Err(too_few(prepared.len()));
     }
