@@ -20,6 +20,7 @@ mod suite {
     mod dataset_accuracy;
     mod dataset_cli;
     mod dataset_photometric;
+    mod dataset_split_layout;
     mod eval_cli;
     mod eval_reference;
     mod extract_windows;

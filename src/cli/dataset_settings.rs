@@ -12,7 +12,9 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use lidarstereo::cloud::{Axis, PartitionMode, SorSemantics};
-use lidarstereo::dataset::{BuildConfig, Layout, SplitRatio, Variant};
+use lidarstereo::dataset::{
+    BuildConfig, Crop, FrameSize, Layout, SplitLayout, SplitRatio, Variant,
+};
 use lidarstereo::project::{PhotometricConfig, SurfaceFit};
 
 /// A clap parser for an enum through its serde names (`boresight`, `open3d`, `plane`).
@@ -60,6 +62,25 @@ pub enum LayoutArg {
     Sceneflow,
 }
 
+/// `--split-layout`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum SplitLayoutArg {
+    /// One tree, the split in the list files.
+    Lists,
+    /// One tree per split (OUT/train, OUT/val, OUT/test).
+    Folders,
+}
+
+impl From<SplitLayoutArg> for SplitLayout {
+    fn from(a: SplitLayoutArg) -> Self {
+        match a {
+            SplitLayoutArg::Lists => Self::Lists,
+            SplitLayoutArg::Folders => Self::Folders,
+        }
+    }
+}
+
 /// The build's settings: flags, and keys of `--config` (same names). Unset: the default.
 #[derive(Debug, Default, Clone, Args, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
@@ -81,6 +102,25 @@ pub struct BuildSettings {
     #[arg(long, value_enum)]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub layout: Option<LayoutArg>,
+    /// Where the splits go: `lists` (one training/ tree, the split in train.txt val.txt
+    /// test.txt) or `folders` (OUT/train/training/…, OUT/val/…, OUT/test/…, so a loader that
+    /// globs a root, such as RAFT-Stereo's KITTI, sees one split; frame numbers and names kept,
+    /// the lists stay) [default: lists].
+    #[arg(long, value_enum)]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub split_layout: Option<SplitLayoutArg>,
+    /// Crop of the rectified images and disparity, WIDTHxHEIGHT (centred) or
+    /// WIDTHxHEIGHT+X+Y (top-left corner); applied before --resize; the new K is recorded in
+    /// the manifest (settings.output_camera) [default: none].
+    #[arg(long, value_name = "WxH[+X+Y]")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crop: Option<String>,
+    /// Resize of the (cropped) images and disparity to WIDTHxHEIGHT: images with a linear
+    /// filter, disparity sampled at the nearest pixel and scaled by the width ratio (invalid
+    /// stays invalid) [default: none].
+    #[arg(long, value_name = "WxH")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub resize: Option<String>,
     /// Train:val:test weights [default: 7:2:1].
     #[arg(long)]
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -314,6 +354,21 @@ impl BuildSettings {
         };
         if let Some(s) = &self.split {
             c.split = s.parse::<SplitRatio>().map_err(anyhow::Error::msg)?;
+        }
+        if let Some(l) = self.split_layout {
+            c.split_layout = l.into();
+        }
+        if let Some(s) = &self.crop {
+            c.crop = Some(
+                s.parse::<Crop>()
+                    .map_err(|e| anyhow::anyhow!("crop: {e}"))?,
+            );
+        }
+        if let Some(s) = &self.resize {
+            c.resize = Some(
+                s.parse::<FrameSize>()
+                    .map_err(|e| anyhow::anyhow!("resize: {e}"))?,
+            );
         }
         let (t, p, s) = (&mut c.tspfa, &mut c.projection, &mut c.sky);
         let recommended = self.preset.unwrap_or(PresetArg::Recommended) == PresetArg::Recommended;

@@ -12,6 +12,8 @@ use super::frame::{FrameContext, FrameFailure, build_frame, input_hashes, sha256
 use super::journal::{Journal, read_journal, remove_stale_temporaries};
 use super::layout::{frame_files, listed_under, tree_root};
 use super::manifest::manifest_text;
+use super::reframe::Reframe;
+use super::split_folders::{in_split, place_frames};
 use super::{
     BuildConfig, Capture, DatasetError, FrameRecord, MANIFEST_NAME, MANIFEST_SCHEMA, Manifest,
     SPLIT_FILES, Settings, Shard, SkippedCapture, SplitCounts, assign_splits, list_captures,
@@ -207,11 +209,14 @@ pub fn build(
     let rect = RectifiedGeometry::rectification_of(req.rig).map_err(bad_rig)?;
     let geometry = RectifiedGeometry::new(req.rig, &rect).map_err(bad_rig)?;
     let rectifier = PairRectifier::new(req.rig, &rect).map_err(bad_rig)?;
+    let reframe = Reframe::new(geometry.width, geometry.height, cfg.crop, cfg.resize)
+        .map_err(|e| DatasetError::Config(format!("{e} of the rig: {}", req.rig_path.display())))?;
     let settings = Settings {
         config: cfg.clone(),
         config_sha256: config_sha256(cfg)?,
         rig_sha256: io::sha256_file(req.rig_path)?,
         image_size_px: [geometry.width, geometry.height],
+        output_camera: reframe.map(|r| r.camera(&geometry)),
     };
     let provenance = Provenance::for_run(req.command_line.clone(), &[req.rig_path])?;
     let captures = list_captures(req.captures)?;
@@ -274,6 +279,7 @@ pub fn build(
     let ctx = FrameContext {
         geometry,
         rectifier,
+        reframe,
         config: cfg,
         out: req.out,
     };
@@ -369,15 +375,18 @@ pub(crate) fn finish(out: &Path, manifest: &mut Manifest) -> Result<(), DatasetE
         let cfg = &manifest.settings.config;
         let numbers: Vec<u32> = manifest.frames.iter().map(|f| f.frame).collect();
         let parts = assign_splits(&numbers, cfg.split, cfg.seed);
+        place_frames(out, manifest, &parts)?;
+        let cfg = &manifest.settings.config;
         for &v in &cfg.variants {
             let root = tree_root(out, v, cfg.variants.len());
             std::fs::create_dir_all(&root)
                 .map_err(|e| IoError::os("create directory", &root, e))?;
-            for (name, part) in SPLIT_FILES.iter().zip(&parts) {
+            for (split, (name, part)) in SPLIT_FILES.iter().zip(&parts).enumerate() {
                 let text: String = part
                     .iter()
                     .map(|&k| {
                         let f = frame_files(cfg.layout, k);
+                        let f = f.each_ref().map(|f| in_split(cfg.split_layout, split, f));
                         format!("{} {} {}\n", f[0], f[1], f[2])
                     })
                     .collect();

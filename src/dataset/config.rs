@@ -5,6 +5,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use super::reframe::{Crop, FrameSize};
 use crate::cloud::TspfaConfig;
 use crate::image::SkyMaskParams;
 use crate::project::{PhotometricConfig, ProjectionConfig};
@@ -76,6 +77,31 @@ pub enum Layout {
     /// SceneFlow-like: `frames_cleanpass/left|right/NNNNNN.png`,
     /// `disparity/left/NNNNNN.pfm`, `disparity_noc/left/NNNNNN.pfm` (+inf invalid).
     Sceneflow,
+}
+
+/// Where each split's frames go.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum SplitLayout {
+    /// One tree (`training/…` or `frames_cleanpass/…`) holding every frame; the split is in
+    /// `train.txt`, `val.txt`, `test.txt` only (what loaders that read lists, like GwcNet's,
+    /// expect).
+    #[default]
+    Lists,
+    /// One tree per split (`train/training/…`, `val/training/…`, `test/training/…`), so a
+    /// loader that globs a root sees exactly one split; the frames keep their numbers and file
+    /// names, and the list files (their paths prefixed with the split) stay.
+    Folders,
+}
+
+impl SplitLayout {
+    /// Whether this is the default (then left out of the recorded settings).
+    #[must_use]
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 /// Train : val : test weights (`7:2:1`).
@@ -162,6 +188,16 @@ pub struct BuildConfig {
     /// Stage 3, the photometric check, on every variant (absent: off).
     #[serde(default)]
     pub photometric: Option<PhotometricConfig>,
+    /// Where each split's frames go. Left out of the JSON at its default, so builds made
+    /// before it existed keep their settings hash (and resume).
+    #[serde(default, skip_serializing_if = "SplitLayout::is_default")]
+    pub split_layout: SplitLayout,
+    /// Crop of the rectified images and disparity (absent: the whole image).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crop: Option<Crop>,
+    /// Size the (cropped) images and disparity are resized to (absent: no resize).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resize: Option<FrameSize>,
 }
 
 impl Default for BuildConfig {
@@ -175,6 +211,9 @@ impl Default for BuildConfig {
             sky: SkyMaskParams::default(),
             projection: ProjectionConfig::default(),
             photometric: None,
+            split_layout: SplitLayout::Lists,
+            crop: None,
+            resize: None,
         }
     }
 }

@@ -7,6 +7,7 @@ use sha2::{Digest, Sha256};
 
 use super::capture_problem::CaptureProblem;
 use super::layout::{frame_files, tree_root, under};
+use super::reframe::Reframe;
 use super::{
     BuildConfig, Capture, DatasetError, FileHash, FrameRecord, Layout, Stage1Counts, VariantRecord,
 };
@@ -24,6 +25,8 @@ pub(crate) struct FrameContext<'a> {
     pub geometry: RectifiedGeometry,
     /// The pair's rectification maps.
     pub rectifier: PairRectifier,
+    /// The crop and resize of the written files (none: written as rectified).
+    pub reframe: Option<Reframe>,
     /// The settings.
     pub config: &'a BuildConfig,
     /// The output folder.
@@ -184,6 +187,21 @@ pub(crate) fn build_frame(
     let (w, h) = (ctx.geometry.width, ctx.geometry.height);
     let n_variants = cfg.variants.len();
     let image_names = frame_files(cfg.layout, frame);
+    let (left, right) = match &ctx.reframe {
+        None => (left, right),
+        Some(r) => {
+            let reframed = |img: &AnyImage| {
+                r.image(img).ok_or_else(|| {
+                    FrameFailure::Fatal(DatasetError::Config(format!(
+                        "frame {frame}: an image buffer disagrees with its {}x{} size",
+                        img.width(),
+                        img.height()
+                    )))
+                })
+            };
+            (reframed(&left)?, reframed(&right)?)
+        }
+    };
     let left_png = io::encode_image(Path::new(&image_names[0]), &left).map_err(bad)?;
     let right_png = io::encode_image(Path::new(&image_names[1]), &right).map_err(bad)?;
     let mut writes: Vec<(String, Vec<u8>)> = Vec::new();
@@ -193,12 +211,30 @@ pub(crate) fn build_frame(
             (Some((kept, _)), true) => kept,
             _ => xyz,
         };
-        let d = variant_disparity(
+        let mut d = variant_disparity(
             ctx,
             pts,
             sky.as_ref().filter(|_| v.stage2()).map(|s| &s.sky),
             photometric.as_ref(),
         )?;
+        // Densities of the written maps: the projection's counts are of the rectified image.
+        let (gt_density, noc_density) = match &ctx.reframe {
+            None => (
+                density(d.report.valid_px, w, h),
+                density(d.report.noc_px, w, h),
+            ),
+            Some(r) => {
+                d.disparity_px = r.disparity(&d.disparity_px);
+                d.disparity_noc_px = r.disparity(&d.disparity_noc_px);
+                let (ow, oh) = r.size();
+                let valid =
+                    |m: &ImageBuf<f32>| m.as_slice().iter().filter(|v| v.is_finite()).count();
+                (
+                    density(valid(&d.disparity_px), ow, oh),
+                    density(valid(&d.disparity_noc_px), ow, oh),
+                )
+            }
+        };
         let root = tree_root(Path::new(""), v, n_variants);
         let prefix = root.to_string_lossy().into_owned();
         let rel = |f: &str| {
@@ -227,8 +263,8 @@ pub(crate) fn build_frame(
         variants.push(VariantRecord {
             variant: v,
             points_projected: pts.len(),
-            gt_density: density(d.report.valid_px, w, h),
-            noc_density: density(d.report.noc_px, w, h),
+            gt_density,
+            noc_density,
             disparity_range_px: finite_range(&d.disparity_px),
             projection: d.report,
             outputs,

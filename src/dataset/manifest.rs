@@ -4,7 +4,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::{BuildConfig, DatasetError, Shard, Variant};
+use super::{BuildConfig, DatasetError, OutputCamera, Shard, Variant};
 use crate::io::{IoError, Provenance};
 use crate::project::ProjectionReport;
 
@@ -124,8 +124,12 @@ pub struct Settings {
     pub config_sha256: String,
     /// SHA-256 of the rig file.
     pub rig_sha256: String,
-    /// Rectified image size `[width, height]`, pixels.
+    /// Rectified image size `[width, height]`, pixels (before any crop or resize).
     pub image_size_px: [u32; 2],
+    /// The camera of the written files when they are cropped or resized: crop window, size,
+    /// scale and the new rectified K (absent: the rectified camera itself).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub output_camera: Option<OutputCamera>,
 }
 
 /// `manifest.json`.

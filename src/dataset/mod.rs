@@ -15,12 +15,14 @@ mod journal;
 mod layout;
 mod manifest;
 mod merge;
+mod reframe;
 mod split;
+mod split_folders;
 
 pub use build::{BuildOutcome, BuildRequest, build, content_command_line};
 pub use capture_problem::CaptureProblem;
 pub use captures::{Capture, list_captures};
-pub use config::{BuildConfig, Layout, Shard, SplitRatio, Variant};
+pub use config::{BuildConfig, Layout, Shard, SplitLayout, SplitRatio, Variant};
 pub use error::DatasetError;
 pub use layout::{frame_name, tree_root};
 pub use manifest::{
@@ -28,4 +30,5 @@ pub use manifest::{
     SplitCounts, Stage1Counts, VariantRecord, read_manifest,
 };
 pub use merge::merge;
-pub use split::{SPLIT_FILES, assign_splits};
+pub use reframe::{Crop, FrameSize, MAX_SIDE_PX, OutputCamera};
+pub use split::{SPLIT_FILES, SPLIT_NAMES, assign_splits};

@@ -8,6 +8,8 @@ use super::SplitRatio;
 
 /// The split files, in the ratio's order.
 pub const SPLIT_FILES: [&str; 3] = ["train.txt", "val.txt", "test.txt"];
+/// The splits' names, in the ratio's order: the folders of `--split-layout folders`.
+pub const SPLIT_NAMES: [&str; 3] = ["train", "val", "test"];
 
 /// Splits `frames` (any order) into train, val and test: the frames are sorted, shuffled with
 /// ChaCha8 seeded by `seed`, and cut at counts from the weights by largest remainder (ties to
