@@ -25,9 +25,9 @@ pub use detect::{
 };
 pub use lidar::{
     BoardEdges, BoardPrior, BoardSearch, BoardSearchConfig, BoardViewPose, Consensus,
-    ConsensusConfig, ConsensusPose, CrossValidation, DropReason, DroppedPose, ExtrinsicOptions,
-    ExtrinsicPose, ExtrinsicQuality, ExtrinsicSolution, FoldResult, GateFailure, LidarBoard,
-    LidarCalibError, LidarCalibInput, LidarCalibration, LidarGate, MAX_PLANE_POINTS,
+    ConsensusConfig, ConsensusPose, CornerPair, CrossValidation, DropReason, DroppedPose,
+    ExtrinsicOptions, ExtrinsicPose, ExtrinsicQuality, ExtrinsicSolution, FoldResult, GateFailure,
+    LidarBoard, LidarCalibError, LidarCalibInput, LidarCalibration, LidarGate, MAX_PLANE_POINTS,
     MIN_NORMAL_SPREAD_EIGENVALUE, NoiseLevels, NoiseReport, Plane, PoseObservation, PoseResidual,
     PreparedPose, Rect2, RingSampling, RingScan, ScanOrder, StdSource, StereoCheck,
     board_edge_points, board_pose_from_corners, calibrate_lidar, check_gates, check_normal_spread,

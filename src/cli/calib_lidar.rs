@@ -221,11 +221,13 @@ pub fn run(a: &CalibLidarArgs) -> anyhow::Result<ExitCode> {
         write_report(dir, &cam, &captures, &inputs, &cal, &quality)?;
     }
     if a.output.json {
-        output::json(&serde_json::json!({
-            "quality": &quality,
-            "gate_failures": &failures,
-            "written": !gated,
-        }))?;
+        // The quality block as in the rig, plus what the gates said.
+        let mut v = serde_json::to_value(&quality)?;
+        if let Some(obj) = v.as_object_mut() {
+            obj.insert("gate_failures".into(), serde_json::to_value(&failures)?);
+            obj.insert("written".into(), serde_json::Value::Bool(!gated));
+        }
+        output::json(&v)?;
     } else {
         let t = cal.solution.left_from_lidar.translation_m();
         output::line(&format!(

@@ -5,7 +5,12 @@
 //! without its ring field), an Ouster OS1-64 or a Livox Mid-70. The camera side takes the exact
 //! corners plus 0.1 px noise (the detector is tested on renders elsewhere). Broken sessions —
 //! a wrong board size, clouds shuffled between poses — must fail, naming the cause.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::print_stderr
+)]
 
 use std::path::Path;
 

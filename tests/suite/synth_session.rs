@@ -131,7 +131,10 @@ fn ring_returns_at_the_board_border_mix_board_and_background() {
             let o_b = board_from_lidar.transform_point(&Point3::origin());
             let d_b = board_from_lidar.transform_vector(&dir);
             let s_plane = -o_b.z / d_b.z;
-            if !(s_plane > 0.0) || from_outline(&s.board, &(o_b + d_b * s_plane)) > 0.03 {
+            if s_plane.is_nan()
+                || s_plane <= 0.0
+                || from_outline(&s.board, &(o_b + d_b * s_plane)) > 0.03
+            {
                 continue;
             }
             mixed_at_edge += 1;

@@ -40,5 +40,5 @@ pub use pose_consensus::{Consensus, ConsensusConfig, ConsensusPose, pose_consens
 pub use quality_gate::{GateFailure, LidarGate, check_gates};
 pub use report_codes::{DropReason, StdSource};
 pub use ring_sampling::{RingSampling, recover_rings, rings_from_field};
-pub use stereo_check::{StereoCheck, stereo_check};
+pub use stereo_check::{CornerPair, StereoCheck, stereo_check};
 pub use view_pose::{BoardViewPose, board_pose_from_corners};

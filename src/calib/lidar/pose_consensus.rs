@@ -137,8 +137,8 @@ pub fn pose_consensus(poses: &[ConsensusPose], cfg: &ConsensusConfig) -> Option<
     let mut best: Option<(usize, f64, Vec<Option<usize>>)> = None;
     for _ in 0..cfg.hypotheses {
         let mut pick = [0usize; 3];
-        for k in 0..3 {
-            pick[k] = with[rng.random_range(0..with.len())];
+        for p in &mut pick {
+            *p = with[rng.random_range(0..with.len())];
         }
         if pick[0] == pick[1] || pick[1] == pick[2] || pick[0] == pick[2] {
             continue;
@@ -231,7 +231,7 @@ mod tests {
         let n = poses.len();
         let mut shuffled = poses.clone();
         for (i, p) in shuffled.iter_mut().enumerate() {
-            p.candidates = vec![poses[(i * 7 + 3) % n].candidates.last().unwrap().clone()];
+            p.candidates = vec![*poses[(i * 7 + 3) % n].candidates.last().unwrap()];
         }
         let c = pose_consensus(&shuffled, &ConsensusConfig::default());
         assert!(c.as_ref().is_none_or(|c| c.agreeing() <= 5), "{c:?}");

@@ -10,6 +10,9 @@ use crate::calib::board::BoardSpec;
 use crate::camera::CameraModel;
 use crate::geom::{Left, Right, Transform};
 
+/// One pose's corners in the left and in the right image.
+pub type CornerPair = (Vec<Point2<f64>>, Vec<Point2<f64>>);
+
 /// What the stereo views say about the rig's baseline.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub struct StereoCheck {
@@ -36,11 +39,11 @@ pub fn stereo_check(
     right: &CameraModel,
     right_from_left: &Transform<Right, Left>,
     board: &BoardSpec,
-    pairs: &[(Vec<Point2<f64>>, Vec<Point2<f64>>)],
+    pairs: &[CornerPair],
 ) -> Option<StereoCheck> {
     let t = right_from_left.translation_m();
     let b2 = t.norm_squared();
-    if !(b2 > 0.0) {
+    if b2.is_nan() || b2 <= 0.0 {
         return None;
     }
     let ratios: Vec<f64> = pairs
