@@ -174,12 +174,13 @@ fn behind_board(s: &SessionSpec, pose: &SessionPose) -> usize {
                 && (0.2..1.8).contains(&z)
                 && q.x > o[0].x - 0.5
                 && q.x < o[2].x + 0.5
+                && q.y > o[0].y - 0.5
+                && q.y < o[2].y + 0.5
         })
         .count()
 }
 
 #[test]
-#[ignore = "unverified: the no-holder comparison found points behind a bare board in pose 0 (the person side passed); the hand checks did not run yet"]
 fn the_person_stands_behind_the_board_with_hands_on_its_edges() {
     let s = spec(LidarModel::Vlp16, Holder::Person, 4, 3);
     let poses = render_session(&s).unwrap();
