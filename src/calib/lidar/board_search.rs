@@ -205,16 +205,12 @@ fn cell_of(q: &Point2<f64>, cell_m: f64) -> Cell {
     ((q.x / cell_m).floor() as i64, (q.y / cell_m).floor() as i64)
 }
 
-/// Connected groups of points (positions in `pts`) on the grid, gaps of `bridge` cells allowed.
-fn components(pts: &[Point2<f64>], cell_m: f64, bridge: i32) -> Vec<Vec<usize>> {
-    let mut cells: BTreeMap<Cell, Vec<usize>> = BTreeMap::new();
-    for (i, q) in pts.iter().enumerate() {
-        cells.entry(cell_of(q, cell_m)).or_default().push(i);
-    }
+/// The point groups of connected occupied cells: cells within `reach` of each other along both
+/// axes join; with `wrap` the second axis is periodic with that many cells.
+fn connected(cells: &BTreeMap<Cell, Vec<usize>>, reach: i64, wrap: Option<i64>) -> Vec<Vec<usize>> {
     let mut seen: BTreeSet<Cell> = BTreeSet::new();
     let mut out = Vec::new();
-    let keys: Vec<Cell> = cells.keys().copied().collect();
-    for start in keys {
+    for &start in cells.keys() {
         if !seen.insert(start) {
             continue;
         }
@@ -224,10 +220,10 @@ fn components(pts: &[Point2<f64>], cell_m: f64, bridge: i32) -> Vec<Vec<usize>> 
             if let Some(v) = cells.get(&c) {
                 members.extend_from_slice(v);
             }
-            let b = i64::from(bridge);
-            for dx in -b..=b {
-                for dy in -b..=b {
-                    let n = (c.0 + dx, c.1 + dy);
+            for d0 in -reach..=reach {
+                for d1 in -reach..=reach {
+                    let n1 = wrap.map_or(c.1 + d1, |w| (c.1 + d1).rem_euclid(w));
+                    let n = (c.0 + d0, n1);
                     if cells.contains_key(&n) && seen.insert(n) {
                         stack.push(n);
                     }
@@ -237,6 +233,15 @@ fn components(pts: &[Point2<f64>], cell_m: f64, bridge: i32) -> Vec<Vec<usize>> 
         out.push(members);
     }
     out
+}
+
+/// Connected groups of points (positions in `pts`) on the grid, gaps of `bridge` cells allowed.
+fn components(pts: &[Point2<f64>], cell_m: f64, bridge: i32) -> Vec<Vec<usize>> {
+    let mut cells: BTreeMap<Cell, Vec<usize>> = BTreeMap::new();
+    for (i, q) in pts.iter().enumerate() {
+        cells.entry(cell_of(q, cell_m)).or_default().push(i);
+    }
+    connected(&cells, i64::from(bridge), None)
 }
 
 /// Connected groups of points (positions in `members`) in ring space: neighbours on one ring
@@ -255,32 +260,11 @@ fn ring_components(members: &[usize], rank: &[u16], az: &[f64], col_rad: f64) ->
             cells.entry((i64::from(*r), col(*a))).or_default().push(j);
         }
     }
-    let mut seen: BTreeSet<Cell> = BTreeSet::new();
-    let mut out = Vec::new();
-    let keys: Vec<Cell> = cells.keys().copied().collect();
-    for start in keys {
-        if !seen.insert(start) {
-            continue;
-        }
-        let mut stack = vec![start];
-        let mut group = Vec::new();
-        while let Some(c) = stack.pop() {
-            if let Some(v) = cells.get(&c) {
-                group.extend_from_slice(v);
-            }
-            for dr in -1..=1 {
-                for dc in -1..=1 {
-                    let n = (c.0 + dr, (c.1 + dc).rem_euclid(cols));
-                    if cells.contains_key(&n) && seen.insert(n) {
-                        stack.push(n);
-                    }
-                }
-            }
-        }
-        group.sort_unstable();
-        out.push(group);
+    let mut groups = connected(&cells, 1, Some(cols));
+    for g in &mut groups {
+        g.sort_unstable();
     }
-    out
+    groups
 }
 
 fn fill_of(rect: &Rect2, pts: &[Point2<f64>], cell_m: f64) -> f64 {
