@@ -14,8 +14,8 @@ use nalgebra::Point2;
 use super::calib_lidar_report::write_report;
 use super::output;
 use lidarstereo::calib::{
-    DetectConfig, ExtrinsicOptions, GrayF32, LidarCalibError, LidarCalibInput, LidarGate,
-    calibrate_lidar, check_gates, detect_checkerboard_f32, stereo_check,
+    BoardDetection, CornerPair, ExtrinsicOptions, LidarCalibError, LidarCalibInput, LidarGate,
+    calibrate_lidar, check_gates, stereo_check,
 };
 use lidarstereo::io::{self, Provenance};
 use rayon::prelude::*;
@@ -278,7 +278,7 @@ fn swapped_images(
     rights: &[Option<Corners>],
 ) -> Option<lidarstereo::calib::StereoCheck> {
     let (right, right_from_left) = (rig.right.as_ref()?, rig.right_from_left?);
-    let pairs: Vec<(Corners, Corners)> = inputs
+    let pairs: Vec<CornerPair> = inputs
         .iter()
         .zip(rights)
         .filter_map(|(i, r)| Some((i.corners_px.clone().ok()?, r.clone()?)))
@@ -287,41 +287,44 @@ fn swapped_images(
     (check.poses >= 3 && check.swapped()).then_some(check)
 }
 
-fn corners_of(
+/// One image's board (as `calib stereo` detects it), its size checked against `cam`.
+fn detect_for(
     path: &Path,
     cam: &lidarstereo::camera::CameraModel,
     board: &lidarstereo::calib::BoardSpec,
-) -> anyhow::Result<Result<Corners, String>> {
-    let img = io::read_image(path)?;
-    if (img.width(), img.height()) != (cam.width, cam.height) {
+) -> anyhow::Result<Result<BoardDetection, String>> {
+    let ((w, h), found) = super::calib_stereo::detect(path, board)?;
+    if (w, h) != (cam.width, cam.height) {
         anyhow::bail!(
-            "{}: image is {}x{}, the rig's camera is {}x{}",
+            "{}: image is {w}x{h}, the rig's camera is {}x{}",
             path.display(),
-            img.width(),
-            img.height(),
             cam.width,
             cam.height
         );
     }
-    Ok(
-        detect_checkerboard_f32(&GrayF32::from_any(&img), board, &DetectConfig::default())
-            .map(|d| d.corners_px.iter().map(|p| Point2::new(p.x, p.y)).collect())
-            .map_err(|e| format!("{}: {e}", e.code())),
-    )
+    Ok(found)
+}
+
+fn corners(d: &BoardDetection) -> Corners {
+    d.corners_px.iter().map(|p| Point2::new(p.x, p.y)).collect()
 }
 
 /// Reads one capture: the left image's corners (or why there are none), the cloud, and the
-/// right image's corners when there is a right image and camera.
+/// right image's corners when there is a right image and camera (a symmetric board's labelling
+/// follows the left image's, as in `calib stereo`).
 fn load_input(
     c: &Capture,
     rig: &lidarstereo::camera::Rig,
     board: &lidarstereo::calib::BoardSpec,
 ) -> anyhow::Result<(LidarCalibInput, Option<Corners>)> {
-    let corners_px = corners_of(&c.image, &rig.left, board)?;
-    let right = match (&c.right, &rig.right) {
-        (Some(p), Some(cam)) => corners_of(p, cam, board)?.ok(),
+    let left = detect_for(&c.image, &rig.left, board)?;
+    let right = match (&c.right, &rig.right, &left) {
+        (Some(p), Some(cam), Ok(l)) => detect_for(p, cam, board)?
+            .ok()
+            .map(|r| corners(&r.aligned_to(l))),
         _ => None,
     };
+    let corners_px = left.as_ref().map(corners).map_err(Clone::clone);
     let (cloud, _) = io::read_cloud(&c.cloud)?;
     Ok((
         LidarCalibInput {

@@ -173,11 +173,11 @@ fn expand(patterns: &[String], flag: &str) -> anyhow::Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Corners of the board in one image, or why not; with the image size.
-/// An image's size and its board, or why the board was not found.
-type Detection = ((u32, u32), Result<BoardDetection, String>);
+/// An image's size and its board, or why the board was not found (naming the image).
+pub(super) type Detection = ((u32, u32), Result<BoardDetection, String>);
 
-fn detect(path: &Path, board: &BoardSpec) -> anyhow::Result<Detection> {
+/// Detects the board in one image (`calib lidar` detects its images the same way).
+pub(super) fn detect(path: &Path, board: &BoardSpec) -> anyhow::Result<Detection> {
     let img = io::read_image(path)?;
     let gray = GrayF32::from_any(&img);
     let found = detect_checkerboard_f32(&gray, board, &DetectConfig::default())

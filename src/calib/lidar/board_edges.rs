@@ -13,6 +13,7 @@ use std::collections::BTreeMap;
 use nalgebra::{Point3, Vector3};
 
 use super::board_search::{LidarBoard, to_2d};
+use super::ring_sampling::{elevation, return_m};
 use crate::cloud::PointCloud;
 
 /// How the scan lines were found.
@@ -37,9 +38,7 @@ pub struct BoardEdges {
 }
 
 fn point(cloud: &PointCloud, i: usize, scale: f64) -> Option<Vector3<f64>> {
-    let p = cloud.xyz_m().get(i)?;
-    let v = Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])) * scale;
-    (v.iter().all(|c| c.is_finite()) && v.norm_squared() > 1e-12).then_some(v)
+    return_m(cloud.xyz_m().get(i)?, scale)
 }
 
 /// True when the cloud has rings and the board's points of each ring share one elevation
@@ -51,10 +50,7 @@ fn has_horizontal_rings(cloud: &PointCloud, board: &LidarBoard, scale: f64) -> b
     let mut per_ring: BTreeMap<u16, Vec<f64>> = BTreeMap::new();
     for &i in &board.indices {
         if let (Some(r), Some(p)) = (ring.get(i), point(cloud, i, scale)) {
-            per_ring
-                .entry(*r)
-                .or_default()
-                .push(p.z.atan2(p.x.hypot(p.y)));
+            per_ring.entry(*r).or_default().push(elevation(&p));
         }
     }
     if per_ring.len() < 2 {

@@ -15,7 +15,7 @@ use nalgebra::{Point2, Point3, Vector3};
 
 use super::board_plane::{Plane, fit_plane, ransac_plane};
 use super::board_rect::{Rect2, min_area_rect};
-use super::ring_sampling::RingSampling;
+use super::ring_sampling::{RingSampling, elevation, return_m};
 use crate::calib::board::BoardSpec;
 
 /// Where the board is expected, in the LiDAR frame.
@@ -35,24 +35,58 @@ pub struct BoardPrior {
     pub outline_margin_m: f64,
 }
 
-impl BoardPrior {
+/// The expected outline in its own frame: corner, unit edge directions, edge lengths, plane
+/// and margin.
+struct OutlineFrame {
+    corner: Vector3<f64>,
+    axes: [Vector3<f64>; 2],
+    lengths: [f64; 2],
+    plane: Plane,
+    margin_m: f64,
+}
+
+/// The region a prior admits, prepared once per search (the test runs for every point).
+struct PriorRegion {
+    centre: Vector3<f64>,
+    radius_m: f64,
+    outline: Option<OutlineFrame>,
+}
+
+impl PriorRegion {
+    fn new(prior: &BoardPrior) -> Self {
+        let outline = prior.outline_m.and_then(|[o, a, _, b]| {
+            let (ea, eb) = (a - o, b - o);
+            let plane = Plane::through(&o.coords, &ea.cross(&eb))?;
+            let (la, lb) = (ea.norm(), eb.norm());
+            (la > 0.0 && lb > 0.0).then(|| OutlineFrame {
+                corner: o.coords,
+                axes: [ea / la, eb / lb],
+                lengths: [la, lb],
+                plane,
+                margin_m: prior.outline_margin_m,
+            })
+        });
+        Self {
+            centre: prior.centre_m.coords,
+            radius_m: prior.radius_m,
+            outline,
+        }
+    }
+
     /// True when `p` is near enough to where the board is expected.
     fn admits(&self, p: &Vector3<f64>) -> bool {
-        if (p - self.centre_m.coords).norm() > self.radius_m {
+        if (p - self.centre).norm() > self.radius_m {
             return false;
         }
-        let Some([o, a, _, b]) = self.outline_m else {
+        let Some(f) = &self.outline else {
             return true;
         };
-        let (ea, eb) = (a - o, b - o);
-        let (la, lb) = (ea.norm(), eb.norm());
-        let Some(plane) = Plane::through(&o.coords, &ea.cross(&eb)) else {
-            return true;
-        };
-        let q = plane.ray_intersection(p).map_or(*p, |q| q.coords) - o.coords;
-        let m = self.outline_margin_m;
-        let (u, v) = (q.dot(&ea) / la.max(1e-12), q.dot(&eb) / lb.max(1e-12));
-        (-m..=la + m).contains(&u) && (-m..=lb + m).contains(&v)
+        let q = f.plane.ray_intersection(p).map_or(*p, |q| q.coords) - f.corner;
+        let m = f.margin_m;
+        f.axes
+            .iter()
+            .zip(f.lengths)
+            .all(|(axis, l)| (-m..=l + m).contains(&q.dot(axis)))
     }
 }
 
@@ -303,7 +337,7 @@ fn evaluate(
         [w.max(h), w.min(h)]
     };
     let shortfall = scan.map_or([0.0; 2], |sc| {
-        let els: Vec<f64> = patch.iter().map(|p| p.z.atan2(p.x.hypot(p.y))).collect();
+        let els: Vec<f64> = patch.iter().map(elevation).collect();
         let lo = els.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = els.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         sampling_shortfall_m(&plane, &rect, sc, [lo, hi])
@@ -380,14 +414,14 @@ pub fn find_board(
     scan: Option<&RingScan<'_>>,
     cfg: &BoardSearchConfig,
 ) -> BoardSearch {
+    let region = prior.map(PriorRegion::new);
     let mut index = Vec::new();
     let mut pts = Vec::new();
     for (i, p) in xyz_m.iter().enumerate() {
-        let v = Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])) * scale;
-        if !(v.iter().all(|c| c.is_finite()) && v.norm_squared() > 1e-12) {
+        let Some(v) = return_m(p, scale) else {
             continue;
-        }
-        if prior.is_some_and(|pr| !pr.admits(&v)) {
+        };
+        if region.as_ref().is_some_and(|r| !r.admits(&v)) {
             continue;
         }
         index.push(i);
@@ -395,20 +429,9 @@ pub fn find_board(
     }
     // Ring space: each kept point's ring by elevation order and its azimuth.
     let ring_space = scan.map(|sc| {
-        let els = &sc.sampling.elevations_rad;
         let rank: Vec<u16> = pts
             .iter()
-            .map(|p| {
-                let e = p.z.atan2(p.x.hypot(p.y));
-                let k = els.partition_point(|&c| c < e);
-                let below = k.checked_sub(1).and_then(|j| els.get(j));
-                let nearest = match (below, els.get(k)) {
-                    (Some(a), Some(b)) if e - a <= b - e => k - 1,
-                    (Some(_), None) => k - 1,
-                    _ => k,
-                };
-                u16::try_from(nearest).unwrap_or(u16::MAX)
-            })
+            .map(|p| u16::try_from(sc.sampling.nearest_ring(elevation(p))).unwrap_or(u16::MAX))
             .collect();
         let az: Vec<f64> = pts.iter().map(|p| p.y.atan2(p.x)).collect();
         let col = (sc.sampling.azimuth_step_rad * cfg.ring_gap_steps).max(1e-3);

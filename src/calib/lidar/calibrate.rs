@@ -203,13 +203,12 @@ fn not_found(
     s: &BoardSearch,
     near: bool,
 ) -> DroppedPose {
+    let [w, h] = board.backing_or_pattern_m();
     DroppedPose {
         name: input.name.clone(),
         reason: DropReason::BoardNotFound,
         message: format!(
-            "no planar patch of the board's size ({:.2} x {:.2} m) in {} points{}; patches refused: {}",
-            board.backing_or_pattern_m()[0],
-            board.backing_or_pattern_m()[1],
+            "no planar patch of the board's size ({w:.2} x {h:.2} m) in {} points{}; patches refused: {}",
             input.cloud.len(),
             if near { " near the expected place" } else { "" },
             if s.refused.is_empty() {
@@ -379,11 +378,12 @@ fn blind_start(
     }
     let with = poses.iter().filter(|p| !p.candidates.is_empty()).count();
     if with < 3 {
+        let [w, h] = board.backing_or_pattern_m();
         return Err(LidarCalibError::BoardNotFound {
             found: with,
             poses: poses.len(),
-            width_m: board.backing_or_pattern_m()[0],
-            height_m: board.backing_or_pattern_m()[1],
+            width_m: w,
+            height_m: h,
             examples: refused.join(" | "),
         });
     }

@@ -5,10 +5,11 @@
 use super::extrinsic::ExtrinsicQuality;
 use crate::geom::{Left, Lidar, Transform};
 
-/// The gates. Defaults hold with margin on every synthetic session (Livox Mid-70, VLP-16,
-/// Ouster OS1-64, boards at 1.5–6 m, 0.1–0.3 px corner noise, 2–3 cm range noise: reprojection
-/// ≤ 0.3 px, plane RMS 15–30 mm, std ≤ 3 mm / 0.05°) and fail the broken ones (a wrong board
-/// size, shuffled clouds, tens of metres of translation).
+/// The gates. The defaults hold with margin on the synthetic sessions of the test suite
+/// (Livox Mid-70, VLP-16, Ouster OS1-64; boards at 2–6 m; 0.1 px corner noise; 1.5–2 cm range
+/// noise), which measured reprojection 0.09–0.17 px, plane RMS 13–18 mm, std ≤ 3.1 mm and
+/// ≤ 0.12°, and they fail the broken ones (a wrong board size, shuffled clouds, tens of metres
+/// of translation).
 #[derive(Clone, Debug, PartialEq)]
 pub struct LidarGate {
     /// Largest RMS reprojection of the camera's board poses, pixels (1.0: the detector's

@@ -54,6 +54,18 @@ impl RingSampling {
         }
     }
 
+    /// The ring whose elevation is nearest `el` (rad): its index in `elevations_rad`.
+    #[must_use]
+    pub fn nearest_ring(&self, el: f64) -> usize {
+        let e = &self.elevations_rad;
+        let k = e.partition_point(|&c| c < el);
+        match (k.checked_sub(1).and_then(|j| e.get(j)), e.get(k)) {
+            (Some(a), Some(b)) if el - a <= b - el => k - 1,
+            (Some(_), None) => k - 1,
+            _ => k,
+        }
+    }
+
     /// The largest ring spacing over elevations `[lo, hi]` (rad), the rings just outside it
     /// included.
     #[must_use]
@@ -68,11 +80,14 @@ impl RingSampling {
     }
 }
 
-fn elevation(p: &Vector3<f64>) -> f64 {
+/// Elevation of a point seen from the LiDAR's origin, radians.
+pub(super) fn elevation(p: &Vector3<f64>) -> f64 {
     p.z.atan2(p.x.hypot(p.y))
 }
 
-fn valid(p: &[f32; 3], scale: f64) -> Option<Vector3<f64>> {
+/// A return in metres (coordinates times `scale`); `None` for a non-finite point or one at the
+/// origin (no return, as Livox drivers write them).
+pub(super) fn return_m(p: &[f32; 3], scale: f64) -> Option<Vector3<f64>> {
     let v = Vector3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])) * scale;
     (v.iter().all(|c| c.is_finite()) && v.norm_squared() > 1e-12).then_some(v)
 }
@@ -81,7 +96,7 @@ fn valid(p: &[f32; 3], scale: f64) -> Option<Vector3<f64>> {
 fn azimuth_step(xyz: &[[f32; 3]], ring: &[u16], scale: f64) -> f64 {
     let mut per_ring: BTreeMap<u16, Vec<f64>> = BTreeMap::new();
     for (p, r) in xyz.iter().zip(ring) {
-        if let Some(v) = valid(p, scale) {
+        if let Some(v) = return_m(p, scale) {
             per_ring.entry(*r).or_default().push(v.y.atan2(v.x));
         }
     }
@@ -106,7 +121,7 @@ fn azimuth_step(xyz: &[[f32; 3]], ring: &[u16], scale: f64) -> f64 {
 pub fn rings_from_field(xyz: &[[f32; 3]], ring: &[u16], scale: f64) -> Option<RingSampling> {
     let mut per_ring: BTreeMap<u16, Vec<f64>> = BTreeMap::new();
     for (p, r) in xyz.iter().zip(ring) {
-        if let Some(v) = valid(p, scale) {
+        if let Some(v) = return_m(p, scale) {
             per_ring.entry(*r).or_default().push(elevation(&v));
         }
     }
@@ -144,7 +159,7 @@ pub fn recover_rings(xyz: &[[f32; 3]], scale: f64) -> Option<(Vec<u16>, RingSamp
     let mut el: Vec<(f64, usize)> = xyz
         .iter()
         .enumerate()
-        .filter_map(|(i, p)| valid(p, scale).map(|v| (elevation(&v), i)))
+        .filter_map(|(i, p)| return_m(p, scale).map(|v| (elevation(&v), i)))
         .collect();
     if el.len() < 100 {
         return None;
@@ -170,7 +185,7 @@ pub fn recover_rings(xyz: &[[f32; 3]], scale: f64) -> Option<(Vec<u16>, RingSamp
     }
     let centres: Vec<f64> = rings.iter().map(|&(a, b)| el[(a + b) / 2].0).collect();
     let sampling = RingSampling {
-        elevations_rad: centres.clone(),
+        elevations_rad: centres,
         azimuth_step_rad: 0.0,
         recovered: true,
     };
@@ -183,16 +198,7 @@ pub fn recover_rings(xyz: &[[f32; 3]], scale: f64) -> Option<(Vec<u16>, RingSamp
     }
     let mut ring = vec![0u16; xyz.len()];
     for &(e, i) in &el {
-        let k = centres.partition_point(|&c| c < e);
-        let nearest = match (
-            k.checked_sub(1).and_then(|j| centres.get(j)),
-            centres.get(k),
-        ) {
-            (Some(a), Some(b)) if e - a <= b - e => k - 1,
-            (Some(_), None) => k - 1,
-            _ => k,
-        };
-        if let (Some(r), Ok(n)) = (ring.get_mut(i), u16::try_from(nearest)) {
+        if let (Some(r), Ok(n)) = (ring.get_mut(i), u16::try_from(sampling.nearest_ring(e))) {
             *r = n;
         }
     }
