@@ -21,8 +21,10 @@ Then, for each trainer whose repository is checked out in bench/peers/trainers/ 
                                 KITTILoader.myImageFloder, eval mode on ds-crop
   - trainers/GwcNet             datasets/kitti_dataset.KITTIDataset("ds", "ds/train.txt"),
                                 eval mode on ds-crop (pads to 1248x384)
-LaC-GwcNet uses GwcNet's KITTIDataset; point --trainers at a tree whose GwcNet/ is LaC's to
-check it. The real loaders need numpy, torch (CPU is enough), Pillow and opencv-python in the
+  - trainers/Lac-GwcNet         dataloader/KITTIloader.kt_loader + myDataset (its own loader,
+                                PSMNet-style), eval mode on ds-crop
+The real loaders need numpy, torch + torchvision (CPU is enough), Pillow, opencv-python and
+scikit-image (RAFT-Stereo's augmentor imports it) in the
 running interpreter; this script installs nothing.
 
 --stand-in (no checkout, standard library only): this machine had neither the trainers' code
@@ -136,8 +138,9 @@ def make_builds(args, work):
             shutil.copytree(caps_in / names[k % len(names)], caps / f"cap{k:03}")
     else:
         field = work / "field"
-        run([exe, "synth", "field", "--out", field, "--captures", args.synth_captures,
-             "--width-px", "1280", "--height-px", "720", "--window-s", "0.5"])
+        if not (args.reuse and (field / "rig.json").is_file()):
+            run([exe, "synth", "field", "--out", field, "--captures", args.synth_captures,
+                 "--width-px", "1280", "--height-px", "720", "--window-s", "0.5"])
         rig, caps = field / "rig.json", field
     common = ["dataset", "build", "--rig", rig, "--captures", caps, "--quiet"]
     builds = {
@@ -146,6 +149,9 @@ def make_builds(args, work):
         "crop": (work / "ds-crop", ["--split-layout", "folders", "--crop", args.crop]),
     }
     for out, extra in builds.values():
+        if args.reuse and (out / "manifest.json").is_file():
+            print(f"  reusing {out}")
+            continue
         run([exe, *common, "--out", out, *extra])
     return {k: v[0] for k, v in builds.items()}
 
@@ -208,12 +214,13 @@ def stand_in(ds, lists, frames):
         print(f"  stand-in RAFT KITTI(root={root.name}): {len(disps)} samples, values and masks equal")
 
 
-def raft_like(name, dataset, lists, expect):
+def raft_like(name, dataset, lists, expect, sign):
+    """`sign`: RAFT-Stereo stores the disparity as flow -d, IGEV as +d."""
     assert len(dataset) == expect, f"{name}: {len(dataset)} samples, expected {expect}"
     for i in range(len(dataset)):
         item = dataset[i]
         paths, flow, valid = item[0], item[-2], item[-1]
-        disp = (-flow[0]).numpy()
+        disp = (sign * flow[0]).numpy()
         compare(name, disp, valid.numpy() > 0, lists / "training" / "disp_occ_0" / Path(paths[2]).name)
     print(f"  {name}: {len(dataset)} samples, values and masks equal")
 
@@ -222,7 +229,7 @@ def raft(repo, ds, lists, frames):
     sys.path.insert(0, str(repo))
     from core.stereo_datasets import KITTI  # noqa: E402
     for s in ("train", "val"):
-        raft_like(f"RAFT-Stereo KITTI(root={s})", KITTI(None, root=str(ds / s)), lists, len(frames[s]))
+        raft_like(f"RAFT-Stereo KITTI(root={s})", KITTI(None, root=str(ds / s)), lists, len(frames[s]), -1)
     sys.path.remove(str(repo))
     for m in [m for m in sys.modules if m == "core" or m.startswith("core.")]:
         del sys.modules[m]
@@ -237,7 +244,7 @@ def igev(repo, ds, lists, frames):
         d.image_list = [[l, l.replace("image_2", "image_3")]
                         for l in sorted(glob.glob(str(ds / s / "training/image_2/*_10.png")))]
         d.disparity_list = [l.replace("image_2", "disp_occ_0") for l, _ in d.image_list]
-        raft_like(f"IGEV StereoDataset({s})", d, lists, len(frames[s]))
+        raft_like(f"IGEV StereoDataset({s})", d, lists, len(frames[s]), 1)
     sys.path.remove(str(repo))
     for m in [m for m in sys.modules if m == "core" or m.startswith("core.")]:
         del sys.modules[m]
@@ -256,11 +263,20 @@ def psmnet(repo, ds, crop, lists, frames):
         w, h, _, _ = disp_truth(crop / "val" / "training" / "disp_occ_0" / Path((d + dv)[i]).name)
         compare("PSMNet eval", disp, disp > 0,
                 crop / "val" / "training" / "disp_occ_0" / Path((d + dv)[i]).name, h - 368, w - 1232)
+    for q in (str(repo), str(repo / "dataloader")):
+        sys.path.remove(q)
+    for m in [m for m in sys.modules if m.split(".")[0] in ("dataloader", "preprocess", "KITTIloader2015", "KITTILoader")]:
+        del sys.modules[m]
     print(f"  PSMNet: {len(frames['train'])} train, eval crop 1232x368 of {len(loader)} val frames equal")
 
 
 def gwcnet(repo, ds, crop, lists, frames):
     sys.path.insert(0, str(repo))
+    import numpy as np  # noqa: E402
+    if not hasattr(np.lib, "pad"):
+        # GwcNet was written for numpy 1.x, whose np.lib.pad numpy 2 removed: the same function.
+        print("  GwcNet: numpy >= 2 has no np.lib.pad; glue np.lib.pad = np.pad (or pin numpy < 2)")
+        np.lib.pad = np.pad
     from datasets.kitti_dataset import KITTIDataset  # noqa: E402
     train = KITTIDataset(str(ds) + "/", str(ds / "train.txt"), True)
     assert len(train) == len(frames["train"]), len(train)
@@ -274,6 +290,29 @@ def gwcnet(repo, ds, crop, lists, frames):
     print(f"  GwcNet: {len(train)} train (512x256 crops), {len(val)} val padded to 1248x384, equal")
 
 
+def lacgwcnet(repo, ds, crop, lists, frames):
+    """LaC-GwcNet (paper 001's network) has its own PSMNet-style loader, not GwcNet's."""
+    sys.path.insert(0, str(repo))
+    from dataloader import KITTIloader as kt  # noqa: E402
+    l, r, d, lv, rv, dv = kt.kt_loader(str(ds / "train" / "training"))
+    assert len(l + lv) == len(frames["train"]), len(l + lv)
+    train = kt.myDataset(l + lv, r + rv, d + dv, training=True)
+    _, _, disp = train[0]
+    assert disp.shape == (256, 512), disp.shape
+    l, r, d, lv, rv, dv = kt.kt_loader(str(crop / "val" / "training"))
+    val = kt.myDataset(l + lv, r + rv, d + dv, training=False)
+    for i in range(len(val)):
+        _, _, disp = val[i]
+        truth = crop / "val" / "training" / "disp_occ_0" / Path((d + dv)[i]).name
+        w, h, _, _ = disp_truth(truth)
+        compare("LaC-GwcNet eval", disp, disp > 0, truth, h - 368, w - 1232)
+    sys.path.remove(str(repo))
+    for m in [m for m in sys.modules if m == "dataloader" or m.startswith("dataloader.")]:
+        del sys.modules[m]
+    print(f"  LaC-GwcNet: {len(frames['train'])} train (512x256 crops), eval crop 1232x368 of "
+          f"{len(val)} val frames equal")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--bin", default=ROOT / "target" / "release" / "lidarstereo")
@@ -285,6 +324,7 @@ def main():
     ap.add_argument("--trainers", default=HERE / "trainers")
     ap.add_argument("--stand-in", action="store_true", help="standard-library RAFT KITTI stand-in only")
     ap.add_argument("--keep", help="build into this folder and keep it")
+    ap.add_argument("--reuse", action="store_true", help="with --keep: reuse builds already there")
     args = ap.parse_args()
     work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="trainer-loaders-"))
     work.mkdir(parents=True, exist_ok=True)
@@ -302,11 +342,12 @@ def main():
             ("IGEV/IGEV-Stereo", igev, ()),
             ("PSMNet", psmnet, (b["crop"],)),
             ("GwcNet", gwcnet, (b["crop"],)),
+            ("Lac-GwcNet", lacgwcnet, (b["crop"],)),
         ]:
             if not (t / name).is_dir():
                 print(f"  {name}: not checked out in {t}, skipped")
                 continue
-            if fn in (psmnet, gwcnet):
+            if fn in (psmnet, gwcnet, lacgwcnet):
                 fn(t / name, b["folders"], *extra, b["lists"], frames)
             else:
                 fn(t / name, b["folders"], b["lists"], frames)
