@@ -45,6 +45,28 @@ impl FromStr for ImageSize {
     }
 }
 
+/// `--png-compression`: written PNG files' deflate effort.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum PngCompressionArg {
+    /// Fast deflate (fdeflate): several times faster to write, files about 1.2× larger.
+    #[default]
+    Fast,
+    /// zlib level 6.
+    Default,
+    /// Smallest files, slowest.
+    Best,
+}
+
+impl From<PngCompressionArg> for lidarstereo::io::PngCompression {
+    fn from(a: PngCompressionArg) -> Self {
+        match a {
+            PngCompressionArg::Fast => Self::Fast,
+            PngCompressionArg::Default => Self::Default,
+            PngCompressionArg::Best => Self::Best,
+        }
+    }
+}
+
 /// Units of OpenCV translations.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
 pub enum LengthUnitArg {

@@ -53,6 +53,9 @@ pub struct Cli {
     /// Worker threads [default: one per core]. Outputs are byte-identical at any count.
     #[arg(short = 'j', long, global = true, value_name = "N")]
     pub threads: Option<std::num::NonZeroUsize>,
+    /// Deflate effort of every PNG the command writes (the pixels are the same at each).
+    #[arg(long, global = true, value_enum, default_value_t = args::PngCompressionArg::Fast)]
+    pub png_compression: args::PngCompressionArg,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -208,6 +211,7 @@ pub fn main() -> ExitCode {
         output::error(&anyhow::anyhow!("--threads {n}: {e}"));
         return ExitCode::from(2);
     }
+    lidarstereo::io::set_png_compression(cli.png_compression.into());
     let result = match &cli.command {
         Command::Inspect(args) => inspect::run(args),
         Command::Calib(CalibCommand::Convert(args)) => calib_convert::run(args),

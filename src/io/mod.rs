@@ -30,6 +30,7 @@ pub use self::image::pfm::{
     PfmImage, disparity_from_pfm, encode_pfm_disparity, parse_pfm, read_pfm, read_pfm_disparity,
     write_pfm_disparity,
 };
+pub use self::image::png_compression::{PngCompression, png_compression, set_png_compression};
 pub use atomic::write_atomic;
 pub use calib::board_file::{board_from_json, read_board};
 pub use calib::file::{CalibFormat, read_calibration, write_calibration};

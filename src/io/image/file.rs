@@ -8,11 +8,11 @@ use std::io::Cursor;
 use std::path::Path;
 
 use image::codecs::jpeg::JpegEncoder;
-use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+use image::codecs::png::{FilterType, PngEncoder};
 use image::{ColorType, DynamicImage, ImageDecoder, ImageError, ImageFormat, ImageReader, Limits};
 
 use crate::image::{AnyImage, ImageBuf};
-use crate::io::{IoError, write_atomic};
+use crate::io::{IoError, png_compression, write_atomic};
 
 /// The largest width or height accepted when reading an image, pixels.
 pub const MAX_IMAGE_SIDE_PX: u32 = 1 << 16;
@@ -229,7 +229,8 @@ fn write_format(path: &Path) -> Result<WriteFormat, IoError> {
 /// Writes an image, atomically; the format follows the extension.
 ///
 /// `.png`: any [`AnyImage`] (16-bit kept). `.jpg`/`.jpeg`: 8-bit gray or RGB, baseline JPEG at
-/// quality [`JPEG_QUALITY`]. Output is deterministic (fixed compression settings).
+/// quality [`JPEG_QUALITY`]. Output is deterministic (fixed compression settings; PNG's deflate
+/// effort is the process-wide [`crate::io::png_compression`], which never changes the pixels).
 ///
 /// # Errors
 /// [`IoError::UnknownFormat`] for another extension, [`IoError::Unrepresentable`] for a 16-bit
@@ -239,8 +240,18 @@ pub fn write_image(path: &Path, image: &AnyImage) -> Result<(), IoError> {
     write_atomic(path, &bytes)
 }
 
-/// Encodes an image the way [`write_image`] writes it; `path` picks the format.
+/// Encodes an image the way [`write_image`] writes it; `path` picks the format, and PNG's
+/// deflate effort is the process-wide [`png_compression`].
 pub(crate) fn encode_image(path: &Path, image: &AnyImage) -> Result<Vec<u8>, IoError> {
+    encode_image_with(path, image, png_compression())
+}
+
+/// [`encode_image`] at a given PNG compression.
+pub(crate) fn encode_image_with(
+    path: &Path,
+    image: &AnyImage,
+    compression: crate::io::PngCompression,
+) -> Result<Vec<u8>, IoError> {
     let format = write_format(path)?;
     let dynamic = dynamic_from_any(image).ok_or_else(|| IoError::Unrepresentable {
         format: "PNG",
@@ -251,7 +262,7 @@ pub(crate) fn encode_image(path: &Path, image: &AnyImage) -> Result<Vec<u8>, IoE
     let result = match format {
         WriteFormat::Png => dynamic.write_with_encoder(PngEncoder::new_with_quality(
             &mut out,
-            CompressionType::Default,
+            compression.compression_type(),
             FilterType::Adaptive,
         )),
         WriteFormat::Jpeg => {
@@ -353,6 +364,31 @@ mod tests {
             AnyImage::Rgb16(rgb16),
         ] {
             assert_eq!(roundtrip("a.png", &img), img);
+        }
+    }
+
+    #[test]
+    fn every_png_compression_stores_the_same_pixels() {
+        use crate::io::PngCompression;
+        // Textured enough that the levels' deflate streams differ.
+        let rgb = ImageBuf::from_fn(97, 61, |x, y| {
+            let v = (x * 31 + y * 17 + (x * y) % 13) as u8;
+            [v, v.wrapping_mul(3), (x ^ y) as u8]
+        });
+        let deep = ImageBuf::from_fn(97, 61, |x, y| (x * 641 + y * 977) as u16);
+        for img in [AnyImage::Rgb8(rgb), AnyImage::Gray16(deep)] {
+            let mut sizes = Vec::new();
+            for level in [
+                PngCompression::Fast,
+                PngCompression::Default,
+                PngCompression::Best,
+            ] {
+                let bytes = encode_image_with(Path::new("a.png"), &img, level).unwrap();
+                let back = decode_image(&bytes, Path::new("a.png")).unwrap().image;
+                assert_eq!(back, img, "{level:?}");
+                sizes.push(bytes.len());
+            }
+            assert!(sizes[2] <= sizes[1], "{sizes:?}");
         }
     }
 

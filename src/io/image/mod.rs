@@ -4,3 +4,4 @@ pub(super) mod disparity_file;
 pub(super) mod disparity_kitti;
 pub(super) mod file;
 pub(super) mod pfm;
+pub(super) mod png_compression;
