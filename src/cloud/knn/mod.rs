@@ -8,6 +8,7 @@
 //! runs 3.0–3.8× faster than Open3D's on 100k generated points and 2.5–3.2× (most runs 2.7×) on
 //! a 138k-point rosette scan.
 
+mod choice;
 mod dist2;
 pub(crate) mod doubles;
 mod group_boxes;
@@ -20,6 +21,7 @@ use std::num::NonZero;
 use kiddo::{Eytzinger, FlatVec, KdTree, SquaredEuclidean};
 use rayon::prelude::*;
 
+pub(crate) use choice::Search;
 pub(crate) use dist2::{Dist2, Dist2F32, Dist2F64};
 use group_boxes::GroupBoxes;
 pub(crate) use morton::{copy_runs, morton_order};
@@ -105,9 +107,71 @@ impl Knn {
         D: Dist2,
         R: Send + Sync + Copy,
     {
+        let Some(kk) = NonZero::new(k.min(self.len())) else {
+            return Vec::new();
+        };
+        self.map_neighbours_with::<D, R>(self.search_for(kk), k, f)
+    }
+
+    /// [`Self::map_neighbours`] by a given search (both are exact: the results are the same).
+    pub(crate) fn map_neighbours_with<D, R>(
+        &self,
+        search: Search,
+        k: usize,
+        f: impl Fn(&[D::Out]) -> R + Sync,
+    ) -> Vec<R>
+    where
+        D: Dist2,
+        R: Send + Sync + Copy,
+    {
         let Some(k) = NonZero::new(k.min(self.len())) else {
             return Vec::new();
         };
+        let sorted = match search {
+            Search::Groups => self.by_groups::<D, R>(k, &f),
+            Search::PerPoint => self.per_point::<D, R>(k, &f),
+        };
+        // Back to subset order.
+        let mut rank = vec![0usize; sorted.len()];
+        for (i, &pos) in self.order.iter().enumerate() {
+            if let Some(r) = rank.get_mut(pos) {
+                *r = i;
+            }
+        }
+        rank.iter()
+            .filter_map(|&i| sorted.get(i).copied())
+            .collect()
+    }
+
+    /// One tree query per point, in Morton order (consecutive queries walk the same nodes);
+    /// a point with k exact copies gets k zeros without a search.
+    fn per_point<D, R>(&self, k: NonZero<usize>, f: &(impl Fn(&[D::Out]) -> R + Sync)) -> Vec<R>
+    where
+        D: Dist2,
+        R: Send + Sync + Copy,
+    {
+        self.sorted_xyz_m
+            .par_iter()
+            .zip(&self.copies)
+            .map_init(
+                || Scratch::<D::Out>::new(&self.tree),
+                |s, (p, &c)| {
+                    if c as usize >= k.get() {
+                        s.zeros.resize(k.get(), D::ZERO);
+                        return f(s.zeros.get(..k.get()).unwrap_or_default());
+                    }
+                    self.one_point::<D, R>(p, k, f, s).0
+                },
+            )
+            .collect()
+    }
+
+    /// The grouped search, results in Morton order.
+    fn by_groups<D, R>(&self, k: NonZero<usize>, f: &(impl Fn(&[D::Out]) -> R + Sync)) -> Vec<R>
+    where
+        D: Dist2,
+        R: Send + Sync + Copy,
+    {
         let runs: Vec<Vec<R>> = self
             .sorted_xyz_m
             .par_chunks(GROUP * RUN)
@@ -120,23 +184,13 @@ impl Knn {
                     for (g, group) in run.chunks(GROUP).enumerate() {
                         let first = r * GROUP * RUN + g * GROUP;
                         reach_guess =
-                            self.group::<D, R>(group, first, k, &f, reach_guess, scratch, &mut out);
+                            self.group::<D, R>(group, first, k, f, reach_guess, scratch, &mut out);
                     }
                     out
                 },
             )
             .collect();
-        let sorted: Vec<R> = runs.into_iter().flatten().collect();
-        // Back to subset order.
-        let mut rank = vec![0usize; sorted.len()];
-        for (i, &pos) in self.order.iter().enumerate() {
-            if let Some(r) = rank.get_mut(pos) {
-                *r = i;
-            }
-        }
-        rank.iter()
-            .filter_map(|&i| sorted.get(i).copied())
-            .collect()
+        runs.into_iter().flatten().collect()
     }
 
     /// The neighbours of a group of nearby points, from one shared candidate list, pushed to
@@ -378,12 +432,15 @@ impl Knn {
             .with_scratch(&mut s.nearest)
             .execute();
         let dk2 = found.iter().fold(0.0_f64, |m, n| m.max(n.distance));
-        let mut out: Vec<D::Out> = found
-            .iter()
-            .filter_map(|n| Some(D::dist2(p, pts.get(n.item as usize)?)))
-            .collect();
-        D::sort(&mut out);
-        (f(&out), dk2)
+        // Into a reused buffer: a fresh vector per query cost an allocation per point.
+        s.all.clear();
+        s.all.extend(
+            found
+                .iter()
+                .filter_map(|n| Some(D::dist2(p, pts.get(n.item as usize)?))),
+        );
+        D::sort(&mut s.all);
+        (f(&s.all), dk2)
     }
 }
 

@@ -133,3 +133,64 @@ fn subsets_and_tiny_clouds() {
             .is_empty()
     );
 }
+
+/// A small spinning scan: 16 rings of 360 returns at 5–40 m, a few cm of noise.
+fn rings() -> Vec<[f32; 3]> {
+    let mut r = rng(11);
+    (0..16 * 360)
+        .map(|i| {
+            let (ring, step) = (i / 360, i % 360);
+            let elev = -0.3 + 0.02 * ring as f32;
+            let az = step as f32 * std::f32::consts::TAU / 360.0;
+            let range = 5.0 + 35.0 * (1.0 + (az * 3.0).sin()) * 0.5 + 0.03 * r();
+            [range * az.cos(), range * az.sin(), range * elev.sin()]
+        })
+        .collect()
+}
+
+#[test]
+fn both_searches_equal_brute_force_and_rings_choose_per_point() {
+    let mut all = clouds();
+    all.push(("rings", rings()));
+    for (name, pts) in all {
+        let subset: Vec<usize> = (0..pts.len()).collect();
+        let knn = Knn::new(&pts, &subset).unwrap();
+        for k in [1, 2, 7, 51] {
+            for search in [Search::Groups, Search::PerPoint] {
+                let got = knn.map_neighbours_with::<Dist2F64, _>(search, k, summary::<Dist2F64>);
+                assert_eq!(
+                    got,
+                    brute::<Dist2F64>(&pts, k),
+                    "{name} k={k} {search:?} f64"
+                );
+                let got = knn.map_neighbours_with::<Dist2F32, _>(search, k, summary::<Dist2F32>);
+                assert_eq!(
+                    got,
+                    brute::<Dist2F32>(&pts, k),
+                    "{name} k={k} {search:?} f32"
+                );
+            }
+        }
+    }
+    // The shape decides: rings are spread thin along the scan, a volume is not.
+    let ring_pts = rings();
+    let subset: Vec<usize> = (0..ring_pts.len()).collect();
+    let knn = Knn::new(&ring_pts, &subset).unwrap();
+    let k = NonZero::new(2).unwrap();
+    assert_eq!(
+        knn.search_for(k),
+        Search::PerPoint,
+        "{:?}",
+        knn.group_spread(k)
+    );
+    let mut r = rng(3);
+    let volume: Vec<[f32; 3]> = (0..20_000).map(|_| [r(), r(), r()]).collect();
+    let knn = Knn::new(&volume, &(0..volume.len()).collect::<Vec<_>>()).unwrap();
+    let k = NonZero::new(20).unwrap();
+    assert_eq!(
+        knn.search_for(k),
+        Search::Groups,
+        "{:?}",
+        knn.group_spread(k)
+    );
+}
