@@ -53,8 +53,65 @@ pub struct PhotometricPair {
 }
 
 /// Census code per pixel: bit set where the neighbour is darker than the centre (neighbours
-/// outside the image count as equal, bit clear).
+/// outside the image count as equal, bit clear). Bits run over the window row by row, the
+/// first neighbour in the highest bit.
+///
+/// Rows in parallel; within a row, one neighbour offset at a time over the whole row (a
+/// shift, a compare and an or per pixel, which the compiler vectorises): the per-pixel window
+/// loop with bounds-checked reads was a quarter of `dataset build`'s time.
 fn census(gray: &ImageBuf<u8>, r: u32) -> ImageBuf<u64> {
+    let (w, h) = (gray.width() as usize, gray.height() as usize);
+    let src = gray.as_slice();
+    let r = r as usize;
+    ImageBuf::from_rows_par(gray.width(), gray.height(), 0u64, |y, out| {
+        let Some(centre) = src.get(y * w..(y + 1) * w) else {
+            return;
+        };
+        for yy in (y as i64 - r as i64)..=(y + r) as i64 {
+            for dx in -(r as i64)..=r as i64 {
+                if yy == y as i64 && dx == 0 {
+                    continue;
+                }
+                // Pixels whose neighbour lies outside the image get a clear bit.
+                let row = usize::try_from(yy)
+                    .ok()
+                    .filter(|&yy| yy < h)
+                    .and_then(|yy| src.get(yy * w..(yy + 1) * w));
+                let (lo, hi) = (
+                    dx.min(0).unsigned_abs() as usize,
+                    w.saturating_sub(dx.max(0) as usize),
+                );
+                match row {
+                    Some(row) if lo < hi => {
+                        for o in out.iter_mut().take(lo) {
+                            *o <<= 1;
+                        }
+                        let shifted = row.get((lo as i64 + dx) as usize..(hi as i64 + dx) as usize);
+                        if let (Some(n), Some(c), Some(o)) =
+                            (shifted, centre.get(lo..hi), out.get_mut(lo..hi))
+                        {
+                            for ((o, &n), &c) in o.iter_mut().zip(n).zip(c) {
+                                *o = (*o << 1) | u64::from(n < c);
+                            }
+                        }
+                        for o in out.iter_mut().skip(hi) {
+                            *o <<= 1;
+                        }
+                    }
+                    _ => {
+                        for o in out.iter_mut() {
+                            *o <<= 1;
+                        }
+                    }
+                }
+            }
+        }
+    })
+}
+
+/// The per-pixel census of the first version, kept to check [`census`] against.
+#[cfg(test)]
+fn census_per_pixel(gray: &ImageBuf<u8>, r: u32) -> ImageBuf<u64> {
     let (w, h) = (gray.width(), gray.height());
     let r = i64::from(r);
     ImageBuf::from_fn(w, h, |x, y| {
@@ -235,6 +292,23 @@ pub fn apply_photometric_check(
 mod tests {
     use super::*;
     use crate::project::ProjectionReport;
+
+    #[test]
+    fn row_census_equals_the_per_pixel_census() {
+        let mut state = 9u64;
+        for (w, h) in [(1, 1), (2, 5), (7, 3), (40, 23), (3, 40)] {
+            let img = ImageBuf::from_fn(w, h, |_, _| {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1);
+                // Few levels, so equal neighbours (bit clear) are common.
+                ((state >> 60) * 17) as u8
+            });
+            for r in 1..=3 {
+                assert_eq!(census(&img, r), census_per_pixel(&img, r), "{w}x{h} r {r}");
+            }
+        }
+    }
 
     /// A textured pair with true disparity 5 px everywhere.
     fn pair() -> (ImageBuf<u8>, ImageBuf<u8>) {
