@@ -32,7 +32,9 @@ mod suite {
     mod otsu_reference;
     mod parser_fuzz;
     mod pcl_fixtures;
+    mod png_compression;
     mod project_cli;
+    mod real_references;
     mod reliability;
     mod rosbag_ingest;
     mod sor_reference;
