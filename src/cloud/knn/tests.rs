@@ -134,14 +134,14 @@ fn subsets_and_tiny_clouds() {
     );
 }
 
-/// A small spinning scan: 16 rings of 360 returns at 5–40 m, a few cm of noise.
-fn rings() -> Vec<[f32; 3]> {
+/// A spinning scan: 16 rings of `per_ring` returns at 5–40 m, a few cm of noise.
+fn rings(per_ring: usize) -> Vec<[f32; 3]> {
     let mut r = rng(11);
-    (0..16 * 360)
+    (0..16 * per_ring)
         .map(|i| {
-            let (ring, step) = (i / 360, i % 360);
+            let (ring, step) = (i / per_ring, i % per_ring);
             let elev = -0.3 + 0.02 * ring as f32;
-            let az = step as f32 * std::f32::consts::TAU / 360.0;
+            let az = step as f32 * std::f32::consts::TAU / per_ring as f32;
             let range = 5.0 + 35.0 * (1.0 + (az * 3.0).sin()) * 0.5 + 0.03 * r();
             [range * az.cos(), range * az.sin(), range * elev.sin()]
         })
@@ -151,7 +151,7 @@ fn rings() -> Vec<[f32; 3]> {
 #[test]
 fn both_searches_equal_brute_force_and_rings_choose_per_point() {
     let mut all = clouds();
-    all.push(("rings", rings()));
+    all.push(("rings", rings(360)));
     for (name, pts) in all {
         let subset: Vec<usize> = (0..pts.len()).collect();
         let knn = Knn::new(&pts, &subset).unwrap();
@@ -172,8 +172,9 @@ fn both_searches_equal_brute_force_and_rings_choose_per_point() {
             }
         }
     }
-    // The shape decides: rings are spread thin along the scan, a volume is not.
-    let ring_pts = rings();
+    // The shape decides: a scan's rings, points 1–6 cm apart along them and 10–80 cm apart
+    // across, are spread thin for k = 2; a volume is not.
+    let ring_pts = rings(4000);
     let subset: Vec<usize> = (0..ring_pts.len()).collect();
     let knn = Knn::new(&ring_pts, &subset).unwrap();
     let k = NonZero::new(2).unwrap();
