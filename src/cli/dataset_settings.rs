@@ -15,7 +15,7 @@ use lidarstereo::cloud::{Axis, PartitionMode, SorSemantics};
 use lidarstereo::dataset::{
     BuildConfig, Crop, FrameSize, Layout, SplitLayout, SplitRatio, Variant,
 };
-use lidarstereo::project::{PhotometricConfig, SurfaceFit};
+use lidarstereo::project::{DensifyConfig, PhotometricConfig, SurfaceFit};
 
 /// A clap parser for an enum through its serde names (`boresight`, `open3d`, `plane`).
 fn serde_enum<T: serde::de::DeserializeOwned>(s: &str) -> Result<T, String> {
@@ -310,6 +310,31 @@ pub struct BuildSettings {
     #[arg(long)]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub photometric_margin_bits: Option<f64>,
+
+    /// Densify: fill between the kept pixels inside Delaunay triangles that are one surface
+    /// (short edges, agreeing depths, no grazing normal, no dropped LiDAR hit inside, the
+    /// photometric check where it runs); filled pixels are marked in `disp_fill_0/`
+    /// [default: false].
+    #[arg(long, num_args = 0..=1, default_missing_value = "true")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub densify: Option<bool>,
+    /// Densify: longest triangle edge, milliradians [default: 12].
+    #[arg(long)]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub densify_max_edge_mrad: Option<f64>,
+    /// Densify: longest triangle edge in space, metres [default: 0.04].
+    #[arg(long)]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub densify_max_edge_m: Option<f64>,
+    /// Densify: vertex depths agree within this fraction [default: 0.05].
+    #[arg(long)]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub densify_depth_margin: Option<f64>,
+    /// Densify: largest angle of the triangle's normal to the line of sight, degrees
+    /// [default: 75].
+    #[arg(long)]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub densify_max_incidence_deg: Option<f64>,
 }
 
 impl BuildSettings {
@@ -439,6 +464,25 @@ impl BuildSettings {
             c.photometric = Some(ph);
         } else if stage3.contains(&true) {
             bail!("census-radius-px and photometric-* apply with --photometric-check only");
+        }
+        let densify_keys = [
+            self.densify_max_edge_mrad.is_some(),
+            self.densify_max_edge_m.is_some(),
+            self.densify_depth_margin.is_some(),
+            self.densify_max_incidence_deg.is_some(),
+        ];
+        if self.densify.unwrap_or(false) {
+            let mut dc = DensifyConfig::default();
+            set! {
+                dc.max_edge_mrad => self.densify_max_edge_mrad,
+                dc.max_edge_m => self.densify_max_edge_m,
+                dc.depth_margin => self.densify_depth_margin,
+                dc.max_incidence_deg => self.densify_max_incidence_deg,
+            }
+            dc.validate()?;
+            c.densify = Some(dc);
+        } else if densify_keys.contains(&true) {
+            bail!("densify-* settings apply with --densify only");
         }
         c.projection.validate()?;
         Ok(c)

@@ -13,8 +13,8 @@ use super::output;
 use lidarstereo::image::{LumaWeights, SkyMaskParams, gray8, sky_mask};
 use lidarstereo::io::{self, KittiOverflow};
 use lidarstereo::project::{
-    PairRectifier, ProjectionConfig, ProjectionReport, RectifiedGeometry, apply_sky_mask,
-    project_disparity,
+    DensifyConfig, DensifyReport, PairRectifier, ProjectionConfig, ProjectionReport,
+    RectifiedGeometry, apply_sky_mask, densify, project_disparity,
 };
 
 /// Arguments of `project disparity`.
@@ -61,6 +61,14 @@ pub struct ProjectArgs {
     /// --edge-radius-px) [default: 0; `dataset build`'s recommended preset uses 6].
     #[arg(long)]
     pub edge_radius_mrad: Option<f64>,
+    /// Fill between the kept pixels inside Delaunay triangles that are one surface (short
+    /// edges, agreeing depths, no grazing normal, no dropped LiDAR hit inside) with the default
+    /// densification settings.
+    #[arg(long)]
+    pub densify: bool,
+    /// With --densify: write the mask of filled pixels (8-bit PNG, 255: filled) here.
+    #[arg(long, value_name = "PNG", requires = "densify")]
+    pub out_fill: Option<PathBuf>,
     /// --force, --json, --quiet.
     #[command(flatten)]
     pub output: super::flags::OutputFlags,
@@ -85,13 +93,18 @@ pub struct ProjectDisparityReport {
     pub config: ProjectionConfig,
     /// The counts of every stage.
     pub report: ProjectionReport,
+    /// What the densification did (absent without --densify).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub densify: Option<DensifyReport>,
 }
 
 /// Runs `project disparity`.
 pub fn run(args: &ProjectArgs) -> anyhow::Result<ExitCode> {
-    let targets = std::iter::once(&args.out).chain(args.out_noc.as_ref());
+    let targets = std::iter::once(&args.out)
+        .chain(args.out_noc.as_ref())
+        .chain(args.out_fill.as_ref());
     super::flags::refuse_existing(targets.clone().map(PathBuf::as_path), args.output.force)?;
-    for t in targets {
+    for t in std::iter::once(&args.out).chain(args.out_noc.as_ref()) {
         io::DisparityFormat::from_path(t)?;
     }
     let rig = io::read_rig(&args.rig)?;
@@ -123,6 +136,21 @@ pub fn run(args: &ProjectArgs) -> anyhow::Result<ExitCode> {
         );
         apply_sky_mask(&mut disparity, &mask.sky)?;
     }
+    let filled = if args.densify {
+        Some(densify(
+            &mut disparity,
+            &geometry,
+            &DensifyConfig::default(),
+            None,
+            None,
+        )?)
+    } else {
+        None
+    };
+    if let (Some(path), Some((mask, _))) = (&args.out_fill, &filled) {
+        let gray = mask.map(|m| if m { 255u8 } else { 0 });
+        io::write_image(path, &lidarstereo::image::AnyImage::Gray8(gray))?;
+    }
     io::write_disparity(&args.out, &disparity.disparity_px, KittiOverflow::Refuse)?;
     if let Some(noc) = &args.out_noc {
         io::write_disparity(noc, &disparity.disparity_noc_px, KittiOverflow::Refuse)?;
@@ -136,6 +164,7 @@ pub fn run(args: &ProjectArgs) -> anyhow::Result<ExitCode> {
         height: geometry.height,
         config,
         report: disparity.report,
+        densify: filled.map(|(_, r)| r),
     };
     if args.output.json {
         output::json(&report)?;

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::reframe::{Crop, FrameSize};
 use crate::cloud::TspfaConfig;
 use crate::image::SkyMaskParams;
-use crate::project::{PhotometricConfig, ProjectionConfig};
+use crate::project::{DensifyConfig, PhotometricConfig, ProjectionConfig};
 
 /// The datasets of paper 001's Table 4, by the TSPFA stages they apply.
 #[derive(
@@ -188,6 +188,10 @@ pub struct BuildConfig {
     /// Stage 3, the photometric check, on every variant (absent: off).
     #[serde(default)]
     pub photometric: Option<PhotometricConfig>,
+    /// The densification between kept pixels (absent: off; then left out of the JSON, so
+    /// builds made before it existed keep their settings hash).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub densify: Option<DensifyConfig>,
     /// Where each split's frames go. Left out of the JSON at its default, so builds made
     /// before it existed keep their settings hash (and resume).
     #[serde(default, skip_serializing_if = "SplitLayout::is_default")]
@@ -211,6 +215,7 @@ impl Default for BuildConfig {
             sky: SkyMaskParams::default(),
             projection: ProjectionConfig::default(),
             photometric: None,
+            densify: None,
             split_layout: SplitLayout::Lists,
             crop: None,
             resize: None,

@@ -6,7 +6,7 @@ use std::path::Path;
 use sha2::{Digest, Sha256};
 
 use super::capture_problem::CaptureProblem;
-use super::layout::{frame_files, tree_root, under};
+use super::layout::{fill_file, frame_files, tree_root, under};
 use super::reframe::Reframe;
 use super::{
     BuildConfig, Capture, DatasetError, FileHash, FrameRecord, Layout, Stage1Counts, VariantRecord,
@@ -15,8 +15,8 @@ use crate::cloud::tspfa_filter;
 use crate::image::{AnyImage, ImageBuf, LumaWeights, gray8, sky_mask};
 use crate::io::{self, KittiOverflow};
 use crate::project::{
-    PairRectifier, PhotometricPair, ProjectedDisparity, RectifiedGeometry, apply_photometric_check,
-    apply_sky_mask, project_disparity,
+    DensifyReport, PairRectifier, PhotometricPair, ProjectedDisparity, RectifiedGeometry,
+    apply_photometric_check, apply_sky_mask, densify, nearest_depth, project_disparity,
 };
 
 /// What the frames share.
@@ -100,13 +100,17 @@ fn encode_disparity(layout: Layout, rel: &str, d: &ImageBuf<f32>) -> Result<Vec<
     }
 }
 
-/// The variant's disparity of one frame.
+/// The densification's outcome: the fill mask and its report.
+type Densified = Option<(ImageBuf<bool>, DensifyReport)>;
+
+/// The variant's disparity of one frame (densified when the build asks for it).
 fn variant_disparity(
     ctx: &FrameContext<'_>,
     xyz_m: &[[f32; 3]],
     sky: Option<&ImageBuf<bool>>,
     photometric: Option<&PhotometricPair>,
-) -> Result<ProjectedDisparity, FrameFailure> {
+    unfiltered: Option<&[[f32; 3]]>,
+) -> Result<(ProjectedDisparity, Densified), FrameFailure> {
     // A projection setting out of range fails every frame alike: fatal, not this capture's fault.
     let mut d = project_disparity(xyz_m, &ctx.geometry, &ctx.config.projection)
         .map_err(|e| FrameFailure::Fatal(e.into()))?;
@@ -116,7 +120,34 @@ fn variant_disparity(
     if let Some(p) = photometric {
         apply_photometric_check(&mut d, p).map_err(bad)?;
     }
-    Ok(d)
+    let filled = match &ctx.config.densify {
+        Some(dc) => {
+            let all =
+                unfiltered.map(|xyz| nearest_depth(xyz, &ctx.geometry, &ctx.config.projection));
+            Some(
+                densify(&mut d, &ctx.geometry, dc, photometric, all.as_ref())
+                    .map_err(|e| FrameFailure::Fatal(e.into()))?,
+            )
+        }
+        None => None,
+    };
+    Ok((d, filled))
+}
+
+/// The fill mask as an 8-bit PNG (255: filled), cropped and resized as the disparity is.
+fn encode_fill_mask(
+    rel: &str,
+    mask: &ImageBuf<bool>,
+    reframe: Option<&Reframe>,
+) -> Result<Vec<u8>, DatasetError> {
+    let mask = match reframe {
+        None => mask.clone(),
+        Some(r) => r
+            .disparity(&mask.map(|m| if m { 1.0f32 } else { f32::NAN }))
+            .map(f32::is_finite),
+    };
+    let gray = mask.map(|m| if m { 255u8 } else { 0 });
+    Ok(io::encode_image(Path::new(rel), &AnyImage::Gray8(gray))?)
 }
 
 /// Builds frame `frame` from `cap` and writes its files.
@@ -211,11 +242,12 @@ pub(crate) fn build_frame(
             (Some((kept, _)), true) => kept,
             _ => xyz,
         };
-        let mut d = variant_disparity(
+        let (mut d, filled) = variant_disparity(
             ctx,
             pts,
             sky.as_ref().filter(|_| v.stage2()).map(|s| &s.sky),
             photometric.as_ref(),
+            Some(xyz).filter(|_| v.stage1()),
         )?;
         // Densities of the written maps: the projection's counts are of the rectified image.
         let (gt_density, noc_density) = match &ctx.reframe {
@@ -260,6 +292,16 @@ pub(crate) fn build_frame(
             });
             writes.push((rel(f), bytes));
         }
+        if let Some((mask, _)) = &filled {
+            let f = fill_file(cfg.layout, frame);
+            let bytes =
+                encode_fill_mask(&f, mask, ctx.reframe.as_ref()).map_err(FrameFailure::Fatal)?;
+            outputs.push(FileHash {
+                path: rel(&f),
+                sha256: sha256_hex(&bytes),
+            });
+            writes.push((rel(&f), bytes));
+        }
         variants.push(VariantRecord {
             variant: v,
             points_projected: pts.len(),
@@ -268,6 +310,7 @@ pub(crate) fn build_frame(
             disparity_range_px: finite_range(&d.disparity_px),
             projection: d.report,
             outputs,
+            densify: filled.map(|(_, r)| r),
         });
     }
     for (rel, bytes) in &writes {

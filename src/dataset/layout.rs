@@ -41,6 +41,17 @@ pub(crate) fn frame_files(layout: Layout, frame: u32) -> [String; 4] {
     }
 }
 
+/// The mask of a frame's densified pixels (255: filled, 0: from points or none), relative to
+/// its tree; written only by a build with the densification.
+#[must_use]
+pub(crate) fn fill_file(layout: Layout, frame: u32) -> String {
+    let n = frame_name(frame);
+    match layout {
+        Layout::Kitti => format!("training/disp_fill_0/{n}_10.png"),
+        Layout::Sceneflow => format!("disparity_fill/left/{n}.png"),
+    }
+}
+
 /// Path of `rel`, a `/`-separated relative path read from the manifest `listed_in`, under
 /// `root`: checked to be a plain relative path that stays under `root`.
 pub(crate) fn listed_under(

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{BuildConfig, DatasetError, OutputCamera, Shard, Variant};
 use crate::io::{IoError, Provenance};
-use crate::project::ProjectionReport;
+use crate::project::{DensifyReport, ProjectionReport};
 
 /// Schema id of the manifest.
 pub const MANIFEST_SCHEMA: &str = "lidarstereo/dataset/v1";
@@ -62,8 +62,12 @@ pub struct VariantRecord {
     pub noc_density: f64,
     /// Smallest and largest disparity written, pixels (absent when none).
     pub disparity_range_px: Option<[f32; 2]>,
-    /// The files written, with their hashes.
+    /// The files written, with their hashes (a densified build's fifth is the fill mask).
     pub outputs: Vec<FileHash>,
+    /// What the densification did: pixels from points, filled, and their share of the pixels
+    /// the LiDAR hit (absent without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub densify: Option<DensifyReport>,
 }
 
 /// One built frame.

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use super::layout::{frame_files, listed_under, tree_root, under};
+use super::layout::{fill_file, frame_files, listed_under, tree_root, under};
 use super::{DatasetError, Layout, MANIFEST_NAME, Manifest, SPLIT_NAMES, SplitLayout};
 use crate::io::IoError;
 
@@ -37,6 +37,11 @@ pub(crate) fn place_frames(
             continue;
         };
         let files = frame_files(cfg.layout, f.frame);
+        // A densified build's fifth output, the fill mask, moves with the others.
+        let files: Vec<String> = files
+            .into_iter()
+            .chain([fill_file(cfg.layout, f.frame)])
+            .collect();
         for vr in &mut f.variants {
             let prefix = tree_root(Path::new(""), vr.variant, n_variants);
             let prefix = prefix.to_string_lossy();

@@ -19,6 +19,9 @@ pub struct ProjectedDisparity {
     pub disparity_noc_px: ImageBuf<f32>,
     /// What each stage did.
     pub report: ProjectionReport,
+    /// Nearest depth of the points that landed on each pixel, metres (+∞: none): with
+    /// `disparity_px` it tells the pixels the LiDAR hit but the filters dropped.
+    pub nearest_z_m: ImageBuf<f32>,
 }
 
 /// Projects a LiDAR cloud (LiDAR frame, metres) into disparity maps of the rectified left
@@ -88,14 +91,19 @@ pub fn project_disparity(
         disparity_too_large_px: too_large,
         sky_px: 0,
         photometric_px: 0,
+        filled_px: 0,
+        filled_noc_px: 0,
         valid_px,
         not_visible_right_px: valid_px - noc_px,
         noc_px,
     };
+    let nearest_z_m = ImageBuf::from_vec(geometry.width, geometry.height, pp.z_min_m)
+        .unwrap_or_else(|| ImageBuf::filled(geometry.width, geometry.height, f32::INFINITY));
     Ok(ProjectedDisparity {
         disparity_px: disparity,
         disparity_noc_px: noc,
         report,
+        nearest_z_m,
     })
 }
 

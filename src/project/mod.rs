@@ -3,9 +3,12 @@
 //! points, surface averaging, `d = fx·B/z`, the right-view visibility check (`disp_noc`) and
 //! TSPFA stage 2 (disparity on the sky mask deleted).
 //!
-//! [`project_disparity`] runs the whole projection on one cloud; [`apply_sky_mask`] is stage 2.
+//! [`project_disparity`] runs the whole projection on one cloud; [`apply_sky_mask`] is stage 2;
+//! [`densify`] fills between the kept pixels where they are one surface.
 
 mod config;
+mod densify;
+mod densify_config;
 mod disparity;
 mod edge;
 mod error;
@@ -20,6 +23,8 @@ mod visibility;
 mod zbuffer;
 
 pub use config::{ProjectionConfig, SurfaceFit};
+pub use densify::{DensifyReport, densify, nearest_depth};
+pub use densify_config::DensifyConfig;
 pub use disparity::{ProjectedDisparity, project_disparity};
 pub use error::ProjectError;
 pub use geometry::RectifiedGeometry;

@@ -155,7 +155,7 @@ impl PhotometricPair {
     }
 
     /// Whether the right image contradicts disparity `d` at left `(x, y)`.
-    fn contradicts(&self, x: u32, y: u32, d: f32) -> bool {
+    pub(crate) fn contradicts(&self, x: u32, y: u32, d: f32) -> bool {
         let c = &self.config;
         let d = f64::from(d);
         let (lo, hi) = ((d - c.tolerance_px).ceil(), (d + c.tolerance_px).floor());
@@ -278,6 +278,7 @@ mod tests {
                 noc_px: 1800,
                 ..ProjectionReport::default()
             },
+            nearest_z_m: ImageBuf::filled(60, 30, 1.0),
         };
         let n = apply_photometric_check(&mut pd, &p).unwrap();
         // Only patch pixels go (sound ones match at cost 0); a census of white noise has a

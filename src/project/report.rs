@@ -37,10 +37,23 @@ pub struct ProjectionReport {
     /// Pixels deleted by the photometric check (stage 3; 0 without it).
     #[serde(default)]
     pub photometric_px: usize,
+    /// Pixels filled by the densification (0 without it; included in `valid_px`).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub filled_px: usize,
+    /// Of those, in `disp_noc` (included in `noc_px`).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub filled_noc_px: usize,
     /// Valid pixels of `disp_occ`.
     pub valid_px: usize,
     /// Valid pixels dropped from `disp_noc`: occluded in the right view or matching outside it.
     pub not_visible_right_px: usize,
     /// Valid pixels of `disp_noc`.
     pub noc_px: usize,
+}
+
+/// Whether a count is 0 (then left out of the JSON, so reports made without the densification
+/// keep their bytes).
+#[allow(clippy::trivially_copy_pass_by_ref)]
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
