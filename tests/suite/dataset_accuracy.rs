@@ -211,3 +211,67 @@ fn ks_meets_the_targets_at_full_size() {
     let nf = figures(&plain, &truth, "nf", 2, (0, 0));
     assert_targets("1280x720", &figures(&ks, &truth, "ks", 2, (0, 0)), &nf);
 }
+
+#[test]
+#[allow(clippy::print_stderr)]
+fn densify_doubles_the_ground_truth_within_the_targets() {
+    // `--densify` on the recommended preset, two scenes at 640×360 (3 s scans): at least twice
+    // the pixels of the plain build, with EPE ≤ 0.3 px and bad-3 ≤ 1 % over all of them (filled
+    // and point pixels together), and the fill mask marking exactly the added pixels.
+    for seed in ["1", "2"] {
+        let tmp = tempfile::tempdir().unwrap();
+        let field = tmp.path().join("field");
+        field_cli::synth_field(
+            &field,
+            &[
+                "--captures",
+                "2",
+                "--seed",
+                seed,
+                "--width-px",
+                "640",
+                "--height-px",
+                "360",
+            ],
+        );
+        let (plain, dense) = (tmp.path().join("plain"), tmp.path().join("dense"));
+        field_cli::dataset_build(&field, &plain.join("ks"), &[]);
+        field_cli::dataset_build(&field, &dense.join("ks"), &["--densify"]);
+        let truth = field.join("truth");
+        let p = figures(&plain, &truth, "ks", 2, (0, 0));
+        let d = figures(&dense, &truth, "ks", 2, (0, 0));
+        eprintln!(
+            "seed {seed}: plain {} px EPE {:.3} bad-3 {:.2} %; densified {} px EPE {:.3} bad-3 {:.2} %",
+            p.kept,
+            p.epe(),
+            100.0 * p.bad3(),
+            d.kept,
+            d.epe(),
+            100.0 * d.bad3()
+        );
+        assert!(
+            d.kept >= 2 * p.kept,
+            "seed {seed}: {} vs {} px",
+            d.kept,
+            p.kept
+        );
+        assert!(d.epe() <= 0.3, "seed {seed}: densified EPE {}", d.epe());
+        assert!(
+            d.bad3() <= 0.01,
+            "seed {seed}: densified bad-3 {}",
+            d.bad3()
+        );
+        let mut filled = 0u64;
+        for k in 0..2 {
+            let mask = lidarstereo::io::read_image(
+                &dense.join(format!("ks/training/disp_fill_0/{k:06}_10.png")),
+            )
+            .unwrap();
+            let lidarstereo::image::AnyImage::Gray8(m) = mask else {
+                panic!("the fill mask is not 8-bit gray");
+            };
+            filled += m.as_slice().iter().filter(|&&v| v == 255).count() as u64;
+        }
+        assert_eq!(filled, d.kept - p.kept, "seed {seed}");
+    }
+}
