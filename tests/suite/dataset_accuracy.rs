@@ -211,3 +211,72 @@ fn ks_meets_the_targets_at_full_size() {
     let nf = figures(&plain, &truth, "nf", 2, (0, 0));
     assert_targets("1280x720", &figures(&ks, &truth, "ks", 2, (0, 0)), &nf);
 }
+
+#[test]
+#[allow(clippy::print_stderr)]
+fn densify_doubles_the_ground_truth_within_the_targets() {
+    // `--densify` on the recommended preset, two scenes at 640×360 with a 0.75 s scan (a quarter
+    // of the pixels and of the points of 1280×720 with 3 s: the same sparsity; a 3 s scan at
+    // 640×360 already hits a third of the pixels, and the fill adds only 26 %): at least 1.5×
+    // the pixels of the plain build (measured 1.58× on seed 1; the triangle limits are angles,
+    // 4 px here against 8 px at 1280×720, where the README's table measures 2.96–3.16×), with EPE ≤ 0.3 px and bad-3 ≤ 1 % over all of them (filled
+    // and point pixels together), and the fill mask marking exactly the added pixels.
+    for seed in ["1", "2"] {
+        let tmp = tempfile::tempdir().unwrap();
+        let field = tmp.path().join("field");
+        field_cli::synth_field(
+            &field,
+            &[
+                "--captures",
+                "2",
+                "--seed",
+                seed,
+                "--width-px",
+                "640",
+                "--height-px",
+                "360",
+                "--window-s",
+                "0.75",
+            ],
+        );
+        let (plain, dense) = (tmp.path().join("plain"), tmp.path().join("dense"));
+        field_cli::dataset_build(&field, &plain.join("ks"), &[]);
+        field_cli::dataset_build(&field, &dense.join("ks"), &["--densify"]);
+        let truth = field.join("truth");
+        let p = figures(&plain, &truth, "ks", 2, (0, 0));
+        let d = figures(&dense, &truth, "ks", 2, (0, 0));
+        eprintln!(
+            "seed {seed}: plain {} px EPE {:.3} bad-3 {:.2} %; densified {} px EPE {:.3} bad-3 {:.2} %",
+            p.kept,
+            p.epe(),
+            100.0 * p.bad3(),
+            d.kept,
+            d.epe(),
+            100.0 * d.bad3()
+        );
+        assert!(
+            2 * d.kept >= 3 * p.kept,
+            "seed {seed}: {} vs {} px",
+            d.kept,
+            p.kept
+        );
+        assert!(d.epe() <= 0.3, "seed {seed}: densified EPE {}", d.epe());
+        assert!(
+            d.bad3() <= 0.01,
+            "seed {seed}: densified bad-3 {}",
+            d.bad3()
+        );
+        let mut filled = 0u64;
+        for k in 0..2 {
+            let mask = lidarstereo::io::read_image(
+                &dense.join(format!("ks/training/disp_fill_0/{k:06}_10.png")),
+            )
+            .unwrap();
+            let lidarstereo::image::AnyImage::Gray8(m) = mask else {
+                panic!("the fill mask is not 8-bit gray");
+            };
+            filled += m.as_slice().iter().filter(|&&v| v == 255).count() as u64;
+        }
+        assert_eq!(filled, d.kept - p.kept, "seed {seed}");
+    }
+}
