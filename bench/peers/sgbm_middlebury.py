@@ -6,9 +6,13 @@ Rerun (from the repository root, after `cargo build --release`):
     python3 bench/peers/sgbm_middlebury.py --synth 2       # `synth field` 1280x720 pairs too
     python3 bench/peers/sgbm_middlebury.py --only-synth 2  # offline: synth pairs only
     python3 bench/peers/sgbm_middlebury.py --only-synth 1 --synth-dir data-samples/orchard
+    python3 bench/peers/sgbm_middlebury.py --no-2014 --montage docs/stereo_match_cones.png
+    python3 bench/peers/sgbm_middlebury.py --no-2014 --ours-only --config my.toml  # tuning
 
-It installs opencv-python-headless 4.10.0.84 and numpy into bench/peers/.venv (gitignored) and
-re-runs itself there. Middlebury data (D. Scharstein, R. Szeliski et al., vision.middlebury.edu;
+Run by a Python that has OpenCV and numpy it uses them; otherwise it installs
+opencv-python-headless 4.10.0.84 and numpy into bench/peers/.venv (gitignored) and re-runs
+itself there. Cones and Teddy are read from bench/peers/data/mb2003/ when present
+(bench/peers/FETCH_MIDDLEBURY.md: a public copy of the same files). Middlebury data (D. Scharstein, R. Szeliski et al., vision.middlebury.edu;
 free for research use with citation) is fetched into bench/peers/data/ (gitignored):
   - 2003 Cones and Teddy, quarter size (450x375, GT disp2.png = 4 * d, 0 unknown), 64 disparities;
   - 2014 / MiddEval3 training Adirondack and Motorcycle, quarter size (GT disp0GT.pfm, inf unknown),
@@ -51,6 +55,12 @@ MB2014_GT = "https://vision.middlebury.edu/stereo/submit3/zip/MiddEval3-GT0-Q.zi
 def ensure_venv():
     if Path(sys.prefix).resolve() == VENV.resolve():
         return
+    try:  # an interpreter that already has OpenCV and numpy (e.g. a venv of your own)
+        import cv2  # noqa: F401
+        import numpy  # noqa: F401
+        return
+    except ImportError:
+        pass
     py = VENV / "bin" / "python"
     if not py.exists():
         subprocess.check_call([sys.executable, "-m", "venv", str(VENV)])
@@ -68,21 +78,29 @@ def fetch(url, dest):
     return dest
 
 
-def middlebury_pairs(cv2, np):
+def middlebury_pairs(cv2, np, skip_2014=False):
     """(name, left gray, right gray, gt float32 with nan unknown, ndisp)."""
     pairs = []
     for scene in ("cones", "teddy"):
-        try:
-            z = zipfile.ZipFile(fetch(MB2003.format(scene=scene), DATA / f"{scene}-png-2.zip"))
-        except Exception as e:  # noqa: BLE001 - report and go on offline
-            print(f"# {scene}: cannot fetch ({e}); skipped", file=sys.stderr)
-            continue
-        names = {Path(n).name: n for n in z.namelist()}
-        rd = lambda n, flag: cv2.imdecode(np.frombuffer(z.read(names[n]), np.uint8), flag)
+        local = DATA / "mb2003" / scene
+        if (local / "disp2.png").exists():
+            # A copy placed by hand (bench/peers/data/FETCH.md says from where).
+            rd = lambda n, flag, local=local: cv2.imread(str(local / n), flag)
+        else:
+            try:
+                z = zipfile.ZipFile(fetch(MB2003.format(scene=scene), DATA / f"{scene}-png-2.zip"))
+            except Exception as e:  # noqa: BLE001 - report and go on offline
+                print(f"# {scene}: cannot fetch ({e}); skipped", file=sys.stderr)
+                continue
+            names = {Path(n).name: n for n in z.namelist()}
+            rd = lambda n, flag, z=z, names=names: cv2.imdecode(
+                np.frombuffer(z.read(names[n]), np.uint8), flag)
         left, right = rd("im2.png", cv2.IMREAD_GRAYSCALE), rd("im6.png", cv2.IMREAD_GRAYSCALE)
         gt = rd("disp2.png", cv2.IMREAD_GRAYSCALE).astype(np.float32) / 4.0
         gt[gt == 0] = np.nan
         pairs.append((f"2003 {scene} Q", left, right, gt, 64))
+    if skip_2014:
+        return pairs
     try:
         zd = zipfile.ZipFile(fetch(MB2014_DATA, DATA / "MiddEval3-data-Q.zip"))
         zg = zipfile.ZipFile(fetch(MB2014_GT, DATA / "MiddEval3-GT0-Q.zip"))
@@ -157,12 +175,14 @@ def run_opencv(cv2, np, mode, left, right, ndisp, repeat):
     return d, best
 
 
-def run_ours(cv2, np, left, right, ndisp, repeat, work):
+def run_ours(cv2, np, left, right, ndisp, repeat, work, config=None):
     lp, rp, out = work / "l.png", work / "r.png", work / "d.pfm"
     cv2.imwrite(str(lp), left)
     cv2.imwrite(str(rp), right)
     cmd = [str(BIN), "stereo", "match", "--left", str(lp), "--right", str(rp), "--out", str(out),
            "--max-disp-px", str(min(ndisp, left.shape[1])), "--force", "--quiet"]
+    if config:
+        cmd += ["--config", str(config)]
     best = float("inf")
     for _ in range(repeat):
         t = time.perf_counter()
@@ -171,6 +191,22 @@ def run_ours(cv2, np, left, right, ndisp, repeat, work):
     d = cv2.imread(str(out), cv2.IMREAD_UNCHANGED).astype(np.float32)
     d[~np.isfinite(d)] = np.nan
     return d, best
+
+
+def montage(cv2, np, path, name, left, disps, ndisp):
+    """One row: the left image, then each disparity map coloured on one scale (black: none)."""
+    tiles = [cv2.cvtColor(left, cv2.COLOR_GRAY2BGR)]
+    for d in disps:
+        v = np.nan_to_num(np.clip(d / ndisp * 255.0, 0, 255), nan=0).astype(np.uint8)
+        c = cv2.applyColorMap(v, cv2.COLORMAP_TURBO)
+        c[~np.isfinite(d)] = 0
+        tiles.append(c)
+    row = np.hstack([np.pad(t, ((0, 0), (0, 4), (0, 0)), constant_values=255) for t in tiles])
+    for i, label in enumerate(("left", "ours", "OpenCV SGBM", "ground truth")):
+        x = i * (left.shape[1] + 4) + 6
+        cv2.putText(row, label, (x, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 2)
+    cv2.imwrite(str(path), row, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+    print(f"# montage of {name}: {path}", file=sys.stderr)
 
 
 def main():
@@ -184,10 +220,14 @@ def main():
     ap.add_argument("--synth-dir", help="an existing synth field output (e.g. data-samples/orchard)")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--config", help="our matcher's settings (TOML, `stereo match --config`)")
+    ap.add_argument("--no-2014", action="store_true", help="skip the MiddEval3 pairs")
+    ap.add_argument("--ours-only", action="store_true", help="only our matcher (for tuning)")
+    ap.add_argument("--montage", help="write left | ours | SGBM | GT of the first pair (PNG)")
     a = ap.parse_args()
     cv2.setNumThreads(2)
     work = Path(tempfile.mkdtemp(prefix="sgbm-peer-"))
-    pairs = [] if a.only_synth else middlebury_pairs(cv2, np)
+    pairs = [] if a.only_synth else middlebury_pairs(cv2, np, a.no_2014)
     n_synth = a.only_synth or a.synth
     if n_synth:
         pairs += synth_pairs(cv2, np, n_synth, work, a.synth_dir)
@@ -197,15 +237,22 @@ def main():
     print(f"{'pair':30} {'method':10} {'bad-1':>7} {'bad-2':>7} {'bad-4':>7} {'EPE':>6} "
           f"{'dens':>6} {'time s':>7}")
     for name, left, right, gt, ndisp in pairs:
-        d, t = run_ours(cv2, np, left, right, ndisp, a.repeat, work)
+        d, t = run_ours(cv2, np, left, right, ndisp, a.repeat, work, a.config)
         res = [("ours", scores(np, d, gt), t)]
-        for mname, mode in modes:
+        maps = {"ours": d}
+        for mname, mode in [] if a.ours_only else modes:
             d, t = run_opencv(cv2, np, mode, left, right, ndisp, a.repeat)
             res.append((mname, scores(np, d, gt), t))
+            maps[mname] = d
+        if a.montage and "SGBM" in maps:
+            montage(cv2, np, a.montage, name, left, [maps["ours"], maps["SGBM"], gt], ndisp)
+            a.montage = None
         for mname, s, t in res:
             print(f"{name:30} {mname:10} {100*s['bad1']:7.2f} {100*s['bad2']:7.2f} "
                   f"{100*s['bad4']:7.2f} {s['epe']:6.2f} {100*s['density']:6.1f} {t:7.3f}")
             rows.append({"pair": name, "method": mname, "time_s": t, **s})
+        if a.ours_only:
+            continue
         ours, sgbm = res[0], res[1]
         print(f"{name:30} ratio      bad-2 ours/SGBM {ours[1]['bad2'] / sgbm[1]['bad2']:.2f}  "
               f"time ours/SGBM {ours[2] / sgbm[2]:.2f}")
