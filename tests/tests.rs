@@ -37,6 +37,7 @@ mod suite {
     mod rosbag_ingest;
     mod sor_reference;
     mod stereo_match;
+    mod stereo_middlebury;
     mod synth_cli;
     mod synth_detect;
     mod synth_fisheye_cli;

@@ -45,12 +45,15 @@ pub struct SgmConfig {
     /// Aggregation directions.
     pub paths: PathCount,
     /// Penalty of a ±1 px disparity change between neighbours, in census bits (the cost unit).
+    /// 14 (with P2 160) beat 10/120, 8/96 and 20/240 on bad-2 over Cones, Teddy and the orchard
+    /// capture (README, "stereo match").
     pub p1: u16,
     /// Penalty of a larger jump, in census bits (at most 8000 so eight path sums fit u16).
     pub p2: u16,
     /// Intensity step at which the large-jump penalty halves, gray levels: P2 is
     /// `max(P1 + 1, P2 · s / (|ΔI| + s))` across an intensity step ΔI, so depth edges that
-    /// coincide with image edges are cheap (0: constant P2).
+    /// coincide with image edges are cheap (0: constant P2). 32 measured better than 0 and 16
+    /// on all three pairs.
     pub p2_intensity_scale: u16,
     /// Sub-pixel refinement.
     pub subpixel: Subpixel,
@@ -59,10 +62,13 @@ pub struct SgmConfig {
     /// flattens (pixel locking).
     pub subpixel_window_px: u32,
     /// Margin in percent by which the best cost must beat every disparity more than 1 px away
-    /// (OpenCV's `uniquenessRatio`; 0: off).
+    /// (OpenCV's `uniquenessRatio`; 0: off). Off by default: with the left–right check the
+    /// test removed more right disparities than wrong ones (5 %: bad-2 up by 0.2–1.6 points).
     pub uniqueness_pct: u8,
     /// Largest difference between the left disparity and the right disparity it points at,
-    /// pixels (OpenCV's `disp12MaxDiff`; negative: no left–right check).
+    /// pixels (OpenCV's `disp12MaxDiff`; negative: no left–right check). 2 rather than 1: the
+    /// right view's integer winner is one pixel off on slanted surfaces often enough that 1
+    /// cost 3 points of density on the orchard capture; 3 gains little more.
     pub lr_max_diff_px: i32,
     /// Connected regions of similar disparity smaller than this are removed, pixels (OpenCV's
     /// `speckleWindowSize`; 0: off).
@@ -85,13 +91,13 @@ impl Default for SgmConfig {
             census_width_px: 9,
             census_height_px: 7,
             paths: PathCount::Eight,
-            p1: 10,
-            p2: 120,
-            p2_intensity_scale: 0,
+            p1: 14,
+            p2: 160,
+            p2_intensity_scale: 32,
             subpixel: Subpixel::Equiangular,
             subpixel_window_px: 2,
-            uniqueness_pct: 5,
-            lr_max_diff_px: 1,
+            uniqueness_pct: 0,
+            lr_max_diff_px: 2,
             speckle_window_px: 100,
             speckle_range_px: 2.0,
             median: false,
