@@ -44,6 +44,7 @@ pub mod camera;
 pub mod capture;
 pub mod cloud;
 pub mod dataset;
+pub mod detect;
 pub mod eval;
 pub mod geom;
 pub mod image;

@@ -16,6 +16,7 @@ mod sky_mask;
 #[cfg(test)]
 mod test_rng;
 
+pub(crate) use binary_morphology::{dilate_disk, erode_disk};
 pub use buffer::{AnyImage, ImageBuf};
 pub use gray::{LumaWeights, U16_PER_U8_LEVEL, gray_f32, gray8};
 pub use gray_f32::GrayF32;
