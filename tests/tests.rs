@@ -21,6 +21,7 @@ mod suite {
     mod dataset_cli;
     mod dataset_photometric;
     mod dataset_split_layout;
+    mod detect_fruit;
     mod eval_cli;
     mod eval_reference;
     mod extract_windows;

@@ -23,6 +23,7 @@ mod capture_extract;
 mod cloud_filter;
 mod dataset;
 mod dataset_settings;
+mod detect_fruit;
 mod eval_detect;
 mod eval_detect_load;
 mod eval_inputs;
@@ -92,6 +93,20 @@ pub enum Command {
     /// Stereo matching: the reference matcher.
     #[command(subcommand)]
     Stereo(StereoCommand),
+    /// Detectors: the classical kiwifruit and calyx detector.
+    #[command(subcommand)]
+    Detect(DetectCommand),
+}
+
+/// `lidarstereo detect …`
+#[derive(Debug, Subcommand)]
+pub enum DetectCommand {
+    /// Kiwifruit and calyx boxes by paper 000's classical pipeline (homomorphic filter, colour
+    /// threshold, region growing, inscribed circles), written as YOLO labels with confidences;
+    /// a folder of images is a sequence whose fruits get NCC track ids (--json).
+    ///
+    /// Example: lidarstereo detect fruit --image left.png --out labels.txt --json
+    Fruit(detect_fruit::DetectFruitArgs),
 }
 
 /// `lidarstereo stereo …`
@@ -225,6 +240,7 @@ pub fn main() -> ExitCode {
         Command::Calib(CalibCommand::Compare(args)) => calib_compare::run(args),
         Command::Calib(CalibCommand::Lidar(args)) => calib_lidar::run(args),
         Command::Stereo(StereoCommand::Match(args)) => stereo_match::run(args),
+        Command::Detect(DetectCommand::Fruit(args)) => detect_fruit::run(args),
     };
     match result {
         Ok(code) => code,

@@ -8,6 +8,7 @@ use super::calib_compare::CalibCompareReport;
 use super::calib_detect::DetectReport;
 use super::calib_stereo::CalibStereoReport;
 use super::cloud_filter::CloudFilterReport;
+use super::detect_fruit::DetectFruitReport;
 use super::eval_detect::EvalDetectReport;
 use super::eval_locate::EvalLocateReport;
 use super::eval_stereo::EvalStereoReport;
@@ -95,6 +96,10 @@ pub fn all() -> Vec<(&'static str, Schema)> {
         (
             "calib-compare.v1.json",
             schema_of::<CalibCompareReport>("lidarstereo/calib-compare/v1"),
+        ),
+        (
+            "detect-fruit.v1.json",
+            schema_of::<DetectFruitReport>("lidarstereo/detect-fruit/v1"),
         ),
         (
             "mask-sky.v1.json",

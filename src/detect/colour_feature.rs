@@ -2,7 +2,8 @@
 //!
 //! Chosen by measurement on `synth field` captures (README, "Fruit detection"): the
 //! normalised red–green difference `(R − G)/(R + G)` separates fruit pixels from the rest best
-//! (Fisher ratio 7.5 against 7.3 for plain R − G, 2.6 for HSV hue and 1.3 for Lab a*). It is
+//! (Fisher ratio of kiwi against non-fruit pixels, mean over 12 captures of seeds 1–4: 7.4,
+//! against 7.0 for plain R − G, 3.1 for HSV hue distance and 1.4 for Lab a*). It is
 //! also a ratio, so a multiplicative illumination `f = i · r` cancels: shade and sun give the
 //! same value, which is what the homomorphic filter buys for gray levels.
 

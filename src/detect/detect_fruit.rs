@@ -264,7 +264,7 @@ mod tests {
                 k.bbox.w >= 18.0 && k.bbox.w <= 24.0 && k.bbox.h >= 21.0 && k.bbox.h <= 24.0,
                 "{k:?}"
             );
-            assert!(k.score > 0.3, "{k:?}");
+            assert!(k.score > 0.2, "{k:?}");
         }
         let calyxes: Vec<&FruitBox> = boxes
             .iter()

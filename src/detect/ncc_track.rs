@@ -160,8 +160,10 @@ mod tests {
             for (k, c) in centres.iter().enumerate() {
                 let (dx, dy) = (f64::from(x) - c[0] - shift, f64::from(y) - c[1]);
                 if dx.hypot(dy) < 10.0 {
-                    // Each blob has its own pattern, so NCC tells them apart.
-                    v = 100.0 + 50.0 * ((dx * (0.3 + 0.2 * k as f64)).sin() * (dy * 0.5).cos());
+                    // Each blob has its own stripes (vertical, horizontal), so NCC tells them
+                    // apart.
+                    let t = if k == 0 { dx } else { dy };
+                    v = 100.0 + 50.0 * (0.6 * t).sin();
                 }
             }
             v as f32
@@ -202,6 +204,6 @@ mod tests {
         assert_eq!(ids, vec![vec![0, 1], vec![1, 2, 0]]);
         let same = patch_ncc(&f0, [40, 50], &f1, [55, 50], 8).unwrap();
         let other = patch_ncc(&f0, [40, 50], &f1, [105, 40], 8).unwrap();
-        assert!(same > 0.99 && other < 0.6, "{same} {other}");
+        assert!(same > 0.99 && other.abs() < 0.5, "{same} {other}");
     }
 }

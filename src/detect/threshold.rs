@@ -33,7 +33,9 @@ pub fn otsu_threshold(hist: &[u64; 256], lo: u8) -> Option<u8> {
     let total: f64 = hist[range.clone()].iter().map(|&c| c as f64).sum();
     let sum: f64 = range.clone().map(|i| i as f64 * hist[i] as f64).sum();
     let (mut w0, mut s0) = (0.0, 0.0);
-    let mut best: Option<(f64, usize)> = None;
+    // The best variance and the first and last level reaching it: an empty gap between two
+    // modes is a plateau of equal variances, and its middle is the natural split.
+    let mut best: Option<(f64, usize, usize)> = None;
     for t in range {
         w0 += hist[t] as f64;
         s0 += t as f64 * hist[t] as f64;
@@ -43,11 +45,15 @@ pub fn otsu_threshold(hist: &[u64; 256], lo: u8) -> Option<u8> {
         }
         let d = s0 / w0 - (sum - s0) / w1;
         let between = w0 * w1 * d * d;
-        if best.is_none_or(|(b, _)| between > b) {
-            best = Some((between, t));
+        match best {
+            Some((b, first, _)) if (between - b).abs() <= 1e-12 * b => {
+                best = Some((b, first, t));
+            }
+            Some((b, _, _)) if between < b => {}
+            _ => best = Some((between, t, t)),
         }
     }
-    best.and_then(|(_, t)| u8::try_from(t).ok())
+    best.and_then(|(_, first, last)| u8::try_from((first + last) / 2).ok())
 }
 
 /// The iterative (isodata) threshold of the levels `lo..=255`: start at the mean, move to the

@@ -26,7 +26,8 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
             &["geom", "camera", "cloud", "image", "stats"][..],
         ),
         ("stereo", &["image", "camera", "stats"][..]),
-        ("detect", &["image", "stats"][..]),
+        // detect returns its boxes as the evaluator's box type, so `run` scores them unchanged.
+        ("detect", &["image", "stats", "eval"][..]),
         ("locate", &["geom", "camera", "image", "stats"][..]),
         ("eval", &["geom", "image", "stats"][..]),
         (
