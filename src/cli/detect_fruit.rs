@@ -100,6 +100,9 @@ pub struct DetectFruitReport {
     pub images: Vec<ImageReport>,
 }
 
+/// One image's detector luminance (for tracking), boxes, width and height.
+type Detected = (ImageBuf<f32>, Vec<FruitBox>, u32, u32);
+
 /// The image as 8-bit RGB; gray is refused (the detector needs colour).
 fn rgb8(image: AnyImage, path: &Path) -> anyhow::Result<ImageBuf<[u8; 3]>> {
     match image {
@@ -163,7 +166,7 @@ pub fn run(args: &DetectFruitArgs) -> anyhow::Result<ExitCode> {
     };
     super::flags::refuse_existing(outs.iter().map(PathBuf::as_path), args.output.force)?;
     // Every image is read and detected before anything is written.
-    let results: Vec<anyhow::Result<(ImageBuf<f32>, Vec<FruitBox>, u32, u32)>> = images
+    let results: Vec<anyhow::Result<Detected>> = images
         .par_iter()
         .map(|path| {
             let rgb = rgb8(io::read_image(path)?, path)?;

@@ -28,11 +28,11 @@ pub fn fill_holes(mask: &ImageBuf<bool>) -> ImageBuf<bool> {
     let m = mask.as_slice();
     let mut outside = vec![false; w * h];
     let mut queue = VecDeque::new();
-    for i in 0..w * h {
+    for (i, o) in outside.iter_mut().enumerate() {
         let (x, y) = (i % w, i / w);
         let border = x == 0 || y == 0 || x + 1 == w || y + 1 == h;
         if border && !m.get(i).copied().unwrap_or(true) {
-            outside[i] = true;
+            *o = true;
             queue.push_back(i);
         }
     }
