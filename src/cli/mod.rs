@@ -32,10 +32,13 @@ mod flags;
 mod inspect;
 mod inspect_lvx;
 mod inspect_recording;
+mod locate;
 mod mask_sky;
 mod output;
 mod pr_curve_svg;
 mod project_disparity;
+mod run;
+mod run_report_html;
 #[cfg(test)]
 mod schemas;
 mod stereo_match;
@@ -92,6 +95,18 @@ pub enum Command {
     /// Stereo matching: the reference matcher.
     #[command(subcommand)]
     Stereo(StereoCommand),
+    /// 3D fruit positions (left camera frame) from a disparity map and fruit/calyx boxes: the
+    /// calyx box centre, else the fruit box centre; a median disparity over the box's central
+    /// part; written as a fruit CSV.
+    ///
+    /// Example: lidarstereo locate --rig rig.json --disparity disp.pfm --detections labels.txt --out fruit.csv
+    Locate(locate::LocateArgs),
+    /// The full loop over captures: rectify, disparity (built-in SGM, an external command or a
+    /// folder of predictions), boxes (built-in detector, a command or label files), locate, and
+    /// with --truth the stereo, detection and localisation scores; report.json and report.html.
+    ///
+    /// Example: lidarstereo run --rig synth/rig.json --captures synth --out run1 --stereo sgm --detector labels:synth/truth --truth synth
+    Run(run::RunArgs),
 }
 
 /// `lidarstereo stereo …`
@@ -225,6 +240,8 @@ pub fn main() -> ExitCode {
         Command::Calib(CalibCommand::Compare(args)) => calib_compare::run(args),
         Command::Calib(CalibCommand::Lidar(args)) => calib_lidar::run(args),
         Command::Stereo(StereoCommand::Match(args)) => stereo_match::run(args),
+        Command::Locate(args) => locate::run(args),
+        Command::Run(args) => run::run(args),
     };
     match result {
         Ok(code) => code,
