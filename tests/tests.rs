@@ -26,6 +26,7 @@ mod suite {
     mod extract_windows;
     mod golden_outputs;
     mod layering;
+    mod locate;
     mod lvx_read;
     mod mcap_ingest;
     mod mrcal_compare;
@@ -35,6 +36,7 @@ mod suite {
     mod project_cli;
     mod reliability;
     mod rosbag_ingest;
+    mod run_loop;
     mod sor_reference;
     mod stereo_match;
     mod synth_cli;

@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::eval_locate::AxisMm;
 use super::output;
 use lidarstereo::io::{self, Provenance};
-use lidarstereo::locate::LocateFruitConfig;
+use lidarstereo::locate::{FruitBoxClass, LocateFruitConfig};
 use lidarstereo::runner::{
     DetectorSource, FruitRecord, RunOutcome, RunPlan, StepTimes, StereoSource, UnlocatedRecord,
     create_staging, discard_staging, publish_staging, run_captures,
@@ -104,6 +104,10 @@ pub struct LocateFigures {
     pub median_mm: Option<AxisMm>,
     /// Mean signed error per axis, mm.
     pub bias_mm: Option<AxisMm>,
+    /// MAE per axis of the fruits located at their calyx box, mm.
+    pub mae_calyx_mm: Option<AxisMm>,
+    /// MAE per axis of the fruits located at their fruit box (no usable calyx box), mm.
+    pub mae_fruit_box_mm: Option<AxisMm>,
     /// Truth fruits (kiwi rows).
     pub truth_fruits: usize,
     /// Truth fruits whose kiwi or calyx row a prediction matched.
@@ -184,6 +188,23 @@ fn stereo_figures(s: &lidarstereo::eval::StereoSummary) -> StereoFigures {
     }
 }
 
+/// MAE per axis of the matched pairs whose prediction came from a `source` box.
+fn mae_of(e: &lidarstereo::runner::RunEvaluation, source: FruitBoxClass) -> Option<AxisMm> {
+    let errs: Vec<[f64; 3]> = e
+        .locate
+        .matches
+        .iter()
+        .zip(&e.match_source)
+        .filter(|(_, s)| **s == source)
+        .map(|(m, _)| m.err_m)
+        .collect();
+    (!errs.is_empty()).then(|| {
+        let n = errs.len() as f64;
+        let mean = |a: usize| errs.iter().map(|e| (e[a] * 1000.0).abs()).sum::<f64>() / n;
+        AxisMm::from([mean(0), mean(1), mean(2)])
+    })
+}
+
 fn report(args: &RunArgs, plan: &RunPlan, outcome: &RunOutcome) -> anyhow::Result<RunReport> {
     let ev = outcome.evaluation.as_ref();
     let captures = outcome
@@ -220,6 +241,8 @@ fn report(args: &RunArgs, plan: &RunPlan, outcome: &RunOutcome) -> anyhow::Resul
                 rmse_mm: l.rmse_mm.map(AxisMm::from),
                 median_mm: l.median_abs_mm.map(AxisMm::from),
                 bias_mm: l.mean_err_mm.map(AxisMm::from),
+                mae_calyx_mm: mae_of(e, FruitBoxClass::Calyx),
+                mae_fruit_box_mm: mae_of(e, FruitBoxClass::Kiwi),
                 truth_fruits: e.truth_fruits,
                 fruits_located: e.fruits_located,
                 located_share: (e.truth_fruits > 0)
@@ -353,10 +376,16 @@ fn print_summary(r: &RunReport, out: &std::path::Path) {
         l.matched,
         l.false_positives
     ));
-    if let Some(m) = &l.mae_mm {
-        output::line(&format!(
-            "locate MAE x/y/z {:.2} / {:.2} / {:.2} mm",
-            m.x, m.y, m.z
-        ));
+    for (what, v) in [
+        ("all", &l.mae_mm),
+        ("at the calyx", &l.mae_calyx_mm),
+        ("at the fruit box", &l.mae_fruit_box_mm),
+    ] {
+        if let Some(m) = v {
+            output::line(&format!(
+                "locate MAE x/y/z ({what}) {:.2} / {:.2} / {:.2} mm",
+                m.x, m.y, m.z
+            ));
+        }
     }
 }

@@ -14,8 +14,10 @@ use super::eval_stereo::EvalStereoReport;
 use super::inspect::{InspectCloud, InspectDisparity, InspectImage, InspectRig};
 use super::inspect_lvx::InspectLvx;
 use super::inspect_recording::InspectRecording;
+use super::locate::LocateReport;
 use super::mask_sky::MaskSkyReport;
 use super::project_disparity::ProjectDisparityReport;
+use super::run::RunReport;
 use super::stereo_match::StereoMatchReport;
 use lidarstereo::calib::BoardSpec;
 use lidarstereo::calib::ExtrinsicQuality;
@@ -130,6 +132,11 @@ pub fn all() -> Vec<(&'static str, Schema)> {
                 lidarstereo::capture::EXTRACTION_MARKER_SCHEMA,
             ),
         ),
+        (
+            "locate.v1.json",
+            schema_of::<LocateReport>("lidarstereo/locate/v1"),
+        ),
+        ("run.v1.json", schema_of::<RunReport>("lidarstereo/run/v1")),
     ]
 }
 

@@ -78,31 +78,41 @@ pub fn locate_fruits(
         if let Some(u) = ci.and_then(|c| calyx_used.get_mut(c)) {
             *u = true;
         }
-        let calyx = ci.and_then(|c| boxes.get(c).map(|b| (c, b)));
-        let from_calyx = calyx.and_then(|(_, b)| {
+        let calyx = ci.and_then(|c| boxes.get(c));
+        let from_calyx = calyx.map(|b| {
             locate_one(view, disparity, &b.bbox, cfg.calyx_central_fraction, cfg)
+                .map(|seen| (FruitBoxClass::Calyx, seen))
         });
         let located = match from_calyx {
-            Some((uv, uv_rect, sample, p)) => Some((FruitBoxClass::Calyx, uv, uv_rect, sample, p)),
-            None => boxes.get(ki).and_then(|b| {
+            Some(Ok(found)) => Ok(found),
+            _ => boxes.get(ki).map_or(Err(Miss::Outside), |b| {
                 locate_one(view, disparity, &b.bbox, cfg.fruit_central_fraction, cfg)
-                    .map(|(uv, r, s, p)| (FruitBoxClass::Kiwi, uv, r, s, p))
+                    .map(|seen| (FruitBoxClass::Kiwi, seen))
             }),
         };
-        let Some((source, uv_px, uv_rect_px, sample, surface)) = located else {
-            out.unlocated.push(UnlocatedBox {
-                box_index: ki,
-                reason: format!(
-                    "fewer than {} valid disparities in its central part{}",
-                    cfg.min_valid_px,
-                    if calyx.is_some() {
-                        " or its calyx box's"
-                    } else {
-                        ""
-                    }
-                ),
-            });
-            continue;
+        let (source, (uv_px, uv_rect_px, sample, surface)) = match located {
+            Ok(found) => found,
+            Err(miss) => {
+                out.unlocated.push(UnlocatedBox {
+                    box_index: ki,
+                    reason: match miss {
+                        Miss::Outside => {
+                            "its centre lies outside the rectified image (no disparity there)"
+                                .into()
+                        }
+                        Miss::TooFew => format!(
+                            "fewer than {} valid disparities in the central part of its box{}",
+                            cfg.min_valid_px,
+                            if calyx.is_some() {
+                                " and of its calyx box"
+                            } else {
+                                ""
+                            }
+                        ),
+                    },
+                });
+                continue;
+            }
         };
         let mut p = surface;
         let mut radius_m = None;
@@ -110,8 +120,8 @@ pub fn locate_fruits(
             && cfg.fruit_depth == FruitDepth::Centre
             && let Some(r) = boxes
                 .get(ki)
-                .and_then(|b| view.raw_box_to_rect(&b.bbox))
-                .map(|rb| centre_radius_m(&rb, surface.norm(), view.fx_px()))
+                .and_then(|b| angular_radius_rad(view, &b.bbox))
+                .map(|alpha| centre_radius_m(alpha, surface.norm()))
         {
             p = surface * ((surface.norm() + r) / surface.norm());
             radius_m = Some(r);
@@ -140,6 +150,17 @@ pub fn locate_fruits(
     Ok(out)
 }
 
+/// Why a box gave no point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Miss {
+    /// Its centre lies outside the rectified image (or does not map there).
+    Outside,
+    /// Too few valid disparities in its central part.
+    TooFew,
+}
+
+type Seen = ([f64; 2], [f64; 2], DisparitySample, nalgebra::Vector3<f64>);
+
 /// The seen-surface point of one box: its centre's pixel (raw and rectified), the disparity
 /// sample over its central part, and the point in the rectified left frame.
 fn locate_one(
@@ -148,22 +169,39 @@ fn locate_one(
     bbox: &PixelBox,
     fraction: f64,
     cfg: &LocateFruitConfig,
-) -> Option<([f64; 2], [f64; 2], DisparitySample, nalgebra::Vector3<f64>)> {
+) -> Result<Seen, Miss> {
     let uv = bbox.centre_px();
-    let uv_rect = view.raw_to_rect(uv)?;
-    let region = view.raw_box_to_rect(&bbox.central(fraction))?;
-    let sample = sample_disparity(disparity, &region, cfg.min_valid_px)?;
-    let p = view.rect_point(uv_rect, sample.disparity_px)?;
-    Some((uv, uv_rect, sample, p))
+    let uv_rect = view.raw_to_rect(uv).ok_or(Miss::Outside)?;
+    let (w, h) = view.rectified_size();
+    let inside = |c: f64, n: u32| c >= -0.5 && c <= f64::from(n) - 0.5;
+    if !(inside(uv_rect[0], w) && inside(uv_rect[1], h)) {
+        return Err(Miss::Outside);
+    }
+    let region = view
+        .raw_box_to_rect(&bbox.central(fraction))
+        .ok_or(Miss::Outside)?;
+    let sample = sample_disparity(disparity, &region, cfg.min_valid_px).ok_or(Miss::TooFew)?;
+    let p = view
+        .rect_point(uv_rect, sample.disparity_px)
+        .ok_or(Miss::TooFew)?;
+    Ok((uv, uv_rect, sample, p))
 }
 
-/// The radius of a sphere whose silhouette fills `rect_box` (mean half-size) and whose nearest
-/// surface lies `surface_m` from the camera: half-angle `α = atan(half / f)`, `sin α = r / D`,
-/// `D = surface + r`, so `r = surface · sin α / (1 − sin α)`.
-fn centre_radius_m(rect_box: &PixelBox, surface_m: f64, fx_px: f64) -> f64 {
-    let half_px = ((rect_box.x_max - rect_box.x_min) + (rect_box.y_max - rect_box.y_min)) / 4.0;
-    let s = (half_px / fx_px).atan().sin();
-    if s >= 1.0 || s <= 0.0 {
+/// The angular radius of the fruit a box outlines: half the mean of the angles its width and
+/// its height subtend (rays through the raw camera, so a fruit near the image border, stretched
+/// by the projection, is not taken for a larger one).
+fn angular_radius_rad(view: &RectView, b: &PixelBox) -> Option<f64> {
+    let [cx, cy] = b.centre_px();
+    let across = view.ray_angle_rad([b.x_min - 0.5, cy], [b.x_max - 0.5, cy])?;
+    let down = view.ray_angle_rad([cx, b.y_min - 0.5], [cx, b.y_max - 0.5])?;
+    Some((across + down) / 4.0)
+}
+
+/// The radius of a sphere of angular radius `alpha` whose nearest surface lies `surface_m` from
+/// the camera: `sin α = r / D` with `D = surface + r`, so `r = surface · sin α / (1 − sin α)`.
+fn centre_radius_m(alpha_rad: f64, surface_m: f64) -> f64 {
+    let s = alpha_rad.sin();
+    if !(s > 0.0 && s < 1.0) {
         return 0.0;
     }
     surface_m * s / (1.0 - s)
@@ -175,15 +213,8 @@ mod tests {
 
     #[test]
     fn a_sphere_filling_its_box_gives_its_radius() {
-        // A 25 mm sphere 1 m away (centre) seen by f = 700 px: half-size f·tan(asin(r/D)).
-        let (r, d, f) = (0.025f64, 1.0f64, 700.0f64);
-        let half = f * (r / d).asin().tan();
-        let b = PixelBox {
-            x_min: 0.0,
-            y_min: 0.0,
-            x_max: 2.0 * half,
-            y_max: 2.0 * half,
-        };
-        assert!((centre_radius_m(&b, d - r, f) - r).abs() < 1e-9);
+        // A 25 mm sphere 1 m away (centre): angular radius asin(r / D).
+        let (r, d) = (0.025f64, 1.0f64);
+        assert!((centre_radius_m((r / d).asin(), d - r) - r).abs() < 1e-12);
     }
 }

@@ -81,6 +81,15 @@ impl RectView {
         ])
     }
 
+    /// The angle between the rays of raw left pixels `a` and `b`, radians (`None` where a pixel
+    /// does not unproject).
+    #[must_use]
+    pub fn ray_angle_rad(&self, a: [f64; 2], b: [f64; 2]) -> Option<f64> {
+        let ra = self.left.unproject(&Point2::new(a[0], a[1])).ok()?;
+        let rb = self.left.unproject(&Point2::new(b[0], b[1])).ok()?;
+        Some(ra.angle(&rb))
+    }
+
     /// The rectified box (pixel-edge coordinates) that holds raw box `b`: the hull of its
     /// corners and edge midpoints mapped across (rectification bends straight edges little at
     /// box scale). `None` when a point does not map.

@@ -84,6 +84,8 @@ pub struct RunEvaluation {
     pub match_depth_m: Vec<f64>,
     /// The truth class name of each matched pair, in `locate.matches` order.
     pub match_class: Vec<String>,
+    /// The box each matched prediction came from, in `locate.matches` order.
+    pub match_source: Vec<crate::locate::FruitBoxClass>,
 }
 
 fn to_box(l: &io::YoloLabel, w: u32, h: u32) -> BoxXywh {
@@ -210,6 +212,16 @@ pub fn evaluate_run(
                 .map_or((f64::NAN, String::new()), |(_, _, c, z)| (*z, c.clone()))
         })
         .unzip();
+    let match_source = locate
+        .matches
+        .iter()
+        .map(|m| {
+            outputs
+                .get(m.frame as usize)
+                .and_then(|o| o.fruits.iter().find(|f| f.id == m.pred_id))
+                .map_or(crate::locate::FruitBoxClass::Kiwi, |f| f.class)
+        })
+        .collect();
     Ok(RunEvaluation {
         stereo_per_capture: counts.iter().map(StereoFrameCounts::summary).collect(),
         stereo: summarize_stereo(&counts, Aggregation::Pooled),
@@ -219,6 +231,7 @@ pub fn evaluate_run(
         fruits_located: located.len(),
         match_depth_m,
         match_class,
+        match_source,
     })
 }
 

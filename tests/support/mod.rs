@@ -6,6 +6,7 @@ pub mod calib_pairs;
 pub mod calib_views;
 pub mod chessboard_render;
 pub mod field_cli;
+pub mod locate_field;
 pub mod lvx_fixtures;
 pub mod recording_fixtures;
 pub mod rng;

@@ -1,0 +1,97 @@
+//! `locate` against `synth field`'s exact truth: with the truth disparity and the truth boxes,
+//! every fruit is placed within half a millimetre per axis on average (paper 001's method: the
+//! calyx box centre, the fruit box as the fallback; median disparity over the box's centre).
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code: failures should panic
+
+use std::path::Path;
+
+use crate::support::bin;
+use crate::support::locate_field::field_720;
+use lidarstereo::eval::{LocPoint, LocateConfig, evaluate_locate};
+use lidarstereo::io::{FruitRow, read_fruit_csv};
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn points(rows: &[FruitRow]) -> Vec<LocPoint> {
+    rows.iter()
+        .map(|r| LocPoint {
+            id: r.id,
+            frame: r.frame,
+            class: 0,
+            xyz_m: r.xyz_m,
+        })
+        .collect()
+}
+
+#[test]
+fn truth_disparity_and_boxes_locate_within_half_a_millimetre() {
+    let field = field_720();
+    let out = tempfile::tempdir().unwrap();
+    let (mut pred, mut truth) = (Vec::new(), Vec::new());
+    for (frame, cap) in ["000000", "000001"].iter().enumerate() {
+        let t = field.join("truth").join(cap);
+        let csv = out.path().join(format!("{cap}.csv"));
+        let json = bin()
+            .args(["locate", "--rig", s(&field.join("rig.json"))])
+            .args(["--disparity", s(&t.join("disparity.pfm"))])
+            .args(["--detections", s(&t.join("labels.txt"))])
+            .args(["--out", s(&csv), "--frame", &frame.to_string(), "--json"])
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone();
+        let report: serde_json::Value = serde_json::from_slice(&json).unwrap();
+        assert_eq!(report["schema"], "lidarstereo/locate/v1");
+        let first = &report["fruits"][0];
+        assert!(first["valid_px"].as_u64().unwrap() >= 3, "{first}");
+        assert!(first["disparity_mad_px"].as_f64().unwrap() < 1.0, "{first}");
+        pred.extend(read_fruit_csv(&csv).unwrap());
+        truth.extend(read_fruit_csv(&t.join("fruit.csv")).unwrap());
+    }
+    let kiwis = truth.iter().filter(|r| r.class == "kiwi").count();
+    let calyx_pred = pred.iter().filter(|r| r.class == "calyx").count();
+    let r = evaluate_locate(&points(&pred), &points(&truth), &LocateConfig::default()).unwrap();
+    let mae = r.mae_mm.unwrap();
+    eprintln!(
+        "{} truth fruits, {} located ({calyx_pred} at the calyx), matched {}, fp {}, MAE {mae:?} mm",
+        kiwis,
+        pred.len(),
+        r.matched,
+        r.false_positives
+    );
+    // One point per fruit: nearly every truth fruit is located, and each prediction matches.
+    assert!(kiwis >= 40, "{kiwis} truth fruits");
+    assert!(
+        pred.len() as f64 >= 0.95 * kiwis as f64,
+        "{} of {kiwis}",
+        pred.len()
+    );
+    assert_eq!(r.false_positives, 0, "{r:?}");
+    assert!(mae.iter().all(|&e| e <= 0.5), "MAE {mae:?} mm");
+}
+
+#[test]
+fn bad_inputs_are_named() {
+    let field = field_720();
+    let t = field.join("truth").join("000000");
+    let out = tempfile::tempdir().unwrap();
+    let labels = out.path().join("bad.txt");
+    std::fs::write(&labels, "0 0.5 0.5 x 0.1\n").unwrap();
+    let err = bin()
+        .args(["locate", "--rig", s(&field.join("rig.json"))])
+        .args(["--disparity", s(&t.join("disparity.pfm"))])
+        .args(["--detections", s(&labels)])
+        .args(["--out", s(&out.path().join("f.csv"))])
+        .assert()
+        .code(2)
+        .get_output()
+        .stderr
+        .clone();
+    let err = String::from_utf8_lossy(&err);
+    assert!(err.contains("bad.txt"), "{err}");
+    assert!(!out.path().join("f.csv").exists());
+}
