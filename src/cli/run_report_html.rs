@@ -34,13 +34,11 @@ fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("–".into(), |v| format!("{v:.digits$}"))
 }
 
+/// One scatter series: legend, colour, points.
+type Series<'a> = (&'a str, &'a str, Vec<(f64, f64)>);
+
 /// A scatter plot of `(x, y)` series on shared axes.
-fn scatter_svg(
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    series: &[(&str, &str, Vec<(f64, f64)>)],
-) -> String {
+fn scatter_svg(title: &str, x_label: &str, y_label: &str, series: &[Series<'_>]) -> String {
     let (w, h, left, top, sw, sh) = (520.0, 360.0, 60.0, 40.0, 420.0, 260.0);
     let pts = series.iter().flat_map(|s| s.2.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, 0.0f64);
@@ -52,10 +50,10 @@ fn scatter_svg(
             y1 = y1.max(y);
         }
     }
-    if !(x0 < x1) {
+    if x0.partial_cmp(&x1) != Some(std::cmp::Ordering::Less) {
         (x0, x1) = (x0.min(0.0), x0.max(0.0) + 1.0);
     }
-    if !(y0 < y1) {
+    if y0.partial_cmp(&y1) != Some(std::cmp::Ordering::Less) {
         y1 = y0 + 1.0;
     }
     let px = |x: f64| left + (x - x0) / (x1 - x0) * sw;

@@ -72,7 +72,7 @@ impl RectView {
         }
         let ray = self.left.unproject(&Point2::new(uv[0], uv[1])).ok()?;
         let p = self.r1 * ray;
-        if !(p.z > 0.0) {
+        if p.z.is_nan() || p.z <= 0.0 {
             return None;
         }
         Some([
