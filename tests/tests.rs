@@ -27,6 +27,7 @@ mod suite {
     mod extract_windows;
     mod golden_outputs;
     mod layering;
+    mod locate;
     mod lvx_read;
     mod mcap_ingest;
     mod mrcal_compare;
@@ -38,6 +39,7 @@ mod suite {
     mod real_references;
     mod reliability;
     mod rosbag_ingest;
+    mod run_loop;
     mod sor_reference;
     mod stereo_match;
     mod stereo_middlebury;

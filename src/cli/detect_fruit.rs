@@ -11,9 +11,10 @@ use serde::Serialize;
 
 use super::output;
 use lidarstereo::detect::{
-    FruitBox, FruitClass, FruitConfig, TrackConfig, assign_track_ids, detect_fruit, fruit_luma,
+    FruitBox, FruitClass, FruitConfig, TrackConfig, assign_track_ids, colour_input, detect_fruit,
+    fruit_luma,
 };
-use lidarstereo::image::{AnyImage, ImageBuf, U16_PER_U8_LEVEL};
+use lidarstereo::image::ImageBuf;
 use lidarstereo::io::{self, YoloLabel};
 
 /// Arguments of `detect fruit`.
@@ -103,35 +104,6 @@ pub struct DetectFruitReport {
 /// One image's detector luminance (for tracking), boxes, width and height.
 type Detected = (ImageBuf<f32>, Vec<FruitBox>, u32, u32);
 
-/// The image as 8-bit RGB; gray is refused (the detector needs colour).
-fn rgb8(image: AnyImage, path: &Path) -> anyhow::Result<ImageBuf<[u8; 3]>> {
-    match image {
-        AnyImage::Rgb8(i) => Ok(i),
-        AnyImage::Rgb16(i) => Ok(i.map(|p| {
-            p.map(|v| {
-                u8::try_from((u32::from(v) + 128) / u32::from(U16_PER_U8_LEVEL)).unwrap_or(255)
-            })
-        })),
-        AnyImage::Gray8(_) | AnyImage::Gray16(_) => bail!(
-            "{}: the fruit detector needs a colour (RGB) image; this one is gray",
-            path.display()
-        ),
-    }
-}
-
-fn yolo(b: &FruitBox, w: u32, h: u32) -> YoloLabel {
-    // Boxes reaching past the image edge (a calyx's padding) are clipped to it.
-    let (iw, ih) = (f64::from(w), f64::from(h));
-    let x0 = b.bbox.x.clamp(0.0, iw);
-    let y0 = b.bbox.y.clamp(0.0, ih);
-    let x1 = (b.bbox.x + b.bbox.w).clamp(0.0, iw);
-    let y1 = (b.bbox.y + b.bbox.h).clamp(0.0, ih);
-    YoloLabel {
-        confidence: Some(b.score.clamp(0.0, 1.0)),
-        ..YoloLabel::from_xywh_px(b.class as u32, [x0, y0, x1 - x0, y1 - y0], w, h)
-    }
-}
-
 /// Runs `detect fruit`.
 pub fn run(args: &DetectFruitArgs) -> anyhow::Result<ExitCode> {
     let file: ConfigFile = match &args.config {
@@ -169,7 +141,8 @@ pub fn run(args: &DetectFruitArgs) -> anyhow::Result<ExitCode> {
     let results: Vec<anyhow::Result<Detected>> = images
         .par_iter()
         .map(|path| {
-            let rgb = rgb8(io::read_image(path)?, path)?;
+            let rgb = colour_input(io::read_image(path)?)
+                .with_context(|| format!("detect fruit: {}", path.display()))?;
             let boxes = detect_fruit(&rgb, &cfg)
                 .with_context(|| format!("detect fruit: {}", path.display()))?;
             let luma = if sequence {
@@ -195,7 +168,10 @@ pub fn run(args: &DetectFruitArgs) -> anyhow::Result<ExitCode> {
     for (((_, boxes), &(w, h)), (image, out)) in
         frames.iter().zip(&sizes).zip(images.iter().zip(&outs))
     {
-        let labels: Vec<YoloLabel> = boxes.iter().map(|b| yolo(b, w, h)).collect();
+        let labels: Vec<YoloLabel> = boxes
+            .iter()
+            .map(|b| YoloLabel::from_fruit_box(b, w, h))
+            .collect();
         io::write_yolo_labels(out, &labels)?;
         reports.push(ImageReport {
             image: image.display().to_string(),

@@ -23,4 +23,14 @@ pub enum DetectError {
         /// The range it must lie in.
         reason: &'static str,
     },
+    /// The image is gray; the detector needs colour.
+    #[error(
+        "the image is gray ({width}x{height} px); the fruit detector needs a colour (RGB) image"
+    )]
+    Gray {
+        /// Width, px.
+        width: u32,
+        /// Height, px.
+        height: u32,
+    },
 }

@@ -7,6 +7,7 @@
 
 mod calyx;
 mod colour_feature;
+mod colour_input;
 mod config;
 mod detect_fruit;
 mod distance_transform;
@@ -21,6 +22,7 @@ mod threshold;
 
 pub use calyx::{Calyx, find_calyx};
 pub use colour_feature::{ColourFeature, colour_feature};
+pub use colour_input::colour_input;
 pub use config::FruitConfig;
 pub use detect_fruit::{
     FruitBox, FruitClass, MIN_SIDE_PX, assign_track_ids, detect_fruit, fruit_luma,

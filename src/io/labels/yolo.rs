@@ -54,6 +54,22 @@ impl YoloLabel {
             confidence: None,
         }
     }
+
+    /// A detector's box as a prediction label in a `width × height` image: the box clipped to
+    /// the image (a calyx box padded past the edge would otherwise leave `[0, 1]`), the score
+    /// as the confidence.
+    #[must_use]
+    pub fn from_fruit_box(b: &crate::detect::FruitBox, width: u32, height: u32) -> Self {
+        let (iw, ih) = (f64::from(width), f64::from(height));
+        let x0 = b.bbox.x.clamp(0.0, iw);
+        let y0 = b.bbox.y.clamp(0.0, ih);
+        let x1 = (b.bbox.x + b.bbox.w).clamp(0.0, iw);
+        let y1 = (b.bbox.y + b.bbox.h).clamp(0.0, ih);
+        Self {
+            confidence: Some(b.score.clamp(0.0, 1.0)),
+            ..Self::from_xywh_px(b.class as u32, [x0, y0, x1 - x0, y1 - y0], width, height)
+        }
+    }
 }
 
 /// Parses a YOLO label file's text; `path` names the file in errors. Blank lines are skipped.
