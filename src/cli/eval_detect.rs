@@ -172,26 +172,11 @@ fn report(
     })
 }
 
-/// pycocotools' `precision[t, :, k, area=all, maxDets=100]` as `(recall, precision)` points.
-fn coco_curve(r: &CocoResult, t: usize, k: usize) -> Option<Vec<(f64, f64)>> {
-    let kk = r.per_class.len();
-    let recall = lidarstereo::eval::coco_recall_points();
-    let pts: Vec<(f64, f64)> = recall
-        .iter()
-        .enumerate()
-        .filter_map(|(q, &rc)| {
-            let i = (((t * recall.len() + q) * kk + k) * 4) * 3 + 2;
-            r.precision.get(i).map(|&p| (rc, p))
-        })
-        .collect();
-    (pts.iter().all(|&(_, p)| p >= 0.0) && !pts.is_empty()).then_some(pts)
-}
-
 fn write_curves(dir: &std::path::Path, l: &Loaded, r: &CocoResult) -> anyhow::Result<usize> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut written = 0;
     for (k, name) in l.class_names.iter().enumerate() {
-        let (Some(p50), Some(p75)) = (coco_curve(r, 0, k), coco_curve(r, 5, k)) else {
+        let (Some(p50), Some(p75)) = (r.pr_curve(0, k), r.pr_curve(5, k)) else {
             continue;
         };
         let ap = |v: Option<f64>| v.map_or_else(|| "-".into(), |v| format!("{v:.3}"));

@@ -180,21 +180,6 @@ fn histogram_svg(title: &str, x_label: &str, values: &[f64], bins: usize) -> Str
     s
 }
 
-/// pycocotools' precision at the 101 recall points for IoU `t`, class `k` (all areas, 100 dets).
-fn coco_curve(r: &lidarstereo::eval::CocoResult, t: usize, k: usize) -> Option<Vec<(f64, f64)>> {
-    let kk = r.per_class.len();
-    let recall = lidarstereo::eval::coco_recall_points();
-    let pts: Vec<(f64, f64)> = recall
-        .iter()
-        .enumerate()
-        .filter_map(|(q, &rc)| {
-            let i = (((t * recall.len() + q) * kk + k) * 4) * 3 + 2;
-            r.precision.get(i).map(|&p| (rc, p))
-        })
-        .collect();
-    (pts.iter().all(|&(_, p)| p >= 0.0) && !pts.is_empty()).then_some(pts)
-}
-
 /// The page.
 ///
 /// # Errors
@@ -306,7 +291,7 @@ pub fn report_html(report: &RunReport, outcome: &RunOutcome) -> anyhow::Result<S
             .iter()
             .enumerate()
             .filter_map(|(k, (name, colour))| {
-                coco_curve(&ev.detect, 0, k).map(|points| Curve {
+                ev.detect.pr_curve(0, k).map(|points| Curve {
                     label: format!("{name} (IoU 0.50)"),
                     colour,
                     points,

@@ -83,6 +83,24 @@ pub struct CocoResult {
 }
 
 impl CocoResult {
+    /// The precision-recall curve `precision[t, :, k, area = all, maxDets = 100]` as
+    /// `(recall, precision)` points at the 101 recall points; `None` where the class has no
+    /// ground truth (pycocotools' −1).
+    #[must_use]
+    pub fn pr_curve(&self, t: usize, k: usize) -> Option<Vec<(f64, f64)>> {
+        let kk = self.per_class.len();
+        let recall = coco_recall_points();
+        let pts: Vec<(f64, f64)> = recall
+            .iter()
+            .enumerate()
+            .filter_map(|(q, &rc)| {
+                let i = (((t * recall.len() + q) * kk + k) * 4) * 3 + 2;
+                self.precision.get(i).map(|&p| (rc, p))
+            })
+            .collect();
+        (pts.iter().all(|&(_, p)| p >= 0.0) && !pts.is_empty()).then_some(pts)
+    }
+
     /// mAP@[.50:.95] (`stats[0]`).
     #[must_use]
     pub fn map50_95(&self) -> Option<f64> {
