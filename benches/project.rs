@@ -2,7 +2,8 @@
 //! 1280×720 left camera with the default settings (z-buffer, occlusion test, edge and smoothing
 //! stages), stage 3's census photometric check on the rectified pair, and variant ks's whole
 //! per-frame pipeline (stage 1, projection, rectifying the left image, stage 2's sky mask; goal
-//! ≤ 0.5 s on 2 cores).
+//! ≤ 0.5 s on 2 cores), and `--densify`'s fill of the ks-filtered disparity (goal ≤ 100 ms per
+//! 1280×720 frame on 2 cores; the unfiltered nearest-depth map it checks against is timed apart).
 //! Run: `cargo bench --bench project` (add `-- --quick` for a fast look).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
@@ -15,8 +16,9 @@ use lidarstereo::camera::Side;
 use lidarstereo::cloud::{TspfaConfig, tspfa_filter};
 use lidarstereo::image::{LumaWeights, SkyMaskParams, gray8, sky_mask};
 use lidarstereo::project::{
-    PairRectifier, PhotometricConfig, PhotometricPair, ProjectionConfig, RectifiedGeometry,
-    apply_photometric_check, apply_sky_mask, project_disparity,
+    DensifyConfig, PairRectifier, PhotometricConfig, PhotometricPair, ProjectionConfig,
+    RectifiedGeometry, apply_photometric_check, apply_sky_mask, densify, nearest_depth,
+    project_disparity,
 };
 
 fn project(c: &mut Criterion) {
@@ -82,9 +84,45 @@ fn ks_pipeline(c: &mut Criterion) {
     g.finish();
 }
 
+/// `--densify` on one frame as `dataset build` runs it: the stage-1-filtered disparity filled
+/// where a triangle is one surface, checked against the unfiltered cloud's nearest depths and
+/// the photometric pair.
+fn densify_frame(c: &mut Criterion) {
+    let xyz = common::cloud_xyz_m();
+    let geometry = RectifiedGeometry::new(common::rig(), &common::rectification()).unwrap();
+    let cfg = ProjectionConfig::default();
+    let kept = tspfa_filter(xyz, &TspfaConfig::default()).unwrap();
+    let pts: Vec<[f32; 3]> = xyz
+        .iter()
+        .zip(&kept.keep)
+        .filter(|(_, k)| **k)
+        .map(|(p, _)| *p)
+        .collect();
+    let disparity = project_disparity(&pts, &geometry, &cfg).unwrap();
+    let (left, right) = common::rectified_gray_pair();
+    let pair = PhotometricPair::new(left, right, &PhotometricConfig::default()).unwrap();
+    let dcfg = DensifyConfig::default();
+    let mut g = c.benchmark_group("project/densify");
+    g.throughput(Throughput::Elements(
+        u64::from(left.width()) * u64::from(left.height()),
+    ));
+    g.bench_function("nearest_depth_300k_pts_1280x720", |b| {
+        b.iter(|| nearest_depth(black_box(xyz), &geometry, &cfg));
+    });
+    let all = nearest_depth(xyz, &geometry, &cfg);
+    g.bench_function("fill_1280x720", |b| {
+        b.iter_batched_ref(
+            || disparity.clone(),
+            |d| densify(d, &geometry, &dcfg, Some(&pair), Some(&all)).unwrap(),
+            BatchSize::LargeInput,
+        );
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = common::criterion(10);
-    targets = project, ks_pipeline
+    targets = project, ks_pipeline, densify_frame
 }
 criterion_main!(benches);

@@ -200,13 +200,23 @@ impl PhotometricPair {
         if !(inside(x, w) && inside(x - k, w) && inside(y, h)) {
             return None;
         }
+        // Inside, every window column lies in the row: one slice per row and side.
+        let span = |c: i64| {
+            usize::try_from(c - a)
+                .ok()
+                .zip(usize::try_from(c + a + 1).ok())
+        };
+        let ((l0, l1), (r0, r1)) = (span(x)?, span(x - k)?);
         let mut sum = 0;
         for yy in y - a..=y + a {
-            for xx in x - a..=x + a {
-                let (l, rr) = (u32::try_from(xx).ok(), u32::try_from(xx - k).ok());
-                let yy = u32::try_from(yy).ok()?;
-                sum += (self.left.get(l?, yy)? ^ self.right.get(rr?, yy)?).count_ones();
-            }
+            let yy = u32::try_from(yy).ok()?;
+            let left = self.left.row(yy).get(l0..l1)?;
+            let right = self.right.row(yy).get(r0..r1)?;
+            sum += left
+                .iter()
+                .zip(right)
+                .map(|(l, r)| (l ^ r).count_ones())
+                .sum::<u32>();
         }
         Some(sum)
     }
@@ -220,8 +230,10 @@ impl PhotometricPair {
         #[allow(clippy::cast_possible_truncation)]
         let (lo, hi, centre) = (lo as i64, hi.max(lo) as i64, d.round() as i64);
         // Every disparity of the pixel's own must be comparable, or it is not checked.
-        let own: Option<Vec<u32>> = (lo..=hi).map(|k| self.cost(x, y, k)).collect();
-        let Some(own) = own.and_then(|c| c.into_iter().min()) else {
+        let own = (lo..=hi).try_fold(None::<u32>, |m, k| {
+            self.cost(x, y, k).map(|c| Some(m.map_or(c, |m| m.min(c))))
+        });
+        let Some(Some(own)) = own else {
             return false;
         };
         let s = i64::from(c.search_px);
