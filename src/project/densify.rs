@@ -405,20 +405,9 @@ fn apply(
 mod tests {
     use super::*;
     use crate::project::{ProjectionConfig, project_disparity};
-    use nalgebra::Matrix3;
 
     fn geometry(w: u32, h: u32) -> RectifiedGeometry {
-        RectifiedGeometry {
-            rotation: Matrix3::identity(),
-            translation_m: Vector3::zeros(),
-            fx_px: 600.0,
-            fy_px: 600.0,
-            cx_px: f64::from(w - 1) / 2.0,
-            cy_px: f64::from(h - 1) / 2.0,
-            fx_b_px_m: 600.0 * 0.12,
-            width: w,
-            height: h,
-        }
+        crate::project::geometry::ideal_geometry(w, h, 600.0, 0.12)
     }
 
     /// A point at pixel (u, v) and depth z.

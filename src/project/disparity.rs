@@ -110,21 +110,9 @@ pub fn project_disparity(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::{Matrix3, Vector3};
 
-    /// An ideal rectified camera looking along the LiDAR's z.
     fn geometry(w: u32, h: u32) -> RectifiedGeometry {
-        RectifiedGeometry {
-            rotation: Matrix3::identity(),
-            translation_m: Vector3::zeros(),
-            fx_px: 100.0,
-            fy_px: 100.0,
-            cx_px: f64::from(w - 1) / 2.0,
-            cy_px: f64::from(h - 1) / 2.0,
-            fx_b_px_m: 100.0 * 0.1,
-            width: w,
-            height: h,
-        }
+        crate::project::geometry::ideal_geometry(w, h, 100.0, 0.1)
     }
 
     #[test]

@@ -166,3 +166,20 @@ fn check_agreement(
     }
     Ok(())
 }
+
+/// An ideal rectified camera looking along the LiDAR's z (no rotation, no offset), focal
+/// `f_px`, baseline `baseline_m`, principal point at the image centre: the unit tests' camera.
+#[cfg(test)]
+pub(crate) fn ideal_geometry(w: u32, h: u32, f_px: f64, baseline_m: f64) -> RectifiedGeometry {
+    RectifiedGeometry {
+        rotation: nalgebra::Matrix3::identity(),
+        translation_m: nalgebra::Vector3::zeros(),
+        fx_px: f_px,
+        fy_px: f_px,
+        cx_px: f64::from(w - 1) / 2.0,
+        cy_px: f64::from(h - 1) / 2.0,
+        fx_b_px_m: f_px * baseline_m,
+        width: w,
+        height: h,
+    }
+}

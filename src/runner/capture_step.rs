@@ -131,20 +131,25 @@ pub fn process_capture(
     let left_path = image_of(cap, cap.left.as_deref(), "the left image")?;
     let mut times = StepTimes::default();
     let needs_pair = !matches!(ctx.stereo, StereoSource::Dir(_));
-    let pair = if needs_pair {
-        let right_path = image_of(cap, cap.right.as_deref(), "the right image")?;
-        let (l, r) = rayon::join(
-            || io::read_image(&left_path),
-            || io::read_image(&right_path),
-        );
-        let (l, r) = (l.map_err(io_err(name))?, r.map_err(io_err(name))?);
-        Some(
-            ctx.rectifier
-                .rectify_pair(&l, &r)
-                .map_err(|e| step(name, "rectifying")(e.to_string()))?,
-        )
+    // The raw left image is decoded once, for rectifying and for the built-in detector.
+    let needs_left = needs_pair || matches!(ctx.detector, DetectorSource::Classical);
+    let right_path = if needs_pair {
+        Some(image_of(cap, cap.right.as_deref(), "the right image")?)
     } else {
         None
+    };
+    let (l, r) = rayon::join(
+        || needs_left.then(|| io::read_image(&left_path)).transpose(),
+        || right_path.as_deref().map(io::read_image).transpose(),
+    );
+    let (left_image, right_image) = (l.map_err(io_err(name))?, r.map_err(io_err(name))?);
+    let pair = match (&left_image, &right_image) {
+        (Some(l), Some(r)) => Some(
+            ctx.rectifier
+                .rectify_pair(l, r)
+                .map_err(|e| step(name, "rectifying")(e.to_string()))?,
+        ),
+        _ => None,
     };
     times.rectify_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
@@ -153,7 +158,7 @@ pub fn process_capture(
     let disparity = disparity_of(ctx, cap, pair.as_ref(), work_dir)?;
     times.stereo_s = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
-    let labels = labels_of(ctx, cap, &left_path, work_dir)?;
+    let labels = labels_of(ctx, cap, &left_path, left_image, work_dir)?;
     times.detect_s = t2.elapsed().as_secs_f64();
     let t3 = Instant::now();
     let (boxes, lines) = locate_boxes_from_yolo(&labels, ctx.rig.left.width, ctx.rig.left.height);
@@ -237,6 +242,7 @@ fn labels_of(
     ctx: &RunContext,
     cap: &Capture,
     left: &Path,
+    left_image: Option<AnyImage>,
     work_dir: &Path,
 ) -> Result<Vec<YoloLabel>, RunError> {
     let name = cap.name.as_str();
@@ -253,14 +259,22 @@ fn labels_of(
             let out = first_existing(name, "the detector command's output", &[out])?;
             io::read_yolo_labels(&out).map_err(io_err(name))
         }
-        DetectorSource::Classical => classical_labels(name, left),
+        DetectorSource::Classical => classical_labels(name, left, left_image),
     }
 }
 
-/// The built-in classical detector's boxes for the raw left image `left`
-/// ([`crate::detect::detect_fruit`] with its default settings), as prediction labels.
-fn classical_labels(capture: &str, left: &Path) -> Result<Vec<YoloLabel>, RunError> {
-    let image = io::read_image(left).map_err(io_err(capture))?;
+/// The built-in classical detector's boxes for the raw left image `left` (`decoded`: that image
+/// when the caller has read it already), as prediction labels
+/// ([`crate::detect::detect_fruit`] with its default settings).
+fn classical_labels(
+    capture: &str,
+    left: &Path,
+    decoded: Option<AnyImage>,
+) -> Result<Vec<YoloLabel>, RunError> {
+    let image = match decoded {
+        Some(i) => i,
+        None => io::read_image(left).map_err(io_err(capture))?,
+    };
     let detector = step(capture, "detect fruit");
     let rgb = colour_input(image).map_err(|e| detector(e.to_string()))?;
     let boxes = detect_fruit(&rgb, &FruitConfig::default()).map_err(|e| detector(e.to_string()))?;

@@ -184,8 +184,8 @@ fn an_overrunning_command_is_killed_at_the_timeout() {
 #[test]
 fn the_classical_detector_plugs_into_the_loop() {
     // Truth disparity, built-in boxes: the detector's own share of the error. On this field
-    // (seed 3, 2 captures) kiwi AP50 measured 0.86 and the located fruits' MAE a few mm; a
-    // detector that found nothing or boxed leaves would fail both bounds.
+    // (seed 3, 2 captures) kiwi AP50 measured 0.845, 51.5 % of the fruits located, MAE
+    // 2.68 / 1.54 / 0.81 mm; a detector that found nothing or boxed leaves fails these bounds.
     let tmp = tempfile::tempdir().unwrap();
     let field = field_720();
     let stereo = format!("dir:{}", field.join("truth").display());
@@ -200,7 +200,7 @@ fn the_classical_detector_plugs_into_the_loop() {
     assert!(l["located_share"].as_f64().unwrap() >= 0.4, "{l}");
     for axis in ["x", "y", "z"] {
         let mae = l["mae_mm"][axis].as_f64().unwrap();
-        assert!(mae <= 15.0, "MAE {axis} {mae} mm: {l}");
+        assert!(mae <= 6.0, "MAE {axis} {mae} mm: {l}");
     }
     let labels = std::fs::read_to_string(out.join("000000").join("labels.txt")).unwrap();
     assert!(
