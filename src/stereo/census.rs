@@ -28,15 +28,26 @@ pub fn census(gray: &ImageBuf<u8>, win_w: u32, win_h: u32) -> ImageBuf<u64> {
             rows.push(buf);
         }
         let centre = &rows[ry][rx..rx + w];
-        for (dy, row) in rows.iter().enumerate() {
-            for dx in 0..=2 * rx {
-                if dy == ry && dx == rx {
-                    continue;
+        // Comparisons in window order, the centre skipped. They are packed eight at a time into
+        // byte planes (u8 lanes: the loop runs 16 pixels per SSE2 instruction), then each plane
+        // is shifted into place: comparison k lands on bit n − 1 − k.
+        let offsets: Vec<(usize, usize)> = (0..=2 * ry)
+            .flat_map(|dy| (0..=2 * rx).map(move |dx| (dy, dx)))
+            .filter(|&(dy, dx)| (dy, dx) != (ry, rx))
+            .collect();
+        let n = offsets.len();
+        let mut plane = vec![0u8; w];
+        for (p, group) in offsets.chunks(8).enumerate() {
+            plane.fill(0);
+            for &(dy, dx) in group {
+                let nb = &rows[dy][dx..dx + w];
+                for ((o, &c), &v) in plane.iter_mut().zip(centre).zip(nb) {
+                    *o = (*o << 1) | u8::from(v < c);
                 }
-                let nb = &row[dx..dx + w];
-                for ((o, &c), &n) in out.iter_mut().zip(centre).zip(nb) {
-                    *o = (*o << 1) | u64::from(n < c);
-                }
+            }
+            let shift = n - 8 * p - group.len();
+            for (o, &v) in out.iter_mut().zip(&plane) {
+                *o |= u64::from(v) << shift;
             }
         }
     })

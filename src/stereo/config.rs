@@ -112,7 +112,10 @@ impl SgmConfig {
     /// # Errors
     /// [`StereoError::BadRange`] or [`StereoError::BadConfig`] naming the setting.
     pub fn validate(&self, width: u32) -> Result<(), StereoError> {
-        if self.min_disp_px >= self.max_disp_px || self.max_disp_px > width {
+        if self.min_disp_px >= self.max_disp_px
+            || self.max_disp_px > width
+            || self.max_disp_px - self.min_disp_px > u32::from(u16::MAX)
+        {
             return Err(StereoError::BadRange {
                 min_disp_px: self.min_disp_px,
                 max_disp_px: self.max_disp_px,

@@ -3,8 +3,8 @@
 //! left–right check, speckle filter and optional median and fill.
 //!
 //! [`match_stereo`] takes a rectified gray pair and returns both views' disparities in pixels
-//! (NaN: no disparity). Memory: one u8 cost volume and one u16 sum volume (3 bytes per pixel
-//! and disparity, 708 MB at 1280×720×256), plus two rows of path costs.
+//! (NaN: no disparity). Memory: one u16 volume of partial path sums (2 bytes per pixel and
+//! disparity, 472 MB at 1280×720×256), plus a few rows of matching and path costs per sweep.
 
 mod aggregate;
 mod census;
@@ -14,6 +14,7 @@ mod error;
 mod filters;
 mod path_step;
 mod select;
+mod sweep;
 
 pub use census::census;
 pub use config::{PathCount, SgmConfig, Subpixel};
@@ -76,16 +77,12 @@ pub fn match_stereo(
     config.validate(left.width())?;
     let (wu, hu) = (left.width(), left.height());
     let (w, h) = (wu as usize, hu as usize);
-    let nd = config.disparities();
     let (cl, cr) = rayon::join(
         || census(left, config.census_width_px, config.census_height_px),
         || census(right, config.census_width_px, config.census_height_px),
     );
-    let cost = cost::cost_volume(&cl, &cr, config.min_disp_px as usize, nd);
+    let sel = sweep::sweep(&cl, &cr, left, config);
     drop((cl, cr));
-    let sum = aggregate::aggregate(&cost, left, nd, config);
-    let sel = select::select(&sum, &cost, w, h, config);
-    drop((sum, cost));
     let mut counts = MatchCounts {
         pixels: (w * h) as u64,
         ..MatchCounts::default()

@@ -69,6 +69,50 @@ pub(super) fn step<const ADD: bool>(
     min
 }
 
+/// The three paths that reach a pixel from the previous row (from the columns left of, at and
+/// right of it) in one loop: the recurrence of [`step`] for each, their costs added to `sum` once.
+/// A path's start is the recurrence from an all-zero predecessor with minimum 0.
+#[inline]
+pub(super) fn step3(
+    prev: [&[u16]; 3],
+    prev_min: [u16; 3],
+    cost: &[u8],
+    p1: u16,
+    p2: [u16; 3],
+    out: [&mut [u16]; 3],
+    sum: &mut [u16],
+) -> [u16; 3] {
+    let n = cost.len();
+    let [a, b, c] = prev;
+    let [oa, ob, oc] = out;
+    let (a_same, a_lo, a_hi) = (&a[1..=n], &a[..n], &a[2..n + 2]);
+    let (b_same, b_lo, b_hi) = (&b[1..=n], &b[..n], &b[2..n + 2]);
+    let (c_same, c_lo, c_hi) = (&c[1..=n], &c[..n], &c[2..n + 2]);
+    let (oa, ob, oc) = (&mut oa[1..=n], &mut ob[1..=n], &mut oc[1..=n]);
+    let sum = &mut sum[..n];
+    let jump = [
+        prev_min[0] + p2[0],
+        prev_min[1] + p2[1],
+        prev_min[2] + p2[2],
+    ];
+    let mut min = [u16::MAX; 3];
+    for i in 0..n {
+        let cv = u16::from(cost[i]);
+        let ma = a_same[i].min(a_lo[i] + p1).min(a_hi[i] + p1).min(jump[0]);
+        let mb = b_same[i].min(b_lo[i] + p1).min(b_hi[i] + p1).min(jump[1]);
+        let mc = c_same[i].min(c_lo[i] + p1).min(c_hi[i] + p1).min(jump[2]);
+        let (va, vb, vc) = (cv + ma - prev_min[0], cv + mb - prev_min[1], cv + mc - prev_min[2]);
+        oa[i] = va;
+        ob[i] = vb;
+        oc[i] = vc;
+        sum[i] += va + vb + vc;
+        min[0] = min[0].min(va);
+        min[1] = min[1].min(vb);
+        min[2] = min[2].min(vc);
+    }
+    min
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

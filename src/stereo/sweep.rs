@@ -1,0 +1,139 @@
+//! The order of work: two sweeps over the rows, one downward and one upward, each carrying the
+//! paths that reach a row from the previous one. In the first half of its rows a sweep also runs
+//! the two horizontal paths and stores the partial sums; in the second half it meets rows the
+//! other sweep has already summed, adds its own paths and selects the disparities at once, while
+//! the row is in cache. The two sweeps touch disjoint rows at every moment, so they run on two
+//! threads with no locking, and the arithmetic (u16 sums of the same terms) is the same at any
+//! thread count. Matching costs are made row by row from the census images; only the partial sums
+//! (2 bytes per pixel and disparity) are held for the whole image.
+
+use super::SgmConfig;
+use super::aggregate::{VerticalPaths, horizontal_row, horizontal_scratch};
+use super::cost::CostRows;
+use super::select::{RowOut, Selection, select_row};
+use crate::image::ImageBuf;
+
+/// One sweep's state.
+struct Sweep<'a> {
+    downward: bool,
+    costs: CostRows<'a>,
+    vertical: VerticalPaths,
+    horizontal: [Vec<u16>; 2],
+    gray: &'a ImageBuf<u8>,
+    config: &'a SgmConfig,
+}
+
+impl<'a> Sweep<'a> {
+    fn new(
+        downward: bool,
+        census: (&'a ImageBuf<u64>, &'a ImageBuf<u64>),
+        gray: &'a ImageBuf<u8>,
+        config: &'a SgmConfig,
+    ) -> Self {
+        let w = gray.width() as usize;
+        let nd = config.disparities();
+        let r = config.subpixel_window_px as usize;
+        Self {
+            downward,
+            costs: CostRows::new(
+                census.0.as_slice(),
+                census.1.as_slice(),
+                w,
+                config.min_disp_px as usize,
+                nd,
+                2 * r + 1,
+            ),
+            vertical: VerticalPaths::new(w, nd, config.paths),
+            horizontal: horizontal_scratch(nd),
+            gray,
+            config,
+        }
+    }
+
+    /// Gray pixels of row `y` and of the row the sweep came from.
+    #[allow(clippy::cast_possible_truncation)] // rows of an ImageBuf fit u32
+    fn gray_rows(&self, y: usize) -> (&'a [u8], &'a [u8]) {
+        let h = self.gray.height() as usize;
+        let prev = if self.downward {
+            y.checked_sub(1)
+        } else {
+            Some(y + 1).filter(|&p| p < h)
+        };
+        let g = self.gray.row(y as u32);
+        (g, prev.map_or(g, |p| self.gray.row(p as u32)))
+    }
+
+    /// First visit of row `y`: both horizontal paths and this sweep's, written to `sum`.
+    fn first_visit(&mut self, y: usize, sum: &mut [u16]) {
+        let (g, gp) = self.gray_rows(y);
+        self.costs.ensure(y);
+        let cost = self.costs.row(y);
+        let nd = self.config.disparities();
+        horizontal_row(cost, g, nd, self.config, &mut self.horizontal, sum);
+        self.vertical.advance(cost, g, gp, self.config, sum);
+    }
+
+    /// Last visit of row `y`: this sweep's paths complete `sum`, then the row is selected.
+    fn last_visit(&mut self, y: usize, sum: &mut [u16], out: RowOut<'_>) {
+        let (g, gp) = self.gray_rows(y);
+        let h = self.gray.height() as usize;
+        let r = self.config.subpixel_window_px as usize;
+        let rows = y.saturating_sub(r)..(y + r + 1).min(h);
+        for yy in rows.clone() {
+            self.costs.ensure(yy);
+        }
+        self.vertical
+            .advance(self.costs.row(y), g, gp, self.config, sum);
+        let window: Vec<&[u8]> = rows.map(|yy| self.costs.row(yy)).collect();
+        select_row(sum, &window, self.config, out);
+    }
+}
+
+/// Aggregates and selects both views' disparities of a rectified pair from its census images.
+pub(super) fn sweep(
+    census_left: &ImageBuf<u64>,
+    census_right: &ImageBuf<u64>,
+    gray: &ImageBuf<u8>,
+    config: &SgmConfig,
+) -> Selection {
+    let (w, h) = (gray.width() as usize, gray.height() as usize);
+    let nd = config.disparities();
+    let mut sel = Selection::new(w * h);
+    if w == 0 || h == 0 || nd == 0 {
+        return sel;
+    }
+    let census = (census_left, census_right);
+    let mut down = Sweep::new(true, census, gray, config);
+    let mut up = Sweep::new(false, census, gray, config);
+    let mut sum = vec![0u16; w * h * nd];
+    let mid = h / 2;
+    let (top, bottom) = sum.split_at_mut(mid * w * nd);
+    let mut top: Vec<&mut [u16]> = top.chunks_exact_mut(w * nd).collect();
+    let mut bottom: Vec<&mut [u16]> = bottom.chunks_exact_mut(w * nd).collect();
+    rayon::join(
+        || {
+            for (y, s) in top.iter_mut().enumerate() {
+                down.first_visit(y, s);
+            }
+        },
+        || {
+            for (i, s) in bottom.iter_mut().enumerate().rev() {
+                up.first_visit(mid + i, s);
+            }
+        },
+    );
+    let (out_top, out_bottom) = sel.split_rows(w, mid);
+    rayon::join(
+        || {
+            for (i, (s, out)) in bottom.iter_mut().zip(out_bottom).enumerate() {
+                down.last_visit(mid + i, s, out);
+            }
+        },
+        || {
+            for (y, (s, out)) in top.iter_mut().zip(out_top).enumerate().rev() {
+                up.last_visit(y, s, out);
+            }
+        },
+    );
+    sel
+}
