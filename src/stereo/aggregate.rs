@@ -2,136 +2,117 @@
 //! vertical and diagonal paths that reach a row from the one before it (above in the downward
 //! sweep, below in the upward one), keeping only that previous row of path costs.
 
-use super::path_step::{PAD, adapted_p2, start, step, step3};
+use super::path_step::{PathCost, adapted_p2, step, step3};
 use super::{PathCount, SgmConfig};
+
+/// Scratch path costs for [`horizontal_row`]: the previous and current pixel's, and zeros.
+pub(super) struct HorizontalScratch<T> {
+    prev: Vec<T>,
+    cur: Vec<T>,
+    zero: Vec<T>,
+}
+
+impl<T: PathCost> HorizontalScratch<T> {
+    /// Scratch for `nd` disparities.
+    pub(super) fn new(nd: usize) -> Self {
+        Self {
+            prev: vec![T::PAD; nd + 2],
+            cur: vec![T::PAD; nd + 2],
+            zero: vec![T::ZERO; nd + 2],
+        }
+    }
+}
+
+/// The penalties of `config` in the path's storage type.
+#[inline(always)]
+fn penalties<T: PathCost>(config: &SgmConfig) -> (T, impl Fn(u8, u8) -> T) {
+    let (p1, p2, s) = (config.p1, config.p2, config.p2_intensity_scale);
+    (T::from_u16(p1), move |a, b| {
+        T::from_u16(adapted_p2(p1, p2, s, a, b))
+    })
+}
 
 /// Left-to-right and right-to-left paths of one row (`cost`: the row's matching costs, `gray`
 /// its pixels); writes `sum` (the row's first contribution).
-pub(super) fn horizontal_row(
+#[inline(always)]
+pub(super) fn horizontal_row<T: PathCost>(
     cost: &[u8],
     gray: &[u8],
     nd: usize,
     config: &SgmConfig,
-    scratch: &mut [Vec<u16>; 2],
+    scratch: &mut HorizontalScratch<T>,
     sum: &mut [u16],
 ) {
     let w = gray.len();
     if w == 0 {
         return;
     }
-    let (p1, p2, s) = (config.p1, config.p2, config.p2_intensity_scale);
-    let [prev, cur] = scratch;
+    let (p1, p2_at) = penalties::<T>(config);
+    let HorizontalScratch { prev, cur, zero } = scratch;
     let px = |x: usize| x * nd..(x + 1) * nd;
-    let mut min = start::<false>(&cost[px(0)], prev, &mut sum[px(0)]);
+    let p2 = p2_at(gray[0], gray[0]);
+    let mut min = step::<T, false>(zero, T::ZERO, &cost[px(0)], p1, p2, prev, &mut sum[px(0)]);
     for x in 1..w {
-        let p2x = adapted_p2(p1, p2, s, gray[x], gray[x - 1]);
-        min = step::<false>(prev, min, &cost[px(x)], p1, p2x, cur, &mut sum[px(x)]);
+        let p2 = p2_at(gray[x], gray[x - 1]);
+        min = step::<T, false>(prev, min, &cost[px(x)], p1, p2, cur, &mut sum[px(x)]);
         std::mem::swap(prev, cur);
     }
-    let mut min = start::<true>(&cost[px(w - 1)], prev, &mut sum[px(w - 1)]);
+    let last = px(w - 1);
+    let mut min = step::<T, true>(
+        zero,
+        T::ZERO,
+        &cost[last.clone()],
+        p1,
+        p2,
+        prev,
+        &mut sum[last],
+    );
     for x in (0..w - 1).rev() {
-        let p2x = adapted_p2(p1, p2, s, gray[x], gray[x + 1]);
-        min = step::<true>(prev, min, &cost[px(x)], p1, p2x, cur, &mut sum[px(x)]);
+        let p2 = p2_at(gray[x], gray[x + 1]);
+        min = step::<T, true>(prev, min, &cost[px(x)], p1, p2, cur, &mut sum[px(x)]);
         std::mem::swap(prev, cur);
     }
-}
-
-/// Two rows of scratch path costs for [`horizontal_row`].
-pub(super) fn horizontal_scratch(nd: usize) -> [Vec<u16>; 2] {
-    [vec![PAD; nd + 2], vec![PAD; nd + 2]]
 }
 
 /// The paths that reach a row from the previous row of a sweep: straight on and, with eight
 /// paths, from the pixel one column to either side.
-pub(super) struct VerticalPaths {
+pub(super) struct VerticalPaths<T> {
     nd: usize,
-    /// Column offsets of the predecessor: the path comes from `x − dx` in the previous row.
-    dxs: &'static [isize],
+    /// Directions: 1 (straight on) or 3 (from columns x + 1, x, x − 1 of the previous row).
+    k: usize,
     /// Path costs of the previous and the current row: `[x][direction][1 + d + 1]`.
-    prev: Vec<u16>,
-    cur: Vec<u16>,
-    prev_min: Vec<u16>,
-    cur_min: Vec<u16>,
+    prev: Vec<T>,
+    cur: Vec<T>,
+    prev_min: Vec<T>,
+    cur_min: Vec<T>,
+    /// A predecessor of zeros: a path starts from it.
+    zero: Vec<T>,
     /// No row seen yet: the next row starts the paths.
     first: bool,
 }
 
-impl VerticalPaths {
+impl<T: PathCost> VerticalPaths<T> {
     /// Paths over rows of `width` pixels and `nd` disparities.
     pub(super) fn new(width: usize, nd: usize, paths: PathCount) -> Self {
-        let dxs: &'static [isize] = match paths {
-            PathCount::Four => &[0],
-            PathCount::Eight => &[-1, 0, 1],
+        let k = match paths {
+            PathCount::Four => 1,
+            PathCount::Eight => 3,
         };
-        let k = dxs.len();
         Self {
             nd,
-            dxs,
-            prev: vec![PAD; width * k * (nd + 2)],
-            cur: vec![PAD; width * k * (nd + 2)],
-            prev_min: vec![0; width * k],
-            cur_min: vec![0; width * k],
+            k,
+            prev: vec![T::PAD; width * k * (nd + 2)],
+            cur: vec![T::PAD; width * k * (nd + 2)],
+            prev_min: vec![T::ZERO; width * k],
+            cur_min: vec![T::ZERO; width * k],
+            zero: vec![T::ZERO; nd + 2],
             first: true,
-        }
-    }
-
-    /// [`Self::advance`] for the three paths of eight-path matching, fused per pixel.
-    fn advance3(
-        &mut self,
-        cost: &[u8],
-        gray: &[u8],
-        gray_prev: &[u8],
-        config: &SgmConfig,
-        sum: &mut [u16],
-    ) {
-        let (nd, stride) = (self.nd, self.nd + 2);
-        let w = gray.len();
-        let (p1, p2, s) = (config.p1, config.p2, config.p2_intensity_scale);
-        let zero = vec![0u16; stride];
-        let (prev, prev_min) = (&self.prev, &self.prev_min);
-        for (x, ((srow_px, c), (out, out_min))) in sum
-            .chunks_exact_mut(nd)
-            .zip(cost.chunks_exact(nd))
-            .zip(
-                self.cur
-                    .chunks_exact_mut(3 * stride)
-                    .zip(self.cur_min.chunks_exact_mut(3)),
-            )
-            .enumerate()
-        {
-            // Direction j comes from column x − dx_j, dx = (−1, 0, 1).
-            let from = |j: usize, xp: usize| -> (&[u16], u16, u16) {
-                if self.first || xp >= w {
-                    (&zero, 0, p2)
-                } else {
-                    let at = xp * 3 + j;
-                    (
-                        &prev[at * stride..(at + 1) * stride],
-                        prev_min[at],
-                        adapted_p2(p1, p2, s, gray[x], gray_prev[xp]),
-                    )
-                }
-            };
-            let (pa, ma, p2a) = from(0, x + 1);
-            let (pb, mb, p2b) = from(1, x);
-            let (pc, mc, p2c) = from(2, x.wrapping_sub(1));
-            let (oa, rest) = out.split_at_mut(stride);
-            let (ob, oc) = rest.split_at_mut(stride);
-            let m = step3(
-                [pa, pb, pc],
-                [ma, mb, mc],
-                c,
-                p1,
-                [p2a, p2b, p2c],
-                [oa, ob, oc],
-                srow_px,
-            );
-            out_min.copy_from_slice(&m);
         }
     }
 
     /// Advances the paths into a row (`cost` its matching costs, `gray` its pixels, `gray_prev`
     /// the previous row's) and adds their costs to `sum`.
+    #[inline(always)]
     pub(super) fn advance(
         &mut self,
         cost: &[u8],
@@ -140,37 +121,53 @@ impl VerticalPaths {
         config: &SgmConfig,
         sum: &mut [u16],
     ) {
-        let (nd, k, stride) = (self.nd, self.dxs.len(), self.nd + 2);
+        let (nd, k, stride) = (self.nd, self.k, self.nd + 2);
         let w = gray.len();
-        let (p1, p2, s) = (config.p1, config.p2, config.p2_intensity_scale);
-        if k == 3 {
-            self.advance3(cost, gray, gray_prev, config, sum);
-        } else {
-            for (x, (srow_px, c)) in sum
-                .chunks_exact_mut(nd)
-                .zip(cost.chunks_exact(nd))
-                .enumerate()
-            {
-                for (j, &dx) in self.dxs.iter().enumerate() {
-                    let at_cur = x * k + j;
-                    let out = &mut self.cur[at_cur * stride..(at_cur + 1) * stride];
-                    let xp = x.wrapping_add_signed(-dx);
-                    self.cur_min[at_cur] = if self.first || xp >= w {
-                        start::<true>(c, out, srow_px)
-                    } else {
-                        let at = xp * k + j;
-                        let p2x = adapted_p2(p1, p2, s, gray[x], gray_prev[xp]);
-                        step::<true>(
-                            &self.prev[at * stride..(at + 1) * stride],
-                            self.prev_min[at],
-                            c,
-                            p1,
-                            p2x,
-                            out,
-                            srow_px,
-                        )
-                    };
-                }
+        let (p1, p2_at) = penalties::<T>(config);
+        let (prev, prev_min, zero, first) = (&self.prev, &self.prev_min, &self.zero, self.first);
+        // Direction j's predecessor at column xp: the previous row's path costs there, or zeros
+        // (with the constant P2, unused) where the path starts.
+        let from = |j: usize, x: usize, xp: usize| -> (&[T], T, T) {
+            if first || xp >= w {
+                (zero, T::ZERO, p2_at(0, 0))
+            } else {
+                let at = xp * k + j;
+                (
+                    &prev[at * stride..(at + 1) * stride],
+                    prev_min[at],
+                    p2_at(gray[x], gray_prev[xp]),
+                )
+            }
+        };
+        for (x, ((srow_px, c), (out, out_min))) in sum
+            .chunks_exact_mut(nd)
+            .zip(cost.chunks_exact(nd))
+            .zip(
+                self.cur
+                    .chunks_exact_mut(k * stride)
+                    .zip(self.cur_min.chunks_exact_mut(k)),
+            )
+            .enumerate()
+        {
+            if k == 3 {
+                let (pa, ma, p2a) = from(0, x, x + 1);
+                let (pb, mb, p2b) = from(1, x, x);
+                let (pc, mc, p2c) = from(2, x, x.wrapping_sub(1));
+                let (oa, rest) = out.split_at_mut(stride);
+                let (ob, oc) = rest.split_at_mut(stride);
+                let m = step3(
+                    [pa, pb, pc],
+                    [ma, mb, mc],
+                    c,
+                    p1,
+                    [p2a, p2b, p2c],
+                    [oa, ob, oc],
+                    srow_px,
+                );
+                out_min.copy_from_slice(&m);
+            } else {
+                let (pb, mb, p2b) = from(0, x, x);
+                out_min[0] = step::<T, true>(pb, mb, c, p1, p2b, out, srow_px);
             }
         }
         std::mem::swap(&mut self.prev, &mut self.cur);

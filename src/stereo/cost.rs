@@ -5,6 +5,7 @@
 /// One row of the cost volume, laid out `[x · disparities + d]`, `d` counted from the smallest
 /// disparity searched. Where `x − d` leaves the image the right image's first column stands in;
 /// such disparities cannot win the left–right check anyway.
+#[inline(always)]
 pub(super) fn cost_row(left: &[u64], right: &[u64], min_disp: usize, nd: usize, out: &mut [u8]) {
     for (x, (out, &l)) in out.chunks_exact_mut(nd).zip(left).enumerate() {
         // Disparities whose right pixel is inside: d ≤ x − min_disp.
@@ -58,6 +59,7 @@ impl<'a> CostRows<'a> {
     }
 
     /// Makes row `y` present (rows asked for together must be fewer than the capacity).
+    #[inline(always)]
     pub(super) fn ensure(&mut self, y: usize) {
         let slot = y % self.rows.len();
         if self.held[slot] != y {

@@ -1,14 +1,84 @@
 //! One step of a semi-global path: the cost of every disparity at a pixel given the path's costs
-//! at the previous pixel (Hirschmüller 2008, eq. 13), in u16 loops the compiler vectorises.
+//! at the previous pixel (Hirschmüller 2008, eq. 13), in loops the compiler vectorises. Path
+//! costs are stored as u8 where they fit (census bits + P2 ≤ 254: 16 lanes per SSE2 register,
+//! native minimum) and as u16 otherwise; both give the same numbers.
 
-/// Value of the padding cells either side of a path's disparities: larger than any path cost
-/// (at most 64 + P2 ≤ 8064) so it never wins a minimum, and small enough that adding P1 cannot
-/// overflow.
-pub(super) const PAD: u16 = 0x7FFF;
+/// A path cost's storage type.
+pub(super) trait PathCost: Copy + Ord + Send + Sync + 'static {
+    /// Larger than any path cost, so it never wins a minimum; adding P1 saturates.
+    const PAD: Self;
+    /// The cost of a path that has not started (its start is the recurrence from all zeros).
+    const ZERO: Self;
+    /// The largest penalty plus matching cost this type holds.
+    const MAX_COST: u16;
+    /// From a matching cost or a penalty (at most `MAX_COST`).
+    fn from_u16(v: u16) -> Self;
+    /// Widened for the sum over paths.
+    fn widen(self) -> u16;
+    /// Saturating sum (the padding plus P1).
+    fn sat_add(self, o: Self) -> Self;
+    /// Sum that cannot overflow by construction.
+    fn add(self, o: Self) -> Self;
+    /// Difference that cannot go negative by construction.
+    fn sub(self, o: Self) -> Self;
+}
+
+impl PathCost for u8 {
+    const PAD: Self = u8::MAX;
+    const ZERO: Self = 0;
+    const MAX_COST: u16 = 254;
+    #[inline]
+    #[allow(clippy::cast_possible_truncation)] // callers keep v ≤ 254
+    fn from_u16(v: u16) -> Self {
+        v as u8
+    }
+    #[inline(always)]
+    fn widen(self) -> u16 {
+        u16::from(self)
+    }
+    #[inline(always)]
+    fn sat_add(self, o: Self) -> Self {
+        self.saturating_add(o)
+    }
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        self.wrapping_add(o)
+    }
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        self.wrapping_sub(o)
+    }
+}
+
+impl PathCost for u16 {
+    const PAD: Self = 0x7FFF;
+    const ZERO: Self = 0;
+    const MAX_COST: u16 = 0x7FFE;
+    #[inline(always)]
+    fn from_u16(v: u16) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn widen(self) -> u16 {
+        self
+    }
+    #[inline(always)]
+    fn sat_add(self, o: Self) -> Self {
+        self.saturating_add(o)
+    }
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        self.wrapping_add(o)
+    }
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        self.wrapping_sub(o)
+    }
+}
 
 /// The large-jump penalty across the intensity step from `a` to `b`: `P2 · s / (|ΔI| + s)`,
 /// never below `P1 + 1` (`s` = 0: constant `P2`).
-#[inline]
+#[inline(always)]
 pub(super) fn adapted_p2(p1: u16, p2: u16, scale: u16, a: u8, b: u8) -> u16 {
     if scale == 0 {
         return p2;
@@ -21,49 +91,36 @@ pub(super) fn adapted_p2(p1: u16, p2: u16, scale: u16, a: u8, b: u8) -> u16 {
     v.max(p1 + 1)
 }
 
-/// The first pixel of a path: its costs are the matching costs. `out` holds the disparities at
-/// `1..=n` (its cells `0` and `n + 1` are padding); `sum` gets them written (`ADD` false) or
-/// added. Returns their minimum.
-#[inline]
-pub(super) fn start<const ADD: bool>(cost: &[u8], out: &mut [u16], sum: &mut [u16]) -> u16 {
-    let n = cost.len();
-    let out = &mut out[1..=n];
-    let sum = &mut sum[..n];
-    let mut min = u16::MAX;
-    for i in 0..n {
-        let v = u16::from(cost[i]);
-        out[i] = v;
-        sum[i] = if ADD { sum[i] + v } else { v };
-        min = min.min(v);
-    }
-    min
-}
-
 /// The path's costs at the next pixel: `C(d) + min(L(d), L(d ± 1) + P1, min L + P2) − min L`,
-/// with `L` the previous pixel's (`prev`, padded as `out`, minimum `prev_min`). Returns the new
-/// minimum.
+/// with `L` the previous pixel's (`prev`, with padding cells at `0` and `n + 1` as `out`,
+/// minimum `prev_min`); the new costs are added to `sum` (`ADD`) or written to it. A path starts
+/// from a predecessor of zeros with minimum 0: the step then gives `C(d)`. Returns the new
+/// minimum. The order `(m − min L) + C` keeps every intermediate within the path's bound.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub(super) fn step<const ADD: bool>(
-    prev: &[u16],
-    prev_min: u16,
+pub(super) fn step<T: PathCost, const ADD: bool>(
+    prev: &[T],
+    prev_min: T,
     cost: &[u8],
-    p1: u16,
-    p2: u16,
-    out: &mut [u16],
+    p1: T,
+    p2: T,
+    out: &mut [T],
     sum: &mut [u16],
-) -> u16 {
+) -> T {
     let n = cost.len();
     let (same, lower, upper) = (&prev[1..=n], &prev[..n], &prev[2..n + 2]);
     let out = &mut out[1..=n];
     let sum = &mut sum[..n];
-    let jump = prev_min + p2;
-    let mut min = u16::MAX;
+    let jump = prev_min.add(p2);
+    let mut min = T::PAD;
     for i in 0..n {
-        let m = same[i].min(lower[i] + p1).min(upper[i] + p1).min(jump);
-        let v = u16::from(cost[i]) + m - prev_min;
+        let m = same[i]
+            .min(lower[i].sat_add(p1))
+            .min(upper[i].sat_add(p1))
+            .min(jump);
+        let v = m.sub(prev_min).add(T::from_u16(u16::from(cost[i])));
         out[i] = v;
-        sum[i] = if ADD { sum[i] + v } else { v };
+        sum[i] = if ADD { sum[i] + v.widen() } else { v.widen() };
         min = min.min(v);
     }
     min
@@ -71,17 +128,16 @@ pub(super) fn step<const ADD: bool>(
 
 /// The three paths that reach a pixel from the previous row (from the columns left of, at and
 /// right of it) in one loop: the recurrence of [`step`] for each, their costs added to `sum` once.
-/// A path's start is the recurrence from an all-zero predecessor with minimum 0.
-#[inline]
-pub(super) fn step3(
-    prev: [&[u16]; 3],
-    prev_min: [u16; 3],
+#[inline(always)]
+pub(super) fn step3<T: PathCost>(
+    prev: [&[T]; 3],
+    prev_min: [T; 3],
     cost: &[u8],
-    p1: u16,
-    p2: [u16; 3],
-    out: [&mut [u16]; 3],
+    p1: T,
+    p2: [T; 3],
+    out: [&mut [T]; 3],
     sum: &mut [u16],
-) -> [u16; 3] {
+) -> [T; 3] {
     let n = cost.len();
     let [a, b, c] = prev;
     let [oa, ob, oc] = out;
@@ -90,22 +146,30 @@ pub(super) fn step3(
     let (c_same, c_lo, c_hi) = (&c[1..=n], &c[..n], &c[2..n + 2]);
     let (oa, ob, oc) = (&mut oa[1..=n], &mut ob[1..=n], &mut oc[1..=n]);
     let sum = &mut sum[..n];
-    let jump = [
-        prev_min[0] + p2[0],
-        prev_min[1] + p2[1],
-        prev_min[2] + p2[2],
-    ];
-    let mut min = [u16::MAX; 3];
+    let [ma0, mb0, mc0] = prev_min;
+    let (ja, jb, jc) = (ma0.add(p2[0]), mb0.add(p2[1]), mc0.add(p2[2]));
+    let mut min = [T::PAD; 3];
     for i in 0..n {
-        let cv = u16::from(cost[i]);
-        let ma = a_same[i].min(a_lo[i] + p1).min(a_hi[i] + p1).min(jump[0]);
-        let mb = b_same[i].min(b_lo[i] + p1).min(b_hi[i] + p1).min(jump[1]);
-        let mc = c_same[i].min(c_lo[i] + p1).min(c_hi[i] + p1).min(jump[2]);
-        let (va, vb, vc) = (cv + ma - prev_min[0], cv + mb - prev_min[1], cv + mc - prev_min[2]);
+        let cv = T::from_u16(u16::from(cost[i]));
+        let ma = a_same[i]
+            .min(a_lo[i].sat_add(p1))
+            .min(a_hi[i].sat_add(p1))
+            .min(ja);
+        let mb = b_same[i]
+            .min(b_lo[i].sat_add(p1))
+            .min(b_hi[i].sat_add(p1))
+            .min(jb);
+        let mc = c_same[i]
+            .min(c_lo[i].sat_add(p1))
+            .min(c_hi[i].sat_add(p1))
+            .min(jc);
+        let va = ma.sub(ma0).add(cv);
+        let vb = mb.sub(mb0).add(cv);
+        let vc = mc.sub(mc0).add(cv);
         oa[i] = va;
         ob[i] = vb;
         oc[i] = vc;
-        sum[i] += va + vb + vc;
+        sum[i] += va.widen() + vb.widen() + vc.widen();
         min[0] = min[0].min(va);
         min[1] = min[1].min(vb);
         min[2] = min[2].min(vc);
@@ -117,20 +181,67 @@ pub(super) fn step3(
 mod tests {
     use super::*;
 
-    #[test]
-    fn step_follows_the_recurrence() {
+    fn step_follows_the_recurrence_in<T: PathCost + std::fmt::Debug>() {
         // prev costs at d = 0..3: 5, 0, 9, 30 (min 0); P1 2, P2 10.
-        let prev = [PAD, 5, 0, 9, 30, PAD];
+        let t = |v: u16| T::from_u16(v);
+        let prev = [T::PAD, t(5), t(0), t(9), t(30), T::PAD];
         let cost = [1u8, 1, 1, 1];
-        let mut out = [PAD; 6];
+        let mut out = [T::PAD; 6];
         let mut sum = [100u16; 4];
-        let m = step::<true>(&prev, 0, &cost, 2, 10, &mut out, &mut sum);
+        let m = step::<T, true>(&prev, t(0), &cost, t(2), t(10), &mut out, &mut sum);
         // d0: min(5, PAD, 0+2, 10) = 2 → 3; d1: 0 → 1; d2: min(9, 2, 32, 10) = 2 → 3;
         // d3: min(30, 11, PAD, 10) = 10 → 11.
-        assert_eq!(&out[1..5], &[3, 1, 3, 11]);
+        assert_eq!(&out[1..5], &[t(3), t(1), t(3), t(11)]);
         assert_eq!(sum, [103, 101, 103, 111]);
-        assert_eq!(m, 1);
-        assert_eq!(out[0], PAD);
+        assert_eq!(m, t(1));
+        assert_eq!(out[0], T::PAD);
+        // From zeros the step is the start: the matching costs themselves.
+        let zeros = [T::ZERO; 6];
+        let cost = [7u8, 3, 62, 0];
+        let m = step::<T, false>(&zeros, T::ZERO, &cost, t(2), t(10), &mut out, &mut sum);
+        assert_eq!(sum, [7, 3, 62, 0]);
+        assert_eq!(m, t(0));
+    }
+
+    #[test]
+    fn step_follows_the_recurrence() {
+        step_follows_the_recurrence_in::<u8>();
+        step_follows_the_recurrence_in::<u16>();
+    }
+
+    #[test]
+    fn the_fused_step_equals_three_single_steps() {
+        let prev: Vec<u16> = (0..34u16).map(|i| (i * 37 % 50) + 5).collect();
+        let prevs = [&prev[0..34], &prev[0..34], &prev[0..34]];
+        let cost: Vec<u8> = (0..32u8).map(|i| i * 7 % 40).collect();
+        let (mut o1, mut o2, mut o3) = (vec![0u16; 34], vec![0u16; 34], vec![0u16; 34]);
+        let mut sum3 = vec![5u16; 32];
+        let m3 = step3(
+            prevs,
+            [3, 4, 5],
+            &cost,
+            6,
+            [20, 30, 40],
+            [&mut o1, &mut o2, &mut o3],
+            &mut sum3,
+        );
+        let mut sum1 = vec![5u16; 32];
+        for (j, o) in [&o1, &o2, &o3].into_iter().enumerate() {
+            let mut out = vec![0u16; 34];
+            #[allow(clippy::cast_possible_truncation)]
+            let m = step::<u16, true>(
+                &prev,
+                3 + j as u16,
+                &cost,
+                6,
+                20 + 10 * j as u16,
+                &mut out,
+                &mut sum1,
+            );
+            assert_eq!(&out[1..33], &o[1..33]);
+            assert_eq!(m, m3[j]);
+        }
+        assert_eq!(sum1, sum3);
     }
 
     #[test]

@@ -26,7 +26,7 @@ pub(super) struct Selection {
 }
 
 /// The refined offset of the minimum at `c0` between neighbours `cm` (d − 1) and `cp` (d + 1).
-#[inline]
+#[inline(always)]
 fn subpixel_offset(kind: Subpixel, cm: u16, c0: u16, cp: u16) -> f32 {
     let (cm, c0, cp) = (f32::from(cm), f32::from(c0), f32::from(cp));
     match kind {
@@ -51,13 +51,16 @@ fn subpixel_offset(kind: Subpixel, cm: u16, c0: u16, cp: u16) -> f32 {
 }
 
 /// Index of the first smallest value (a vectorised minimum, then its first position).
-#[inline]
+#[inline(always)]
 fn argmin(s: &[u16]) -> (usize, u16) {
     const LANES: usize = 16;
     let m = s.iter().copied().min().unwrap_or(u16::MAX);
     for (i, chunk) in s.chunks(LANES).enumerate() {
         if chunk.iter().fold(false, |any, &v| any | (v == m)) {
-            return (i * LANES + chunk.iter().position(|&v| v == m).unwrap_or(0), m);
+            return (
+                i * LANES + chunk.iter().position(|&v| v == m).unwrap_or(0),
+                m,
+            );
         }
     }
     (0, m)
@@ -66,6 +69,7 @@ fn argmin(s: &[u16]) -> (usize, u16) {
 /// The matching costs at disparities `b − 1`, `b`, `b + 1` summed over the window rows
 /// (`window`, already clipped to the image) and the columns within `r` of `x` (clipped to the
 /// `w` columns).
+#[inline(always)]
 fn window_costs(
     window: &[&[u8]],
     w: usize,
@@ -145,6 +149,7 @@ fn row_outs<'a>(
 
 /// Selects both views' disparities of one row from its aggregated costs `sum`
 /// (`[x · D + d]`); `window` holds the matching-cost rows around it for the sub-pixel fit.
+#[inline(always)]
 pub(super) fn select_row(sum: &[u16], window: &[&[u8]], config: &SgmConfig, out: RowOut<'_>) {
     let RowOut {
         left,
@@ -159,41 +164,29 @@ pub(super) fn select_row(sum: &[u16], window: &[&[u8]], config: &SgmConfig, out:
     let u = u32::from(config.uniqueness_pct);
     let srow = sum;
     let at = |x: usize, d: usize| srow[x * nd + d];
-    // Right view: right pixel xr matches left pixel xr + min_d + d.
-    // Keys `cost << 16 | d`: their minimum is the smallest cost at the smallest d. Each
-    // left pixel offers its costs to the right pixels x − min_d − d, a reversed run.
     // Right view: right pixel xr matches left pixel xr + min_d + d. Each left pixel offers its
     // costs to the right pixels x − min_d − d; indexed from the right end (j = w − 1 − xr) that
-    // run is ascending in d, so the loop vectorises. Offers reach a right pixel in increasing d
-    // and only a strictly smaller cost replaces the best: ties keep the smallest d.
-    let mut best = vec![u16::MAX; w];
-    let mut best_d = vec![0u16; w];
+    // run is ascending in d, so the loop vectorises. Keys `cost << 16 | d`: their minimum is the
+    // smallest cost at the smallest d.
+    let mut right_key = vec![u32::MAX; w];
     for x in min_d..w {
         let s = &srow[x * nd..(x + 1) * nd];
         let inside = (x - min_d + 1).min(nd);
         let j0 = w - 1 - (x - min_d);
-        let run = j0..j0 + inside;
-        for (d, ((b, bd), &v)) in best[run.clone()]
+        for (d, (k, &v)) in right_key[j0..j0 + inside]
             .iter_mut()
-            .zip(&mut best_d[run])
             .zip(&s[..inside])
             .enumerate()
         {
-            let better = v < *b;
-            *b = if better { v } else { *b };
             #[allow(clippy::cast_possible_truncation)] // d < nd ≤ u16::MAX
-            let d = d as u16;
-            *bd = if better { d } else { *bd };
+            let key = (u32::from(v) << 16) | d as u32;
+            *k = (*k).min(key);
         }
     }
     let right_int: Vec<usize> = (0..w)
-        .map(|xr| {
-            let j = w - 1 - xr;
-            if best[j] == u16::MAX {
-                usize::MAX
-            } else {
-                usize::from(best_d[j])
-            }
+        .map(|xr| match right_key[w - 1 - xr] {
+            u32::MAX => usize::MAX,
+            k => (k & 0xFFFF) as usize,
         })
         .collect();
     let mut left_int = vec![usize::MAX; w];

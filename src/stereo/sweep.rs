@@ -8,22 +8,26 @@
 //! (2 bytes per pixel and disparity) are held for the whole image.
 
 use super::SgmConfig;
-use super::aggregate::{VerticalPaths, horizontal_row, horizontal_scratch};
+use super::aggregate::{HorizontalScratch, VerticalPaths, horizontal_row};
 use super::cost::CostRows;
+use super::path_step::PathCost;
 use super::select::{RowOut, Selection, select_row};
 use crate::image::ImageBuf;
 
 /// One sweep's state.
-struct Sweep<'a> {
+struct Sweep<'a, T> {
     downward: bool,
     costs: CostRows<'a>,
-    vertical: VerticalPaths,
-    horizontal: [Vec<u16>; 2],
+    vertical: VerticalPaths<T>,
+    horizontal: HorizontalScratch<T>,
     gray: &'a ImageBuf<u8>,
     config: &'a SgmConfig,
+    /// The widest instruction set this CPU has (AVX2 where present): each row's work is
+    /// compiled for it, and the integer arithmetic gives the same result on every set.
+    arch: pulp::Arch,
 }
 
-impl<'a> Sweep<'a> {
+impl<'a, T: PathCost> Sweep<'a, T> {
     fn new(
         downward: bool,
         census: (&'a ImageBuf<u64>, &'a ImageBuf<u64>),
@@ -44,9 +48,10 @@ impl<'a> Sweep<'a> {
                 2 * r + 1,
             ),
             vertical: VerticalPaths::new(w, nd, config.paths),
-            horizontal: horizontal_scratch(nd),
+            horizontal: HorizontalScratch::new(nd),
             gray,
             config,
+            arch: pulp::Arch::new(),
         }
     }
 
@@ -65,6 +70,18 @@ impl<'a> Sweep<'a> {
 
     /// First visit of row `y`: both horizontal paths and this sweep's, written to `sum`.
     fn first_visit(&mut self, y: usize, sum: &mut [u16]) {
+        let arch = self.arch;
+        arch.dispatch(Visit {
+            sweep: self,
+            y,
+            sum,
+            out: None,
+        });
+    }
+
+    /// [`Self::first_visit`], inlined into each instruction set's version.
+    #[inline(always)]
+    fn first_visit_in(&mut self, y: usize, sum: &mut [u16]) {
         let (g, gp) = self.gray_rows(y);
         self.costs.ensure(y);
         let cost = self.costs.row(y);
@@ -75,6 +92,18 @@ impl<'a> Sweep<'a> {
 
     /// Last visit of row `y`: this sweep's paths complete `sum`, then the row is selected.
     fn last_visit(&mut self, y: usize, sum: &mut [u16], out: RowOut<'_>) {
+        let arch = self.arch;
+        arch.dispatch(Visit {
+            sweep: self,
+            y,
+            sum,
+            out: Some(out),
+        });
+    }
+
+    /// [`Self::last_visit`], inlined into each instruction set's version.
+    #[inline(always)]
+    fn last_visit_in(&mut self, y: usize, sum: &mut [u16], out: RowOut<'_>) {
         let (g, gp) = self.gray_rows(y);
         let h = self.gray.height() as usize;
         let r = self.config.subpixel_window_px as usize;
@@ -89,8 +118,46 @@ impl<'a> Sweep<'a> {
     }
 }
 
+/// A row's visit as a unit of work for [`pulp::Arch::dispatch`]: `with_simd` is inlined into the
+/// version compiled for the instruction set found, and everything it calls is too.
+struct Visit<'v, 'a, 'o, T> {
+    sweep: &'v mut Sweep<'a, T>,
+    y: usize,
+    sum: &'v mut [u16],
+    /// `None`: the first visit; else the last, with the row's outputs.
+    out: Option<RowOut<'o>>,
+}
+
+impl<T: PathCost> pulp::WithSimd for Visit<'_, '_, '_, T> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        match self.out {
+            None => self.sweep.first_visit_in(self.y, self.sum),
+            Some(out) => self.sweep.last_visit_in(self.y, self.sum, out),
+        }
+    }
+}
+
 /// Aggregates and selects both views' disparities of a rectified pair from its census images.
+/// Path costs are held as u8 when the census bits plus P2 fit (the defaults: 62 + 160), else u16.
 pub(super) fn sweep(
+    census_left: &ImageBuf<u64>,
+    census_right: &ImageBuf<u64>,
+    gray: &ImageBuf<u8>,
+    config: &SgmConfig,
+) -> Selection {
+    let bits = config.census_width_px * config.census_height_px - 1;
+    if u32::from(config.p2) + bits <= u32::from(<u8 as PathCost>::MAX_COST) {
+        sweep_in::<u8>(census_left, census_right, gray, config)
+    } else {
+        sweep_in::<u16>(census_left, census_right, gray, config)
+    }
+}
+
+/// [`sweep`] with path costs stored as `T`.
+pub(super) fn sweep_in<T: PathCost>(
     census_left: &ImageBuf<u64>,
     census_right: &ImageBuf<u64>,
     gray: &ImageBuf<u8>,
@@ -103,8 +170,8 @@ pub(super) fn sweep(
         return sel;
     }
     let census = (census_left, census_right);
-    let mut down = Sweep::new(true, census, gray, config);
-    let mut up = Sweep::new(false, census, gray, config);
+    let mut down = Sweep::<T>::new(true, census, gray, config);
+    let mut up = Sweep::<T>::new(false, census, gray, config);
     let mut sum = vec![0u16; w * h * nd];
     let mid = h / 2;
     let (top, bottom) = sum.split_at_mut(mid * w * nd);
