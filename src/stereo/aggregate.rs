@@ -74,6 +74,30 @@ pub(super) fn horizontal_row<T: PathCost>(
     }
 }
 
+/// Direction `j`'s predecessor at column `xp`: the previous row's path costs there, with their
+/// minimum and the penalty across the step (`p2`), or zeros (with the constant P2, unused) where
+/// the path starts (the first row, or a column outside the image).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn predecessor<'p, T: PathCost>(
+    prev: &'p [T],
+    prev_min: &[T],
+    zero: &'p [T],
+    first: bool,
+    k: usize,
+    stride: usize,
+    j: usize,
+    xp: usize,
+    p2: impl FnOnce() -> T,
+) -> (&'p [T], T, T) {
+    if first || xp >= prev_min.len() / k {
+        (zero, T::ZERO, T::ZERO)
+    } else {
+        let at = xp * k + j;
+        (&prev[at * stride..(at + 1) * stride], prev_min[at], p2())
+    }
+}
+
 /// The paths that reach a row from the previous row of a sweep: straight on and, with eight
 /// paths, from the pixel one column to either side.
 pub(super) struct VerticalPaths<T> {
@@ -122,22 +146,12 @@ impl<T: PathCost> VerticalPaths<T> {
         sum: &mut [u16],
     ) {
         let (nd, k, stride) = (self.nd, self.k, self.nd + 2);
-        let w = gray.len();
         let (p1, p2_at) = penalties::<T>(config);
         let (prev, prev_min, zero, first) = (&self.prev, &self.prev_min, &self.zero, self.first);
-        // Direction j's predecessor at column xp: the previous row's path costs there, or zeros
-        // (with the constant P2, unused) where the path starts.
-        let from = |j: usize, x: usize, xp: usize| -> (&[T], T, T) {
-            if first || xp >= w {
-                (zero, T::ZERO, p2_at(0, 0))
-            } else {
-                let at = xp * k + j;
-                (
-                    &prev[at * stride..(at + 1) * stride],
-                    prev_min[at],
-                    p2_at(gray[x], gray_prev[xp]),
-                )
-            }
+        let from = |j: usize, x: usize, xp: usize| {
+            predecessor(prev, prev_min, zero, first, k, stride, j, xp, || {
+                p2_at(gray[x], gray_prev[xp])
+            })
         };
         for (x, ((srow_px, c), (out, out_min))) in sum
             .chunks_exact_mut(nd)

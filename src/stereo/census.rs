@@ -19,7 +19,46 @@ pub fn census(gray: &ImageBuf<u8>, win_w: u32, win_h: u32) -> ImageBuf<u64> {
         buf.extend_from_slice(row);
         buf.extend(std::iter::repeat_n(row[w - 1], rx));
     };
+    let arch = pulp::Arch::new();
     ImageBuf::from_rows_par(gray.width(), gray.height(), 0u64, |y, out| {
+        arch.dispatch(CensusRow {
+            rows_of: &padded_row,
+            y,
+            h,
+            w,
+            rx,
+            ry,
+            out,
+        });
+    })
+}
+
+/// One row of the census as a unit of work for [`pulp::Arch::dispatch`] (compiled for AVX2 where
+/// the CPU has it; the bits are the same on every instruction set).
+struct CensusRow<'a, F> {
+    rows_of: &'a F,
+    y: usize,
+    h: usize,
+    w: usize,
+    rx: usize,
+    ry: usize,
+    out: &'a mut [u64],
+}
+
+impl<F: Fn(usize, &mut Vec<u8>)> pulp::WithSimd for CensusRow<'_, F> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let Self {
+            rows_of: padded_row,
+            y,
+            h,
+            w,
+            rx,
+            ry,
+            out,
+        } = self;
         let mut rows: Vec<Vec<u8>> = Vec::with_capacity(2 * ry + 1);
         for dy in 0..=2 * ry {
             let yy = (y + dy).saturating_sub(ry).min(h - 1);
@@ -46,11 +85,19 @@ pub fn census(gray: &ImageBuf<u8>, win_w: u32, win_h: u32) -> ImageBuf<u64> {
                 }
             }
             let shift = n - 8 * p - group.len();
-            for (o, &v) in out.iter_mut().zip(&plane) {
-                *o |= u64::from(v) << shift;
+            // The first plane writes (a first touch that reads would map the zero page and
+            // fault again on the write).
+            if p == 0 {
+                for (o, &v) in out.iter_mut().zip(&plane) {
+                    *o = u64::from(v) << shift;
+                }
+            } else {
+                for (o, &v) in out.iter_mut().zip(&plane) {
+                    *o |= u64::from(v) << shift;
+                }
             }
         }
-    })
+    }
 }
 
 #[cfg(test)]

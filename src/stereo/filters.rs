@@ -18,25 +18,26 @@ pub(super) fn remove_speckles(
         return 0;
     }
     let n = w * h;
-    let mut label = vec![0u32; n]; // 0: not visited
+    // Set at allocation (not calloc's zero pages, which fault twice: on the first read and the
+    // first write, the second with a TLB flush on every core).
+    let mut unvisited = vec![true; n];
     let mut stack = Vec::new();
     let mut region = Vec::new();
-    let mut next = 1u32;
     let mut removed = 0;
     for start in 0..n {
-        if label[start] != 0 || disp[start].is_nan() {
+        if !unvisited[start] || disp[start].is_nan() {
             continue;
         }
         region.clear();
         stack.push(start);
-        label[start] = next;
+        unvisited[start] = false;
         while let Some(p) = stack.pop() {
             region.push(p);
             let (x, y) = (p % w, p / w);
             let d = disp[p];
             let mut visit = |q: usize| {
-                if label[q] == 0 && !disp[q].is_nan() && (disp[q] - d).abs() <= range_px {
-                    label[q] = next;
+                if unvisited[q] && !disp[q].is_nan() && (disp[q] - d).abs() <= range_px {
+                    unvisited[q] = false;
                     stack.push(q);
                 }
             };
@@ -59,7 +60,6 @@ pub(super) fn remove_speckles(
             }
             removed += region.len();
         }
-        next += 1;
     }
     removed
 }

@@ -14,6 +14,7 @@ mod error;
 mod filters;
 mod path_step;
 mod select;
+mod sum_volume;
 mod sweep;
 
 pub use census::census;
@@ -96,24 +97,23 @@ pub fn match_stereo(
         }
     }
     let (mut dl, mut dr) = (sel.left_px, sel.right_px);
-    counts.speckle_px = filters::remove_speckles(
-        &mut dl,
-        w,
-        h,
-        config.speckle_window_px,
-        config.speckle_range_px,
-    ) as u64;
-    filters::remove_speckles(
-        &mut dr,
-        w,
-        h,
-        config.speckle_window_px,
-        config.speckle_range_px,
+    let (window, range) = (config.speckle_window_px, config.speckle_range_px);
+    let (speckle_px, ()) = rayon::join(
+        || {
+            let n = filters::remove_speckles(&mut dl, w, h, window, range);
+            if config.median {
+                dl = filters::median3(&dl, w, h);
+            }
+            n
+        },
+        || {
+            filters::remove_speckles(&mut dr, w, h, window, range);
+            if config.median {
+                dr = filters::median3(&dr, w, h);
+            }
+        },
     );
-    if config.median {
-        dl = filters::median3(&dl, w, h);
-        dr = filters::median3(&dr, w, h);
-    }
+    counts.speckle_px = speckle_px as u64;
     let mut confidence = sel.confidence;
     for (c, d) in confidence.iter_mut().zip(&dl) {
         if d.is_nan() {

@@ -12,6 +12,7 @@ use super::aggregate::{HorizontalScratch, VerticalPaths, horizontal_row};
 use super::cost::CostRows;
 use super::path_step::PathCost;
 use super::select::{RowOut, Selection, select_row};
+use super::sum_volume::SumVolume;
 use crate::image::ImageBuf;
 
 /// One sweep's state.
@@ -172,7 +173,8 @@ pub(super) fn sweep_in<T: PathCost>(
     let census = (census_left, census_right);
     let mut down = Sweep::<T>::new(true, census, gray, config);
     let mut up = Sweep::<T>::new(false, census, gray, config);
-    let mut sum = vec![0u16; w * h * nd];
+    let mut volume = SumVolume::zeroed(w * h * nd);
+    let sum = volume.as_mut_slice();
     let mid = h / 2;
     let (top, bottom) = sum.split_at_mut(mid * w * nd);
     let mut top: Vec<&mut [u16]> = top.chunks_exact_mut(w * nd).collect();
@@ -203,4 +205,42 @@ pub(super) fn sweep_in<T: PathCost>(
         },
     );
     sel
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stereo::census;
+
+    /// A textured pair with a step in disparity, 96×40.
+    fn pair() -> (ImageBuf<u8>, ImageBuf<u8>) {
+        let tex = |x: i64, y: i64| {
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let v = ((x * 37 + y * 101) ^ (x * y * 7)).rem_euclid(251) as u8;
+            v
+        };
+        let left = ImageBuf::from_fn(96, 40, |x, y| tex(i64::from(x), i64::from(y)));
+        let right = ImageBuf::from_fn(96, 40, |x, y| {
+            let d = if x > 50 { 9 } else { 4 };
+            tex(i64::from(x) + d, i64::from(y))
+        });
+        (left, right)
+    }
+
+    #[test]
+    fn u8_and_u16_path_costs_select_the_same() {
+        let (left, right) = pair();
+        let config = SgmConfig {
+            max_disp_px: 24,
+            ..SgmConfig::default()
+        };
+        let (cl, cr) = (census(&left, 9, 7), census(&right, 9, 7));
+        let a = sweep_in::<u8>(&cl, &cr, &left, &config);
+        let b = sweep_in::<u16>(&cl, &cr, &left, &config);
+        let bits = |v: &[f32]| v.iter().map(|d| d.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a.left_px), bits(&b.left_px));
+        assert_eq!(bits(&a.right_px), bits(&b.right_px));
+        assert_eq!(a.confidence, b.confidence);
+        assert!(a.left_px.iter().filter(|d| d.is_finite()).count() > 96 * 40 / 2);
+    }
 }
