@@ -47,15 +47,20 @@ pub struct FruitConfig {
     pub max_ridge: f64,
     /// Boxes scoring less are dropped (0.05: keeps the low end of the precision–recall curve).
     pub min_score: f64,
+    /// Fruit candidates whose mean HSV saturation over the central disc (half the inscribed
+    /// radius) is lower are dropped (0.15: brown kiwi skin is 0.4–0.6 in sun and shade alike;
+    /// overexposed sky and grey wire, whose noise can pass the red–green threshold, are
+    /// under 0.1).
+    pub min_saturation: f64,
     /// A calyx pixel is darker than this fraction of the skin's median luminance (0.45).
     pub calyx_dark_fraction: f64,
     /// Smallest calyx, px (3).
     pub calyx_min_px: u64,
     /// Largest calyx as a fraction of the fruit's area (0.25: larger dark parts are shadow).
     pub calyx_max_area_fraction: f64,
-    /// Pixels added on each side of the calyx's dark pixels for its box (0.5: the box spans
-    /// the pixels' edges half a pixel out, and the dark core is a little smaller than the
-    /// labelled calyx).
+    /// Pixels added on each side of the calyx's dark pixels for its box (0: the box is the
+    /// dark pixels' outer edges, as a label boxes the pixels the calyx covers; measured, 0.5
+    /// made the box a pixel too wide and high in most calyxes).
     pub calyx_pad_px: f64,
     /// Picking order (paper 000: nearest the image centre first).
     pub pick_order: PickOrder,
@@ -80,10 +85,11 @@ impl Default for FruitConfig {
             extent: 1.7,
             max_ridge: 0.8,
             min_score: 0.05,
+            min_saturation: 0.15,
             calyx_dark_fraction: 0.45,
             calyx_min_px: 3,
             calyx_max_area_fraction: 0.25,
-            calyx_pad_px: 0.5,
+            calyx_pad_px: 0.0,
             pick_order: PickOrder::ImageCentre,
         }
     }
@@ -95,7 +101,7 @@ impl FruitConfig {
     /// # Errors
     /// [`DetectError::BadConfig`] naming the first setting out of range.
     pub fn validate(&self) -> Result<(), DetectError> {
-        let checks: [(&'static str, f64, bool, &'static str); 10] = [
+        let checks: [(&'static str, f64, bool, &'static str); 11] = [
             (
                 "homomorphic_gamma_high",
                 self.homomorphic_gamma_high,
@@ -143,6 +149,12 @@ impl FruitConfig {
                 "calyx_dark_fraction",
                 self.calyx_dark_fraction,
                 (0.0..=1.0).contains(&self.calyx_dark_fraction),
+                "must be in [0, 1]",
+            ),
+            (
+                "min_saturation",
+                self.min_saturation,
+                (0.0..=1.0).contains(&self.min_saturation),
                 "must be in [0, 1]",
             ),
             (

@@ -2,7 +2,7 @@
 
 use super::{
     ColourFeature, DetectError, FruitConfig, Homomorphic, TrackConfig, TrackInput, clean_mask,
-    colour_feature, distance_transform, find_calyx, histogram, homomorphic_filter,
+    colour_feature, disc_saturation, distance_transform, find_calyx, histogram, homomorphic_filter,
     inscribed_circle_peaks, pick_ranks, region_grow, ridge_ratio, select_threshold, split_regions,
     track_fruits,
 };
@@ -115,10 +115,12 @@ pub fn detect_fruit(
         let shape = 1.0 - reg.ridge.min(1.0);
         let size = 1.0 - (-reg.radius_px / (2.0 * cfg.min_radius_px)).exp();
         let score = (fill * shape * size).clamp(0.0, 1.0);
-        if score < cfg.min_score {
+        let centre = [f64::from(reg.centre[0]), f64::from(reg.centre[1])];
+        if score < cfg.min_score
+            || disc_saturation(image, centre, reg.radius_px / 2.0) < cfg.min_saturation
+        {
             continue;
         }
-        let centre = [f64::from(reg.centre[0]), f64::from(reg.centre[1])];
         kiwis.push(boxes.len());
         boxes.push(FruitBox {
             class: FruitClass::Kiwi,

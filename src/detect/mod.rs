@@ -10,6 +10,7 @@ mod colour_feature;
 mod colour_input;
 mod config;
 mod detect_fruit;
+mod disc_saturation;
 mod distance_transform;
 mod error;
 mod fruit_split;
@@ -27,6 +28,7 @@ pub use config::FruitConfig;
 pub use detect_fruit::{
     FruitBox, FruitClass, MIN_SIDE_PX, assign_track_ids, detect_fruit, fruit_luma,
 };
+pub use disc_saturation::{disc_saturation, saturation};
 pub use distance_transform::distance_transform;
 pub use error::DetectError;
 pub use fruit_split::{
