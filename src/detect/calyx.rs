@@ -1,5 +1,6 @@
 //! The calyx of a fruit: seen from below, the small dark blob inside the fruit's outline, far
-//! darker than the skin around it (paper 001's calyx boxes, the point a picker aims for).
+//! darker than the skin around it (paper 001's calyx boxes, the point a picker aims for),
+//! then its box at the half-contrast edge.
 
 use std::collections::VecDeque;
 
@@ -96,9 +97,90 @@ pub fn find_calyx(
     best
 }
 
+/// Pixels around the coarse calyx box whose luminance is the surroundings' level.
+const RING_PX: u32 = 2;
+
+/// The calyx's pixels at its half-contrast edge: within `bounds` (the coarse blob's box,
+/// `x0, y0, x1, y1` inclusive), the 8-connected pixels around the darkest one that are darker
+/// than half-way between it and the surroundings, the lower quartile of a ring
+/// [`RING_PX`] wide around `bounds`. Returns their box (inclusive); `None` for an empty box.
+///
+/// A pixel the calyx covers by more than half is nearer the calyx's level than the skin's, so
+/// the half-way level separates the pixels a label counts from the mixed ones at its rim. The
+/// ring's lower quartile is the skin next to the calyx: the ring also crosses bright sky or
+/// leaves where the calyx sits at the fruit's outline. `gray` is the plain luminance (mixed
+/// pixels are linear mixtures there, not in a contrast-stretched image).
+#[must_use]
+pub fn refine_calyx(gray: &ImageBuf<f32>, bounds: [u32; 4]) -> Option<[u32; 4]> {
+    let [x0, y0, x1, y1] = bounds;
+    let (w, h) = (gray.width(), gray.height());
+    if x0 > x1 || y0 > y1 || x1 >= w || y1 >= h {
+        return None;
+    }
+    let (rx0, ry0) = (x0.saturating_sub(RING_PX), y0.saturating_sub(RING_PX));
+    let (rx1, ry1) = ((x1 + RING_PX).min(w - 1), (y1 + RING_PX).min(h - 1));
+    let mut ring = Vec::new();
+    let mut core: Option<(f32, u32, u32)> = None;
+    for y in ry0..=ry1 {
+        for x in rx0..=rx1 {
+            let v = gray.get(x, y).unwrap_or(0.0);
+            if (x0..=x1).contains(&x) && (y0..=y1).contains(&y) {
+                if core.is_none_or(|(c, _, _)| v < c) {
+                    core = Some((v, x, y));
+                }
+            } else {
+                ring.push(v);
+            }
+        }
+    }
+    let (cv, cx, cy) = core?;
+    if ring.is_empty() {
+        return Some(bounds);
+    }
+    ring.sort_by(f32::total_cmp);
+    let limit = 0.5 * (cv + ring[ring.len() / 4]);
+    let bw = (x1 - x0 + 1) as usize;
+    let idx = |x: u32, y: u32| (y - y0) as usize * bw + (x - x0) as usize;
+    let mut seen = vec![false; bw * (y1 - y0 + 1) as usize];
+    seen[idx(cx, cy)] = true;
+    let mut queue = VecDeque::from([(cx, cy)]);
+    let mut b = [cx, cy, cx, cy];
+    while let Some((x, y)) = queue.pop_front() {
+        b = [b[0].min(x), b[1].min(y), b[2].max(x), b[3].max(y)];
+        for yy in y.saturating_sub(1).max(y0)..=(y + 1).min(y1) {
+            for xx in x.saturating_sub(1).max(x0)..=(x + 1).min(x1) {
+                if !seen[idx(xx, yy)] && gray.get(xx, yy).is_some_and(|v| v < limit) {
+                    seen[idx(xx, yy)] = true;
+                    queue.push_back((xx, yy));
+                }
+            }
+        }
+    }
+    Some(b)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_half_contrast_edge_drops_mixed_pixels_and_the_dark_limb() {
+        // Skin of 40 with a calyx of 4 at x 10..=12, y 10..=13; a column of 25 (a third
+        // covered) on its right, and a limb of 15 below that the coarse blob took in.
+        let gray = ImageBuf::from_fn(30, 30, |x, y| {
+            if (10..=12).contains(&x) && (10..=13).contains(&y) {
+                4.0
+            } else if x == 13 && (10..=13).contains(&y) {
+                25.0
+            } else if y >= 14 {
+                15.0
+            } else {
+                40.0
+            }
+        });
+        assert_eq!(refine_calyx(&gray, [9, 9, 14, 15]), Some([10, 10, 12, 13]));
+        assert_eq!(refine_calyx(&gray, [9, 9, 40, 15]), None);
+    }
 
     #[test]
     fn finds_the_dark_spot_and_not_noise() {

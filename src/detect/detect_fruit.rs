@@ -3,8 +3,8 @@
 use super::{
     ColourFeature, DetectError, FruitConfig, Homomorphic, TrackConfig, TrackInput, clean_mask,
     colour_feature, disc_saturation, distance_transform, find_calyx, histogram, homomorphic_filter,
-    inscribed_circle_peaks, pick_ranks, region_grow, ridge_ratio, select_threshold, split_regions,
-    track_fruits,
+    inscribed_circle_peaks, pick_ranks, refine_calyx, region_grow, ridge_ratio, select_threshold,
+    split_regions, track_fruits,
 };
 use crate::eval::BoxXywh;
 use crate::image::{AnyImage, ImageBuf, LumaWeights, gray_f32};
@@ -46,9 +46,18 @@ pub struct FruitBox {
 /// The luminance the detector works on: BT.601 gray, homomorphically filtered.
 #[must_use]
 pub fn fruit_luma(image: &ImageBuf<[u8; 3]>, cfg: &FruitConfig) -> ImageBuf<f32> {
-    let gray = gray_f32(&AnyImage::Rgb8(image.clone()), &LumaWeights::BT601);
+    filtered_luma(&plain_luma(image), cfg)
+}
+
+/// BT.601 gray of an RGB image.
+fn plain_luma(image: &ImageBuf<[u8; 3]>) -> ImageBuf<f32> {
+    gray_f32(&AnyImage::Rgb8(image.clone()), &LumaWeights::BT601)
+}
+
+/// [`fruit_luma`] from the gray image.
+fn filtered_luma(gray: &ImageBuf<f32>, cfg: &FruitConfig) -> ImageBuf<f32> {
     homomorphic_filter(
-        &gray,
+        gray,
         &Homomorphic {
             gamma_high: cfg.homomorphic_gamma_high,
             gamma_low: cfg.homomorphic_gamma_low,
@@ -77,7 +86,8 @@ pub fn detect_fruit(
             min: MIN_SIDE_PX,
         });
     }
-    let luma = fruit_luma(image, cfg);
+    let gray = plain_luma(image);
+    let luma = filtered_luma(&gray, cfg);
     let feature = colour_feature(image, cfg.feature, cfg.feature_gain, cfg.feature_eps);
     let floor = match cfg.feature {
         ColourFeature::HsvHue => 0,
@@ -141,7 +151,7 @@ pub fn detect_fruit(
             cfg.calyx_min_px,
             cfg.calyx_max_area_fraction,
         ) {
-            let [cx0, cy0, cx1, cy1] = c.bounds;
+            let [cx0, cy0, cx1, cy1] = refine_calyx(&gray, c.bounds).unwrap_or(c.bounds);
             let p = cfg.calyx_pad_px;
             let bbox = BoxXywh::new(
                 f64::from(cx0) - p,

@@ -21,7 +21,7 @@ mod pick_order;
 mod region_grow;
 mod threshold;
 
-pub use calyx::{Calyx, find_calyx};
+pub use calyx::{Calyx, find_calyx, refine_calyx};
 pub use colour_feature::{ColourFeature, colour_feature};
 pub use colour_input::colour_input;
 pub use config::FruitConfig;
