@@ -300,6 +300,41 @@ mod tests {
     }
 
     #[test]
+    fn colourless_glare_is_not_fruit() {
+        // Overexposed sky on blue: white at the centre warming to a red–green excess of 40
+        // levels at the rim, so it passes the red–green threshold, but barely saturated.
+        let img = ImageBuf::from_fn(100, 100, |x, y| {
+            let t = (f64::from(x) - 50.0).hypot(f64::from(y) - 50.0) / 14.0;
+            if t <= 1.0 {
+                [255.0, 255.0 - 40.0 * t, 255.0 - 55.0 * t].map(|v| v as u8)
+            } else {
+                [150, 190, 240]
+            }
+        });
+        let kiwis = |cfg: &FruitConfig| -> Vec<[f64; 2]> {
+            detect_fruit(&img, cfg)
+                .unwrap()
+                .iter()
+                .filter(|b| b.class == FruitClass::Kiwi)
+                .map(|b| b.centre_px)
+                .collect()
+        };
+        let found = kiwis(&FruitConfig::default());
+        assert!(found.is_empty(), "{found:?}");
+        let no_gate = FruitConfig {
+            min_saturation: 0.0,
+            ..FruitConfig::default()
+        };
+        let ungated = kiwis(&no_gate);
+        assert!(
+            ungated
+                .iter()
+                .any(|c| (c[0] - 50.0).hypot(c[1] - 50.0) < 4.0),
+            "without the gate the glare is a fruit: {ungated:?}"
+        );
+    }
+
+    #[test]
     fn small_images_and_bad_settings_are_refused() {
         let tiny = ImageBuf::filled(8, 8, [0u8; 3]);
         assert!(matches!(

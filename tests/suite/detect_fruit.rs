@@ -2,8 +2,8 @@
 //! and its handling of bad input.
 //!
 //! Bounds from measurement: on seed 1's first two 1280×720 captures the detector scores kiwi
-//! AP50 0.875 and calyx AP50 0.311 (COCO rules); a detector that misses the colour, splits or
-//! places boxes badly falls far below both.
+//! AP50 0.932 and calyx AP50 0.573 (COCO rules); a detector that misses the colour, splits or
+//! places boxes badly, boxes the sky or pads the calyx box by a pixel falls below both.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code: failures should panic
 
@@ -91,8 +91,8 @@ fn synth_field_boxes_reach_the_measured_map50_and_get_track_ids() {
     let m: Value = serde_json::from_slice(&eval.get_output().stdout).unwrap();
     let kiwi = m["per_class"]["kiwi"]["ap50"].as_f64().unwrap();
     let calyx = m["per_class"]["calyx"]["ap50"].as_f64().unwrap();
-    assert!(kiwi > 0.80, "kiwi AP50 {kiwi}");
-    assert!(calyx > 0.25, "calyx AP50 {calyx}");
+    assert!(kiwi > 0.88, "kiwi AP50 {kiwi}");
+    assert!(calyx > 0.45, "calyx AP50 {calyx}");
 }
 
 #[test]

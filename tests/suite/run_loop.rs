@@ -184,8 +184,8 @@ fn an_overrunning_command_is_killed_at_the_timeout() {
 #[test]
 fn the_classical_detector_plugs_into_the_loop() {
     // Truth disparity, built-in boxes: the detector's own share of the error. On this field
-    // (seed 3, 2 captures) kiwi AP50 measured 0.845, 51.5 % of the fruits located, MAE
-    // 2.68 / 1.54 / 0.81 mm; a detector that found nothing or boxed leaves fails these bounds.
+    // (seed 3, 2 captures) kiwi AP50 measured 0.874, 53.6 % of the fruits located, MAE
+    // 1.19 / 0.93 / 1.21 mm; a detector that found nothing or boxed leaves fails these bounds.
     let tmp = tempfile::tempdir().unwrap();
     let field = field_720();
     let stereo = format!("dir:{}", field.join("truth").display());
@@ -195,12 +195,12 @@ fn the_classical_detector_plugs_into_the_loop() {
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     let e = &report["evaluation"];
     let kiwi = e["detect"]["kiwi_ap50"].as_f64().unwrap();
-    assert!(kiwi > 0.7, "kiwi AP50 {kiwi}: {e}");
+    assert!(kiwi > 0.8, "kiwi AP50 {kiwi}: {e}");
     let l = &e["locate"];
-    assert!(l["located_share"].as_f64().unwrap() >= 0.4, "{l}");
+    assert!(l["located_share"].as_f64().unwrap() >= 0.45, "{l}");
     for axis in ["x", "y", "z"] {
         let mae = l["mae_mm"][axis].as_f64().unwrap();
-        assert!(mae <= 6.0, "MAE {axis} {mae} mm: {l}");
+        assert!(mae <= 3.0, "MAE {axis} {mae} mm: {l}");
     }
     let labels = std::fs::read_to_string(out.join("000000").join("labels.txt")).unwrap();
     assert!(
