@@ -42,8 +42,10 @@ pub struct FruitConfig {
     /// Pixels up to this many inscribed radii from a centre belong to its fruit (1.7: a kiwi's
     /// outline, an ellipse of up to 1.6 : 1 seen obliquely, ends within it).
     pub extent: f64,
-    /// Circles with a larger ridge ratio are branches, not fruit (0.8; a fruit is at most
-    /// 0.7 where it touches another).
+    /// Circles with a larger ridge ratio are branches, not fruit (1: a band as wide as the
+    /// circle running on past `1.5 r`; below it the confidence's roundness factor
+    /// `1 − ridge` ranks a fruit touching a branch or a neighbour, 0.7–0.9, above a branch
+    /// piece; measured, a hard cut at 0.8 lost those fruits).
     pub max_ridge: f64,
     /// Boxes scoring less are dropped (0.05: keeps the low end of the precision–recall curve).
     pub min_score: f64,
@@ -83,7 +85,7 @@ impl Default for FruitConfig {
             open_radius_px: 2,
             min_radius_px: 4.0,
             extent: 1.7,
-            max_ridge: 0.8,
+            max_ridge: 1.0,
             min_score: 0.05,
             min_saturation: 0.15,
             calyx_dark_fraction: 0.45,
