@@ -2,7 +2,7 @@
 //! and its handling of bad input.
 //!
 //! Bounds from measurement: on seed 1's first two 1280×720 captures the detector scores kiwi
-//! AP50 0.932 and calyx AP50 0.573 (COCO rules); a detector that misses the colour, splits or
+//! AP50 0.948 and calyx AP50 0.573 (COCO rules); a detector that misses the colour, splits or
 //! places boxes badly, boxes the sky or pads the calyx box by a pixel falls below both.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code: failures should panic

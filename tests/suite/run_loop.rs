@@ -184,8 +184,8 @@ fn an_overrunning_command_is_killed_at_the_timeout() {
 #[test]
 fn the_classical_detector_plugs_into_the_loop() {
     // Truth disparity, built-in boxes: the detector's own share of the error. On this field
-    // (seed 3, 2 captures) kiwi AP50 measured 0.874, 53.6 % of the fruits located, MAE
-    // 1.19 / 0.93 / 1.21 mm; a detector that found nothing or boxed leaves fails these bounds.
+    // (seed 3, 2 captures) kiwi AP50 measured 0.887, 53.6 % of the fruits located, MAE
+    // 1.01 / 0.65 / 1.48 mm; a detector that found nothing or boxed leaves fails these bounds.
     let tmp = tempfile::tempdir().unwrap();
     let field = field_720();
     let stereo = format!("dir:{}", field.join("truth").display());
