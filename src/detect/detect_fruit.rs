@@ -2,9 +2,9 @@
 
 use super::{
     ColourFeature, DetectError, FruitConfig, Homomorphic, TrackConfig, TrackInput, clean_mask,
-    colour_feature, distance_transform, find_calyx, histogram, homomorphic_filter,
-    inscribed_circle_peaks, pick_ranks, region_grow, ridge_ratio, select_threshold, split_regions,
-    track_fruits,
+    colour_feature, disc_saturation, distance_transform, find_calyx, histogram, homomorphic_filter,
+    inscribed_circle_peaks, pick_ranks, refine_calyx, region_grow, ridge_ratio, select_threshold,
+    split_regions, track_fruits,
 };
 use crate::eval::BoxXywh;
 use crate::image::{AnyImage, ImageBuf, LumaWeights, gray_f32};
@@ -46,9 +46,18 @@ pub struct FruitBox {
 /// The luminance the detector works on: BT.601 gray, homomorphically filtered.
 #[must_use]
 pub fn fruit_luma(image: &ImageBuf<[u8; 3]>, cfg: &FruitConfig) -> ImageBuf<f32> {
-    let gray = gray_f32(&AnyImage::Rgb8(image.clone()), &LumaWeights::BT601);
+    filtered_luma(&plain_luma(image), cfg)
+}
+
+/// BT.601 gray of an RGB image.
+fn plain_luma(image: &ImageBuf<[u8; 3]>) -> ImageBuf<f32> {
+    gray_f32(&AnyImage::Rgb8(image.clone()), &LumaWeights::BT601)
+}
+
+/// [`fruit_luma`] from the gray image.
+fn filtered_luma(gray: &ImageBuf<f32>, cfg: &FruitConfig) -> ImageBuf<f32> {
     homomorphic_filter(
-        &gray,
+        gray,
         &Homomorphic {
             gamma_high: cfg.homomorphic_gamma_high,
             gamma_low: cfg.homomorphic_gamma_low,
@@ -77,7 +86,8 @@ pub fn detect_fruit(
             min: MIN_SIDE_PX,
         });
     }
-    let luma = fruit_luma(image, cfg);
+    let gray = plain_luma(image);
+    let luma = filtered_luma(&gray, cfg);
     let feature = colour_feature(image, cfg.feature, cfg.feature_gain, cfg.feature_eps);
     let floor = match cfg.feature {
         ColourFeature::HsvHue => 0,
@@ -115,10 +125,12 @@ pub fn detect_fruit(
         let shape = 1.0 - reg.ridge.min(1.0);
         let size = 1.0 - (-reg.radius_px / (2.0 * cfg.min_radius_px)).exp();
         let score = (fill * shape * size).clamp(0.0, 1.0);
-        if score < cfg.min_score {
+        let centre = [f64::from(reg.centre[0]), f64::from(reg.centre[1])];
+        if score < cfg.min_score
+            || disc_saturation(image, centre, reg.radius_px / 2.0) < cfg.min_saturation
+        {
             continue;
         }
-        let centre = [f64::from(reg.centre[0]), f64::from(reg.centre[1])];
         kiwis.push(boxes.len());
         boxes.push(FruitBox {
             class: FruitClass::Kiwi,
@@ -139,7 +151,7 @@ pub fn detect_fruit(
             cfg.calyx_min_px,
             cfg.calyx_max_area_fraction,
         ) {
-            let [cx0, cy0, cx1, cy1] = c.bounds;
+            let [cx0, cy0, cx1, cy1] = refine_calyx(&gray, c.bounds).unwrap_or(c.bounds);
             let p = cfg.calyx_pad_px;
             let bbox = BoxXywh::new(
                 f64::from(cx0) - p,
@@ -285,6 +297,41 @@ mod tests {
         let mut ranks: Vec<usize> = kiwis.iter().map(|k| k.pick_rank.unwrap()).collect();
         ranks.sort_unstable();
         assert_eq!(ranks, vec![0, 1, 2]);
+    }
+
+    #[test]
+    fn colourless_glare_is_not_fruit() {
+        // Overexposed sky on blue: white at the centre warming to a red–green excess of 40
+        // levels at the rim, so it passes the red–green threshold, but barely saturated.
+        let img = ImageBuf::from_fn(100, 100, |x, y| {
+            let t = (f64::from(x) - 50.0).hypot(f64::from(y) - 50.0) / 14.0;
+            if t <= 1.0 {
+                [255.0, 255.0 - 40.0 * t, 255.0 - 55.0 * t].map(|v| v as u8)
+            } else {
+                [150, 190, 240]
+            }
+        });
+        let kiwis = |cfg: &FruitConfig| -> Vec<[f64; 2]> {
+            detect_fruit(&img, cfg)
+                .unwrap()
+                .iter()
+                .filter(|b| b.class == FruitClass::Kiwi)
+                .map(|b| b.centre_px)
+                .collect()
+        };
+        let found = kiwis(&FruitConfig::default());
+        assert!(found.is_empty(), "{found:?}");
+        let no_gate = FruitConfig {
+            min_saturation: 0.0,
+            ..FruitConfig::default()
+        };
+        let ungated = kiwis(&no_gate);
+        assert!(
+            ungated
+                .iter()
+                .any(|c| (c[0] - 50.0).hypot(c[1] - 50.0) < 4.0),
+            "without the gate the glare is a fruit: {ungated:?}"
+        );
     }
 
     #[test]

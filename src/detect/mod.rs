@@ -10,6 +10,7 @@ mod colour_feature;
 mod colour_input;
 mod config;
 mod detect_fruit;
+mod disc_saturation;
 mod distance_transform;
 mod error;
 mod fruit_split;
@@ -20,13 +21,14 @@ mod pick_order;
 mod region_grow;
 mod threshold;
 
-pub use calyx::{Calyx, find_calyx};
+pub use calyx::{Calyx, find_calyx, refine_calyx};
 pub use colour_feature::{ColourFeature, colour_feature};
 pub use colour_input::colour_input;
 pub use config::FruitConfig;
 pub use detect_fruit::{
     FruitBox, FruitClass, MIN_SIDE_PX, assign_track_ids, detect_fruit, fruit_luma,
 };
+pub use disc_saturation::{disc_saturation, saturation};
 pub use distance_transform::distance_transform;
 pub use error::DetectError;
 pub use fruit_split::{
