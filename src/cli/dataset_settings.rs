@@ -257,6 +257,12 @@ pub struct BuildSettings {
     #[arg(long)]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub edge_margin: Option<f64>,
+    /// Projection: the occlusion test also counts the returns stage 1 dropped, so background
+    /// seen beside a thin structure whose sparse returns SOR removed is still dropped
+    /// [default: true with --preset recommended, else false].
+    #[arg(long, num_args = 0..=1, default_missing_value = "true")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub occlusion_all_returns: Option<bool>,
 
     /// Stage 2: local Otsu disk radius, pixels [default: 15].
     #[arg(long)]
@@ -405,6 +411,7 @@ impl BuildSettings {
             p.smooth_radius_spacings = 4.0;
             p.smooth_max_radius_px = 12;
             p.surface_fit = SurfaceFit::Plane;
+            p.occlusion_all_returns = true;
         }
         set! {
             c.seed => self.seed,
@@ -437,6 +444,7 @@ impl BuildSettings {
             p.consistency_sigmas => self.consistency_sigmas,
             p.consistency_min_px => self.consistency_min_px,
             p.edge_margin => self.edge_margin,
+            p.occlusion_all_returns => self.occlusion_all_returns,
             s.radius_px => self.sky_radius_px,
             s.min_class_gap => self.sky_min_class_gap,
             s.open_radius_px => self.sky_open_radius_px,

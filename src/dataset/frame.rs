@@ -16,7 +16,7 @@ use crate::image::{AnyImage, ImageBuf, LumaWeights, gray8, sky_mask};
 use crate::io::{self, KittiOverflow};
 use crate::project::{
     DensifyReport, PairRectifier, PhotometricPair, ProjectedDisparity, RectifiedGeometry,
-    apply_photometric_check, apply_sky_mask, densify, nearest_depth, project_disparity,
+    apply_photometric_check, apply_sky_mask, densify, nearest_depth, project_disparity_behind,
 };
 
 /// What the frames share.
@@ -111,8 +111,14 @@ fn variant_disparity(
     photometric: Option<&PhotometricPair>,
     unfiltered: Option<&[[f32; 3]]>,
 ) -> Result<(ProjectedDisparity, Densified), FrameFailure> {
+    let pc = &ctx.config.projection;
+    // The nearest depth of every return, when a cloud filter ran and a stage asks for it.
+    let all = unfiltered
+        .filter(|_| pc.occlusion_all_returns || ctx.config.densify.is_some())
+        .map(|xyz| nearest_depth(xyz, &ctx.geometry, pc));
+    let behind = all.as_ref().filter(|_| pc.occlusion_all_returns);
     // A projection setting out of range fails every frame alike: fatal, not this capture's fault.
-    let mut d = project_disparity(xyz_m, &ctx.geometry, &ctx.config.projection)
+    let mut d = project_disparity_behind(xyz_m, behind, &ctx.geometry, pc)
         .map_err(|e| FrameFailure::Fatal(e.into()))?;
     if let Some(s) = sky {
         apply_sky_mask(&mut d, s).map_err(bad)?;
@@ -122,8 +128,6 @@ fn variant_disparity(
     }
     let filled = match &ctx.config.densify {
         Some(dc) => {
-            let all =
-                unfiltered.map(|xyz| nearest_depth(xyz, &ctx.geometry, &ctx.config.projection));
             Some(
                 densify(&mut d, &ctx.geometry, dc, photometric, all.as_ref())
                     .map_err(|e| FrameFailure::Fatal(e.into()))?,

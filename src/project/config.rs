@@ -79,6 +79,11 @@ pub struct ProjectionConfig {
     pub edge_radius_mrad: f64,
     /// Relative depth step of the foreground-edge test. Default 0.05, as the occlusion margin.
     pub edge_margin: f64,
+    /// Where a cloud filter ran before the projection, the occlusion test also counts the
+    /// returns it dropped (see [`super::project_disparity_behind`]): a filter that removes a
+    /// wire's sparse returns must not let the background seen beside it through. Default
+    /// false (paper 001's pipeline); the `recommended` dataset preset turns it on.
+    pub occlusion_all_returns: bool,
 }
 
 impl Default for ProjectionConfig {
@@ -103,6 +108,7 @@ impl Default for ProjectionConfig {
             edge_radius_px: 0,
             edge_radius_mrad: 0.0,
             edge_margin: 0.05,
+            occlusion_all_returns: false,
         }
     }
 }

@@ -2,7 +2,7 @@
 //! occlusion test → surface averaging → disparity cap → right-view visibility.
 
 use super::edge::drop_foreground_edges;
-use super::occlusion::occlusion_test;
+use super::occlusion::{corroborated, occlusion_test};
 use super::smooth::{Verdict, averaged_disparity};
 use super::visibility::right_visible;
 use super::zbuffer::project_points;
@@ -34,10 +34,46 @@ pub fn project_disparity(
     geometry: &RectifiedGeometry,
     config: &ProjectionConfig,
 ) -> Result<ProjectedDisparity, ProjectError> {
+    project_disparity_behind(xyz_m, None, geometry, config)
+}
+
+/// [`project_disparity`] of a filtered cloud whose occlusion test also counts the returns the
+/// filter dropped: `all_returns_z_m` is the nearest depth per pixel of the whole cloud
+/// ([`super::nearest_depth`]). A statistical outlier filter removes a wire's or a branch's
+/// sparse returns; the LiDAR, offset from the camera, sees the background beside the thin
+/// structure where the camera sees the structure, and without its returns nothing marks those
+/// background points as hidden.
+///
+/// # Errors
+/// [`ProjectError::BadConfig`] for settings out of range; [`ProjectError::SizeMismatch`] when
+/// the depth map differs in size from the geometry.
+pub fn project_disparity_behind(
+    xyz_m: &[[f32; 3]],
+    all_returns_z_m: Option<&ImageBuf<f32>>,
+    geometry: &RectifiedGeometry,
+    config: &ProjectionConfig,
+) -> Result<ProjectedDisparity, ProjectError> {
     config.validate()?;
+    if let Some(m) = all_returns_z_m
+        && (m.width(), m.height()) != (geometry.width, geometry.height)
+    {
+        return Err(ProjectError::SizeMismatch {
+            what: "the all-returns depth map",
+            got_width: m.width(),
+            got_height: m.height(),
+            width: geometry.width,
+            height: geometry.height,
+        });
+    }
     let valid = valid_points(xyz_m);
     let pp = project_points(xyz_m, &valid.indices, geometry, config);
-    let occ = occlusion_test(&pp, config);
+    let dropped: Option<Vec<f32>> = all_returns_z_m.map(|all| {
+        let (w, h) = (geometry.width as usize, geometry.height as usize);
+        let r = config.smooth_radius_px.max(1) as usize;
+        corroborated(all.as_slice(), w, h, r, config.occlusion_margin)
+    });
+    let occ = occlusion_test(&pp, dropped.as_deref(), config);
+    let mut occluded_px = occ.occluded_px;
     let mut keep = occ.keep;
     let edge_radius_px = config.edge_radius_at(geometry.fx_px);
     let edge_px = drop_foreground_edges(&pp, &mut keep, config, edge_radius_px);
@@ -46,8 +82,13 @@ pub fn project_disparity(
     let verdicts = averaged.map(|(_, v)| v);
     let (mut too_large, mut unsupported, mut inconsistent) = (0, 0, 0);
     let cells = disparity.as_mut_slice().iter_mut().zip(keep.iter_mut());
-    for ((d, k), v) in cells.zip(verdicts.as_slice()) {
-        if *k && d.is_nan() {
+    let hidden = occ.hidden_by_dropped.iter().copied().chain(std::iter::repeat(false));
+    for (((d, k), v), hid) in cells.zip(verdicts.as_slice()).zip(hidden) {
+        if *k && hid {
+            occluded_px += 1;
+            *k = false;
+            *d = f32::NAN;
+        } else if *k && d.is_nan() {
             match v {
                 Verdict::Inconsistent => inconsistent += 1,
                 _ => unsupported += 1,
@@ -84,7 +125,7 @@ pub fn project_disparity(
         dropped_outside_image: pp.outside_image + pp.right_only.len(),
         points_in_image: pp.z_m.len(),
         pixels_hit,
-        occluded_px: occ.occluded_px,
+        occluded_px,
         unsupported_px: unsupported,
         inconsistent_px: inconsistent,
         edge_px,

@@ -25,7 +25,7 @@ mod zbuffer;
 pub use config::{ProjectionConfig, SurfaceFit};
 pub use densify::{DensifyReport, densify, nearest_depth};
 pub use densify_config::DensifyConfig;
-pub use disparity::{ProjectedDisparity, project_disparity};
+pub use disparity::{ProjectedDisparity, project_disparity, project_disparity_behind};
 pub use error::ProjectError;
 pub use geometry::RectifiedGeometry;
 pub use photometric::{PhotometricConfig, PhotometricPair, apply_photometric_check};

@@ -19,6 +19,8 @@ use super::zbuffer::PixelPoints;
 pub(crate) struct OcclusionResult {
     /// Hit and not occluded.
     pub keep: Vec<bool>,
+    /// Kept, but hidden by a return a cloud filter dropped (empty when none were given).
+    pub hidden_by_dropped: Vec<bool>,
     /// Window half-size of each pixel, pixels.
     pub radius_px: Vec<u8>,
     /// Local point spacing at each hit pixel, pixels (0 for empty pixels).
@@ -94,14 +96,59 @@ pub(crate) fn nearer(z_near: f32, z: f32, margin: f64) -> bool {
     f64::from(z_near) * (1.0 + margin) < f64::from(z)
 }
 
-/// Runs the test on every hit pixel.
-pub(crate) fn occlusion_test(pp: &PixelPoints, cfg: &ProjectionConfig) -> OcclusionResult {
+/// The depths of `z_m` (row-major `w × h`, +∞: no hit) that another hit within `r` pixels
+/// corroborates (depth within the relative `margin`); the others become +∞. A lone return is
+/// a range spike or a tail point as likely as a surface, and the projection does not trust one
+/// (`min_support_points`); a wire's or a branch's returns lie along it, a few pixels apart.
+pub(crate) fn corroborated(z_m: &[f32], w: usize, h: usize, r: usize, margin: f64) -> Vec<f32> {
+    (0..w * h)
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|p| {
+            let z = z_m.get(p).copied().unwrap_or(f32::INFINITY);
+            if !z.is_finite() {
+                return f32::INFINITY;
+            }
+            let (x, y) = (p % w, p / w);
+            let (x0, x1, y0, y1) = clip_box(x, y, r, w, h);
+            let band = margin * f64::from(z);
+            let seen = (y0..y1).any(|yy| {
+                (x0..x1).any(|xx| {
+                    let q = yy * w + xx;
+                    q != p
+                        && z_m
+                            .get(q)
+                            .is_some_and(|&zq| (f64::from(zq) - f64::from(z)).abs() <= band)
+                })
+            });
+            if seen { z } else { f32::INFINITY }
+        })
+        .collect()
+}
+
+/// Runs the test on every hit pixel. `dropped`: the nearest depth per pixel of returns a
+/// cloud filter removed before the projection (row-major, as `pp.z_min_m`): a pixel they hide
+/// but the projected points do not is marked in `hidden_by_dropped`, not dropped, because its
+/// points still measure their surface for the averaging of the pixels around it.
+pub(crate) fn occlusion_test(
+    pp: &PixelPoints,
+    dropped: Option<&[f32]>,
+    cfg: &ProjectionConfig,
+) -> OcclusionResult {
     let (w, h) = (pp.width as usize, pp.height as usize);
     let integral = occupancy_integral(pp);
-    let rows: Vec<(Vec<bool>, Vec<u8>, Vec<f32>)> = (0..h)
+    let hides = |map: &[f32], z: f32, (x0, x1, y0, y1): (usize, usize, usize, usize)| {
+        (y0..y1).any(|yy| {
+            map.get(yy * w + x0..yy * w + x1).is_some_and(|row| {
+                row.iter().any(|&zq| nearer(zq, z, cfg.occlusion_margin))
+            })
+        })
+    };
+    let rows: Vec<(Vec<bool>, Vec<bool>, Vec<u8>, Vec<f32>)> = (0..h)
         .into_par_iter()
         .map(|y| {
             let mut keep = vec![false; w];
+            let mut hidden = vec![false; if dropped.is_some() { w } else { 0 }];
             let mut radius = vec![0u8; w];
             let mut spacing = vec![0.0f32; w];
             for x in 0..w {
@@ -110,12 +157,13 @@ pub(crate) fn occlusion_test(pp: &PixelPoints, cfg: &ProjectionConfig) -> Occlus
                     continue;
                 }
                 let (sp, r) = window_radius(&integral, pp, x, y, cfg);
-                let (x0, x1, y0, y1) = clip_box(x, y, usize::from(r), w, h);
-                let occluded = (y0..y1).any(|yy| {
-                    pp.z_min_m.get(yy * w + x0..yy * w + x1).is_some_and(|row| {
-                        row.iter().any(|&zq| nearer(zq, z, cfg.occlusion_margin))
-                    })
-                });
+                let b = clip_box(x, y, usize::from(r), w, h);
+                let occluded = hides(&pp.z_min_m, z, b);
+                if !occluded
+                    && let (Some(map), Some(hd)) = (dropped, hidden.get_mut(x))
+                {
+                    *hd = hides(map, z, b);
+                }
                 if let (Some(k), Some(rr), Some(ss)) =
                     (keep.get_mut(x), radius.get_mut(x), spacing.get_mut(x))
                 {
@@ -124,14 +172,16 @@ pub(crate) fn occlusion_test(pp: &PixelPoints, cfg: &ProjectionConfig) -> Occlus
                     *ss = sp;
                 }
             }
-            (keep, radius, spacing)
+            (keep, hidden, radius, spacing)
         })
         .collect();
     let mut keep = Vec::with_capacity(w * h);
+    let mut hidden_by_dropped = Vec::new();
     let mut radius_px = Vec::with_capacity(w * h);
     let mut spacing_px = Vec::with_capacity(w * h);
-    for (k, r, s) in rows {
+    for (k, hd, r, s) in rows {
         keep.extend(k);
+        hidden_by_dropped.extend(hd);
         radius_px.extend(r);
         spacing_px.extend(s);
     }
@@ -139,6 +189,7 @@ pub(crate) fn occlusion_test(pp: &PixelPoints, cfg: &ProjectionConfig) -> Occlus
     let kept = keep.iter().filter(|&&k| k).count();
     OcclusionResult {
         keep,
+        hidden_by_dropped,
         radius_px,
         spacing_px,
         occluded_px: hit - kept,
@@ -163,7 +214,7 @@ mod tests {
         pts.retain(|&(x, y, z)| z < 1.5 || (x % 3 == 1 && y % 3 == 1));
         let pp = PixelPoints::with_depths(12, 12, &pts);
         let cfg = ProjectionConfig::default();
-        let r = occlusion_test(&pp, &cfg);
+        let r = occlusion_test(&pp, None, &cfg);
         for &(x, y, z) in &pts {
             let k = r.keep[(y * 12 + x) as usize];
             assert_eq!(k, z < 1.5, "pixel ({x}, {y}) at {z} m");
@@ -178,7 +229,7 @@ mod tests {
             .flat_map(|y| (0..20).map(move |x| (x, y, 1.0 + 0.01 * x as f32)))
             .collect();
         let pp = PixelPoints::with_depths(20, 20, &pts);
-        let r = occlusion_test(&pp, &ProjectionConfig::default());
+        let r = occlusion_test(&pp, None, &ProjectionConfig::default());
         assert_eq!(r.occluded_px, 0);
         assert!(
             r.radius_px.iter().all(|&q| q == 2),
