@@ -127,12 +127,10 @@ fn variant_disparity(
         apply_photometric_check(&mut d, p).map_err(bad)?;
     }
     let filled = match &ctx.config.densify {
-        Some(dc) => {
-            Some(
-                densify(&mut d, &ctx.geometry, dc, photometric, all.as_ref())
-                    .map_err(|e| FrameFailure::Fatal(e.into()))?,
-            )
-        }
+        Some(dc) => Some(
+            densify(&mut d, &ctx.geometry, dc, photometric, all.as_ref())
+                .map_err(|e| FrameFailure::Fatal(e.into()))?,
+        ),
         None => None,
     };
     Ok((d, filled))

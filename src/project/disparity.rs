@@ -76,16 +76,34 @@ pub fn project_disparity_behind(
     let mut occluded_px = occ.occluded_px;
     let mut keep = occ.keep;
     let edge_radius_px = config.edge_radius_at(geometry.fx_px);
-    let edge_px = drop_foreground_edges(&pp, &mut keep, config, edge_radius_px);
+    let mut edge_px = drop_foreground_edges(&pp, &mut keep, config, edge_radius_px, None);
+    // Edges before returns the filter dropped are marked, not dropped before the averaging:
+    // their points still measure the foreground surface for the pixels around them.
+    let mut edge_of_dropped = keep.clone();
+    if let Some(map) = dropped.as_deref() {
+        drop_foreground_edges(&pp, &mut edge_of_dropped, config, edge_radius_px, Some(map));
+    }
     let averaged = averaged_disparity(&pp, &keep, &occ.spacing_px, geometry.fx_b_px_m, config);
     let mut disparity = averaged.map(|(d, _)| d);
     let verdicts = averaged.map(|(_, v)| v);
     let (mut too_large, mut unsupported, mut inconsistent) = (0, 0, 0);
     let cells = disparity.as_mut_slice().iter_mut().zip(keep.iter_mut());
-    let hidden = occ.hidden_by_dropped.iter().copied().chain(std::iter::repeat(false));
-    for (((d, k), v), hid) in cells.zip(verdicts.as_slice()).zip(hidden) {
+    let hidden = occ
+        .hidden_by_dropped
+        .iter()
+        .copied()
+        .chain(std::iter::repeat(false));
+    let cells = cells
+        .zip(verdicts.as_slice())
+        .zip(hidden)
+        .zip(&edge_of_dropped);
+    for ((((d, k), v), hid), &not_edge) in cells {
         if *k && hid {
             occluded_px += 1;
+            *k = false;
+            *d = f32::NAN;
+        } else if *k && !not_edge {
+            edge_px += 1;
             *k = false;
             *d = f32::NAN;
         } else if *k && d.is_nan() {

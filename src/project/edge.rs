@@ -12,12 +12,16 @@ use super::ProjectionConfig;
 use super::occlusion::{clip_box, nearer};
 use super::zbuffer::PixelPoints;
 
-/// Clears `keep` on foreground-edge pixels; returns how many it cleared.
+/// Clears `keep` on foreground-edge pixels; returns how many it cleared. `dropped`: the
+/// nearest depth per pixel of returns a cloud filter removed (row-major), tested instead of
+/// the projected points: a statistical filter drops the sparse returns of a far background,
+/// and a foreground edge before it is an edge all the same.
 pub(crate) fn drop_foreground_edges(
     pp: &PixelPoints,
     keep: &mut [bool],
     cfg: &ProjectionConfig,
     radius_px: u32,
+    dropped: Option<&[f32]>,
 ) -> usize {
     if radius_px == 0 {
         return 0;
@@ -33,12 +37,15 @@ pub(crate) fn drop_foreground_edges(
             }
             let z = pp.z_min_m.get(p).copied().unwrap_or(f32::INFINITY);
             let (x0, x1, y0, y1) = clip_box(p % w, p / w, r, w, h);
-            (y0..y1).any(|yy| {
-                pp.z_min_m.get(yy * w + x0..yy * w + x1).is_some_and(|row| {
-                    row.iter()
-                        .any(|&zq| zq.is_finite() && nearer(z, zq, cfg.edge_margin))
+            let farther = |map: &[f32]| {
+                (y0..y1).any(|yy| {
+                    map.get(yy * w + x0..yy * w + x1).is_some_and(|row| {
+                        row.iter()
+                            .any(|&zq| zq.is_finite() && nearer(z, zq, cfg.edge_margin))
+                    })
                 })
-            })
+            };
+            farther(dropped.unwrap_or(&pp.z_min_m))
         })
         .collect();
     let mut dropped = 0;
@@ -73,7 +80,7 @@ mod tests {
             ..ProjectionConfig::default()
         };
         let mut keep = vec![true; n];
-        let dropped = drop_foreground_edges(&pp, &mut keep, &cfg, cfg.edge_radius_px);
+        let dropped = drop_foreground_edges(&pp, &mut keep, &cfg, cfg.edge_radius_px, None);
         // The patch's 2-px rim: 100 − 6 × 6 pixels; the wall is never dropped.
         assert_eq!(dropped, 100 - 36);
         assert!(keep[10 * 20 + 10] && keep[0] && keep[5 * 20 + 3]);

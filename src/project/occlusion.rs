@@ -139,9 +139,8 @@ pub(crate) fn occlusion_test(
     let integral = occupancy_integral(pp);
     let hides = |map: &[f32], z: f32, (x0, x1, y0, y1): (usize, usize, usize, usize)| {
         (y0..y1).any(|yy| {
-            map.get(yy * w + x0..yy * w + x1).is_some_and(|row| {
-                row.iter().any(|&zq| nearer(zq, z, cfg.occlusion_margin))
-            })
+            map.get(yy * w + x0..yy * w + x1)
+                .is_some_and(|row| row.iter().any(|&zq| nearer(zq, z, cfg.occlusion_margin)))
         })
     };
     let rows: Vec<(Vec<bool>, Vec<bool>, Vec<u8>, Vec<f32>)> = (0..h)
@@ -159,9 +158,7 @@ pub(crate) fn occlusion_test(
                 let (sp, r) = window_radius(&integral, pp, x, y, cfg);
                 let b = clip_box(x, y, usize::from(r), w, h);
                 let occluded = hides(&pp.z_min_m, z, b);
-                if !occluded
-                    && let (Some(map), Some(hd)) = (dropped, hidden.get_mut(x))
-                {
+                if !occluded && let (Some(map), Some(hd)) = (dropped, hidden.get_mut(x)) {
                     *hd = hides(map, z, b);
                 }
                 if let (Some(k), Some(rr), Some(ss)) =
