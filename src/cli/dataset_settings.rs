@@ -86,11 +86,11 @@ impl From<SplitLayoutArg> for SplitLayout {
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct BuildSettings {
     /// The defaults the other settings start from: `recommended` goes beyond paper 001 (one SOR
-    /// pass per part, a foreground-edge test, plane fits over four point spacings, stage 3's
-    /// photometric check: on synth captures at 640×360 EPE 0.16 px and bad-3 0.81 % where
-    /// `paper` gives 0.23 px and 1.3 %, keeping 88 % of the canopy the LiDAR hit instead of
-    /// 73 %; at 1280×720 0.29–0.31 px and 0.65 %); `paper` reproduces 001 exactly [default:
-    /// recommended].
+    /// pass per part, a foreground-edge test, plane fits over four point spacings, occlusion
+    /// and edge tests that count the returns SOR dropped, stage 3's photometric check,
+    /// densification: on synth captures at 1280×720 with 3 s scans EPE 0.22–0.29 px and bad-3
+    /// 0.2–0.3 % over 3.1–3.3× the pixels of the plain projection on seeds 1–5); `paper`
+    /// reproduces 001 exactly [default: recommended].
     #[arg(long, value_enum)]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub preset: Option<PresetArg>,
@@ -320,7 +320,7 @@ pub struct BuildSettings {
     /// Densify: fill between the kept pixels inside Delaunay triangles that are one surface
     /// (short edges, agreeing depths, no grazing normal, no dropped LiDAR hit inside, the
     /// photometric check where it runs); filled pixels are marked in `disp_fill_0/`
-    /// [default: false].
+    /// [default: true with --preset recommended, else false].
     #[arg(long, num_args = 0..=1, default_missing_value = "true")]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub densify: Option<bool>,
@@ -479,7 +479,7 @@ impl BuildSettings {
             self.densify_depth_margin.is_some(),
             self.densify_max_incidence_deg.is_some(),
         ];
-        if self.densify.unwrap_or(false) {
+        if self.densify.unwrap_or(recommended) {
             let mut dc = DensifyConfig::default();
             set! {
                 dc.max_edge_mrad => self.densify_max_edge_mrad,

@@ -247,4 +247,76 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn background_beside_a_wire_whose_returns_were_filtered_is_dropped() {
+        let g = geometry(60, 40);
+        let at = |u: f64, v: f64, z: f64| {
+            [(u - g.cx_px) / 100.0 * z, (v - g.cy_px) / 100.0 * z, z].map(|c| c as f32)
+        };
+        // A wall at 2 m, every pixel hit twice; a wire at 1 m along row 20 whose returns a
+        // filter removed: only the all-returns map holds them, every second pixel along it.
+        let mut wall = Vec::new();
+        for y in 0..40 {
+            for x in 0..60 {
+                wall.push(at(f64::from(x), f64::from(y), 2.0));
+                wall.push(at(f64::from(x) + 0.2, f64::from(y), 2.0));
+            }
+        }
+        let mut all = ImageBuf::filled(60, 40, f32::INFINITY);
+        for x in (0..60).step_by(2) {
+            *all.get_mut(x, 20).unwrap() = 1.0;
+        }
+        // A lone near return (a range spike) hides nothing: no other return corroborates it.
+        *all.get_mut(30, 5).unwrap() = 1.0;
+        let cfg = ProjectionConfig::default();
+        let plain = project_disparity(&wall, &g, &cfg).unwrap();
+        let behind = project_disparity_behind(&wall, Some(&all), &g, &cfg).unwrap();
+        assert!(plain.disparity_px.get(31, 20).unwrap().is_finite());
+        for x in 5..55 {
+            assert!(behind.disparity_px.get(x, 20).unwrap().is_nan(), "x {x}");
+        }
+        assert!(behind.disparity_px.get(30, 5).unwrap().is_finite());
+        // Away from the wire the wall keeps its exact disparity (d = 5 px).
+        assert!((behind.disparity_px.get(30, 30).unwrap() - 5.0).abs() < 1e-4);
+        assert_eq!(
+            behind.report.valid_px + behind.report.occluded_px,
+            plain.report.valid_px + plain.report.occluded_px
+        );
+    }
+
+    #[test]
+    fn a_near_patch_is_an_edge_before_a_background_the_filter_dropped() {
+        let g = geometry(60, 40);
+        let at = |u: f64, v: f64, z: f64| {
+            [(u - g.cx_px) / 100.0 * z, (v - g.cy_px) / 100.0 * z, z].map(|c| c as f32)
+        };
+        // A patch at 1 m over columns 20..40, every pixel hit twice; the wall at 3 m around it
+        // only in the all-returns map (stage 1 dropped its sparse returns).
+        let mut patch = Vec::new();
+        let mut all = ImageBuf::filled(60, 40, f32::INFINITY);
+        for y in 0..40 {
+            for x in 0..60 {
+                if (20..40).contains(&x) {
+                    patch.push(at(f64::from(x), f64::from(y), 1.0));
+                    patch.push(at(f64::from(x) + 0.2, f64::from(y), 1.0));
+                } else {
+                    *all.get_mut(x, y).unwrap() = 3.0;
+                }
+            }
+        }
+        let cfg = ProjectionConfig {
+            edge_radius_px: 2,
+            ..ProjectionConfig::default()
+        };
+        let plain = project_disparity(&patch, &g, &cfg).unwrap();
+        let behind = project_disparity_behind(&patch, Some(&all), &g, &cfg).unwrap();
+        assert!(plain.disparity_px.get(20, 10).unwrap().is_finite());
+        for x in [20, 21, 38, 39] {
+            assert!(behind.disparity_px.get(x, 10).unwrap().is_nan(), "x {x}");
+        }
+        // The patch's inside keeps its exact disparity (d = 10 px), its rim's points included.
+        assert!((behind.disparity_px.get(22, 10).unwrap() - 10.0).abs() < 1e-4);
+        assert_eq!(behind.report.edge_px, 4 * 40);
+    }
 }

@@ -29,6 +29,9 @@ pub(crate) struct OcclusionResult {
     pub occluded_px: usize,
 }
 
+/// One row's keep, hidden-by-dropped, radius and spacing.
+type RowResult = (Vec<bool>, Vec<bool>, Vec<u8>, Vec<f32>);
+
 /// Integral image of occupied pixels: `(w + 1) × (h + 1)` sums.
 fn occupancy_integral(pp: &PixelPoints) -> Vec<u32> {
     let (w, h) = (pp.width as usize, pp.height as usize);
@@ -143,7 +146,7 @@ pub(crate) fn occlusion_test(
                 .is_some_and(|row| row.iter().any(|&zq| nearer(zq, z, cfg.occlusion_margin)))
         })
     };
-    let rows: Vec<(Vec<bool>, Vec<bool>, Vec<u8>, Vec<f32>)> = (0..h)
+    let rows: Vec<RowResult> = (0..h)
         .into_par_iter()
         .map(|y| {
             let mut keep = vec![false; w];

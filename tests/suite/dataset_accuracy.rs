@@ -1,6 +1,6 @@
 //! `dataset build` on `synth field` captures (noise, tailing and wind on) against their exact
 //! truth: variant ks's accuracy and density with the default `recommended` preset (EPE ≤ 0.3
-//! px, bad-3 ≤ 1 %, ≥ 80 % of the LiDAR-hit canopy kept), Table 4's order (nf, ff, sf worse than ks) at paper 001's settings,
+//! px, bad-3 ≤ 1 %, ≥ 80 % of the LiDAR-hit canopy covered), Table 4's order (nf, ff, sf worse than ks) at paper 001's settings,
 //! and the contract that `disp_occ_0/NNNNNN_10.png` is aligned with
 //! `truth/NNNNNN/disparity.pfm`.
 
@@ -151,10 +151,12 @@ fn ks_is_accurate_dense_aligned_and_best_of_table_4() {
     }
     let ks = table[3].1;
     let nf = table[0].1;
-    // The targets, on the default (`recommended`) settings: EPE ≤ 0.3 px and bad-3 ≤ 1 % on the
-    // kept pixels (a kept pixel on the truth's sky counts as bad), keeping ≥ 80 % of the
-    // canopy pixels the LiDAR hit. Denominator: the pixels where the unfiltered projection
-    // (variant nf) lands on the truth's canopy. Measured: 0.157 px, 0.81 %, 0.881.
+    // The targets, on the default (`recommended`, densified) settings: EPE ≤ 0.3 px and bad-3
+    // ≤ 1 % on the kept pixels (a kept pixel on the truth's sky counts as bad), covering ≥ 80 %
+    // of the canopy pixels the LiDAR hit. Denominator: the pixels where the unfiltered
+    // projection (variant nf) lands on the truth's canopy. Measured: 0.124 px, 0.40 %, 0.833
+    // (without densify 0.127 px, 0.43 %, 0.649: the occlusion and edge tests against the
+    // returns SOR dropped trade a quarter of the point pixels for accuracy).
     assert_targets("640x360", &figures(&tuned, &truth, "ks", 2, (0, 0)), &nf);
     // At the paper's settings (measured 0.227 px, 1.32 %, 0.73: its five SOR passes remove
     // 43 % of the points) these bounds guard against regressions.
@@ -194,28 +196,55 @@ fn ks_is_accurate_dense_aligned_and_best_of_table_4() {
 }
 
 #[test]
+#[allow(clippy::print_stderr)]
 fn ks_meets_the_targets_at_full_size() {
     // `synth field`'s default size (1280×720) and scan (3 s): disparities are twice those at
-    // 640×360, and so are the errors of the same range noise and wind, in pixels. Measured on
-    // seed 1: EPE 0.286 px, bad-3 0.65 %, canopy kept 0.810 (within the targets); seed 2 gives
-    // 0.311 px and 0.66 %, so the EPE target holds at this size for some scenes only
-    // (`--photometric-margin-bits 2` gives 0.267 and 0.296 px but keeps 77 % of the canopy).
-    let tmp = tempfile::tempdir().unwrap();
-    let field = tmp.path().join("field");
-    field_cli::synth_field(&field, &["--captures", "2", "--seed", "1"]);
-    let (plain, ks) = (tmp.path().join("nf"), tmp.path().join("ks"));
-    let paper_nf = ["--preset", "paper", "--variant", "nf"];
-    field_cli::dataset_build(&field, &plain.join("nf"), &paper_nf);
-    field_cli::dataset_build(&field, &ks.join("ks"), &[]);
-    let truth = field.join("truth");
-    let nf = figures(&plain, &truth, "nf", 2, (0, 0));
-    assert_targets("1280x720", &figures(&ks, &truth, "ks", 2, (0, 0)), &nf);
+    // 640×360, and so are the errors of the same range noise and wind, in pixels. The targets
+    // hold with and without densify on seed 1 (two captures) and seed 2 (one), the seed where
+    // EPE was 0.371 px before the occlusion and edge tests counted the returns SOR dropped.
+    // Measured without densify: 0.235 px / 0.31 % and 0.283 px / 0.29 %; densified (the
+    // default): 0.221 px / 0.21 % (canopy covered 1.80) and 0.261 px / 0.19 %, over 3.1× and
+    // 3.3× the pixels.
+    for (seed, captures) in [("1", "2"), ("2", "1")] {
+        let tmp = tempfile::tempdir().unwrap();
+        let field = tmp.path().join("field");
+        field_cli::synth_field(&field, &["--captures", captures, "--seed", seed]);
+        let n: u32 = captures.parse().unwrap();
+        let (nf_root, plain, dense) = (
+            tmp.path().join("nf"),
+            tmp.path().join("plain"),
+            tmp.path().join("dense"),
+        );
+        let paper_nf = ["--preset", "paper", "--variant", "nf"];
+        field_cli::dataset_build(&field, &nf_root.join("nf"), &paper_nf);
+        field_cli::dataset_build(&field, &plain.join("ks"), &["--densify", "false"]);
+        field_cli::dataset_build(&field, &dense.join("ks"), &[]);
+        let truth = field.join("truth");
+        let nf = figures(&nf_root, &truth, "nf", n, (0, 0));
+        let p = figures(&plain, &truth, "ks", n, (0, 0));
+        eprintln!(
+            "seed {seed} without densify: EPE {:.3} px  bad-3 {:.2} %  {} px",
+            p.epe(),
+            100.0 * p.bad3(),
+            p.kept
+        );
+        assert!(p.epe() <= 0.3, "seed {seed}: plain ks EPE {}", p.epe());
+        assert!(p.bad3() <= 0.01, "seed {seed}: plain ks bad-3 {}", p.bad3());
+        let d = figures(&dense, &truth, "ks", n, (0, 0));
+        assert_targets(&format!("1280x720 seed {seed}"), &d, &nf);
+        assert!(
+            d.kept >= 3 * p.kept,
+            "seed {seed}: densified {} px vs {} px",
+            d.kept,
+            p.kept
+        );
+    }
 }
 
 #[test]
 #[allow(clippy::print_stderr)]
 fn densify_doubles_the_ground_truth_within_the_targets() {
-    // `--densify` on the recommended preset, two scenes at 640×360 with a 0.75 s scan (a quarter
+    // The recommended preset (densified) against `--densify false`, two scenes at 640×360 with a 0.75 s scan (a quarter
     // of the pixels and of the points of 1280×720 with 3 s: the same sparsity; a 3 s scan at
     // 640×360 already hits a third of the pixels, and the fill adds only 26 %): at least 1.5×
     // the pixels of the plain build (measured 1.58× on seed 1; the triangle limits are angles,
@@ -240,8 +269,8 @@ fn densify_doubles_the_ground_truth_within_the_targets() {
             ],
         );
         let (plain, dense) = (tmp.path().join("plain"), tmp.path().join("dense"));
-        field_cli::dataset_build(&field, &plain.join("ks"), &[]);
-        field_cli::dataset_build(&field, &dense.join("ks"), &["--densify"]);
+        field_cli::dataset_build(&field, &plain.join("ks"), &["--densify", "false"]);
+        field_cli::dataset_build(&field, &dense.join("ks"), &[]);
         let truth = field.join("truth");
         let p = figures(&plain, &truth, "ks", 2, (0, 0));
         let d = figures(&dense, &truth, "ks", 2, (0, 0));
