@@ -77,7 +77,11 @@ pub(crate) fn place_frames(
 fn remove_empty_single_tree(out: &Path, layout: Layout, variants: &[super::Variant]) {
     for &v in variants {
         let root = tree_root(out, v, variants.len());
-        for f in frame_files(layout, 0) {
+        // The fill mask's folder too (a densified build's).
+        for f in frame_files(layout, 0)
+            .into_iter()
+            .chain([fill_file(layout, 0)])
+        {
             let mut dir = under(&root, &f).parent().map(Path::to_path_buf);
             while let Some(d) = dir.filter(|d| *d != root) {
                 if std::fs::remove_dir(&d).is_err() {

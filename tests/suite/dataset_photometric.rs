@@ -40,8 +40,12 @@ fn stage_3_drops_a_corrupted_region_and_spares_the_rest() {
     write_cloud(&cloud_path, &bad_cloud, &CloudWriteOptions::default()).unwrap();
     let build = |out: &Path, extra: &[&str]| field_cli::dataset_build(&field, out, extra);
     let (plain, checked) = (tmp.path().join("plain"), tmp.path().join("checked"));
-    build(&plain, &["--photometric-check", "false"]);
-    build(&checked, &["--photometric-check"]);
+    // Without densify, whose fill would start from the pixels stage 3 kept: stage 3 alone.
+    build(
+        &plain,
+        &["--photometric-check", "false", "--densify", "false"],
+    );
+    build(&checked, &["--photometric-check", "--densify", "false"]);
     let name = "training/disp_occ_0/000000_10.png";
     let a = read_disparity(&plain.join(name)).unwrap();
     let b = read_disparity(&checked.join(name)).unwrap();
