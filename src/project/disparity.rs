@@ -2,7 +2,7 @@
 //! occlusion test → surface averaging → disparity cap → right-view visibility.
 
 use super::edge::drop_foreground_edges;
-use super::occlusion::occlusion_test;
+use super::occlusion::{corroborated, occlusion_test};
 use super::smooth::{Verdict, averaged_disparity};
 use super::visibility::right_visible;
 use super::zbuffer::project_points;
@@ -34,20 +34,79 @@ pub fn project_disparity(
     geometry: &RectifiedGeometry,
     config: &ProjectionConfig,
 ) -> Result<ProjectedDisparity, ProjectError> {
+    project_disparity_behind(xyz_m, None, geometry, config)
+}
+
+/// [`project_disparity`] of a filtered cloud whose occlusion test also counts the returns the
+/// filter dropped: `all_returns_z_m` is the nearest depth per pixel of the whole cloud
+/// ([`super::nearest_depth`]). A statistical outlier filter removes a wire's or a branch's
+/// sparse returns; the LiDAR, offset from the camera, sees the background beside the thin
+/// structure where the camera sees the structure, and without its returns nothing marks those
+/// background points as hidden.
+///
+/// # Errors
+/// [`ProjectError::BadConfig`] for settings out of range; [`ProjectError::SizeMismatch`] when
+/// the depth map differs in size from the geometry.
+pub fn project_disparity_behind(
+    xyz_m: &[[f32; 3]],
+    all_returns_z_m: Option<&ImageBuf<f32>>,
+    geometry: &RectifiedGeometry,
+    config: &ProjectionConfig,
+) -> Result<ProjectedDisparity, ProjectError> {
     config.validate()?;
+    if let Some(m) = all_returns_z_m
+        && (m.width(), m.height()) != (geometry.width, geometry.height)
+    {
+        return Err(ProjectError::SizeMismatch {
+            what: "the all-returns depth map",
+            got_width: m.width(),
+            got_height: m.height(),
+            width: geometry.width,
+            height: geometry.height,
+        });
+    }
     let valid = valid_points(xyz_m);
     let pp = project_points(xyz_m, &valid.indices, geometry, config);
-    let occ = occlusion_test(&pp, config);
+    let dropped: Option<Vec<f32>> = all_returns_z_m.map(|all| {
+        let (w, h) = (geometry.width as usize, geometry.height as usize);
+        let r = config.smooth_radius_px.max(1) as usize;
+        corroborated(all.as_slice(), w, h, r, config.occlusion_margin)
+    });
+    let occ = occlusion_test(&pp, dropped.as_deref(), config);
+    let mut occluded_px = occ.occluded_px;
     let mut keep = occ.keep;
     let edge_radius_px = config.edge_radius_at(geometry.fx_px);
-    let edge_px = drop_foreground_edges(&pp, &mut keep, config, edge_radius_px);
+    let mut edge_px = drop_foreground_edges(&pp, &mut keep, config, edge_radius_px, None);
+    // Edges before returns the filter dropped are marked, not dropped before the averaging:
+    // their points still measure the foreground surface for the pixels around them.
+    let mut edge_of_dropped = keep.clone();
+    if let Some(map) = dropped.as_deref() {
+        drop_foreground_edges(&pp, &mut edge_of_dropped, config, edge_radius_px, Some(map));
+    }
     let averaged = averaged_disparity(&pp, &keep, &occ.spacing_px, geometry.fx_b_px_m, config);
     let mut disparity = averaged.map(|(d, _)| d);
     let verdicts = averaged.map(|(_, v)| v);
     let (mut too_large, mut unsupported, mut inconsistent) = (0, 0, 0);
     let cells = disparity.as_mut_slice().iter_mut().zip(keep.iter_mut());
-    for ((d, k), v) in cells.zip(verdicts.as_slice()) {
-        if *k && d.is_nan() {
+    let hidden = occ
+        .hidden_by_dropped
+        .iter()
+        .copied()
+        .chain(std::iter::repeat(false));
+    let cells = cells
+        .zip(verdicts.as_slice())
+        .zip(hidden)
+        .zip(&edge_of_dropped);
+    for ((((d, k), v), hid), &not_edge) in cells {
+        if *k && hid {
+            occluded_px += 1;
+            *k = false;
+            *d = f32::NAN;
+        } else if *k && !not_edge {
+            edge_px += 1;
+            *k = false;
+            *d = f32::NAN;
+        } else if *k && d.is_nan() {
             match v {
                 Verdict::Inconsistent => inconsistent += 1,
                 _ => unsupported += 1,
@@ -84,7 +143,7 @@ pub fn project_disparity(
         dropped_outside_image: pp.outside_image + pp.right_only.len(),
         points_in_image: pp.z_m.len(),
         pixels_hit,
-        occluded_px: occ.occluded_px,
+        occluded_px,
         unsupported_px: unsupported,
         inconsistent_px: inconsistent,
         edge_px,
@@ -187,5 +246,77 @@ mod tests {
                 "x {x}"
             );
         }
+    }
+
+    #[test]
+    fn background_beside_a_wire_whose_returns_were_filtered_is_dropped() {
+        let g = geometry(60, 40);
+        let at = |u: f64, v: f64, z: f64| {
+            [(u - g.cx_px) / 100.0 * z, (v - g.cy_px) / 100.0 * z, z].map(|c| c as f32)
+        };
+        // A wall at 2 m, every pixel hit twice; a wire at 1 m along row 20 whose returns a
+        // filter removed: only the all-returns map holds them, every second pixel along it.
+        let mut wall = Vec::new();
+        for y in 0..40 {
+            for x in 0..60 {
+                wall.push(at(f64::from(x), f64::from(y), 2.0));
+                wall.push(at(f64::from(x) + 0.2, f64::from(y), 2.0));
+            }
+        }
+        let mut all = ImageBuf::filled(60, 40, f32::INFINITY);
+        for x in (0..60).step_by(2) {
+            *all.get_mut(x, 20).unwrap() = 1.0;
+        }
+        // A lone near return (a range spike) hides nothing: no other return corroborates it.
+        *all.get_mut(30, 5).unwrap() = 1.0;
+        let cfg = ProjectionConfig::default();
+        let plain = project_disparity(&wall, &g, &cfg).unwrap();
+        let behind = project_disparity_behind(&wall, Some(&all), &g, &cfg).unwrap();
+        assert!(plain.disparity_px.get(31, 20).unwrap().is_finite());
+        for x in 5..55 {
+            assert!(behind.disparity_px.get(x, 20).unwrap().is_nan(), "x {x}");
+        }
+        assert!(behind.disparity_px.get(30, 5).unwrap().is_finite());
+        // Away from the wire the wall keeps its exact disparity (d = 5 px).
+        assert!((behind.disparity_px.get(30, 30).unwrap() - 5.0).abs() < 1e-4);
+        assert_eq!(
+            behind.report.valid_px + behind.report.occluded_px,
+            plain.report.valid_px + plain.report.occluded_px
+        );
+    }
+
+    #[test]
+    fn a_near_patch_is_an_edge_before_a_background_the_filter_dropped() {
+        let g = geometry(60, 40);
+        let at = |u: f64, v: f64, z: f64| {
+            [(u - g.cx_px) / 100.0 * z, (v - g.cy_px) / 100.0 * z, z].map(|c| c as f32)
+        };
+        // A patch at 1 m over columns 20..40, every pixel hit twice; the wall at 3 m around it
+        // only in the all-returns map (stage 1 dropped its sparse returns).
+        let mut patch = Vec::new();
+        let mut all = ImageBuf::filled(60, 40, f32::INFINITY);
+        for y in 0..40 {
+            for x in 0..60 {
+                if (20..40).contains(&x) {
+                    patch.push(at(f64::from(x), f64::from(y), 1.0));
+                    patch.push(at(f64::from(x) + 0.2, f64::from(y), 1.0));
+                } else {
+                    *all.get_mut(x, y).unwrap() = 3.0;
+                }
+            }
+        }
+        let cfg = ProjectionConfig {
+            edge_radius_px: 2,
+            ..ProjectionConfig::default()
+        };
+        let plain = project_disparity(&patch, &g, &cfg).unwrap();
+        let behind = project_disparity_behind(&patch, Some(&all), &g, &cfg).unwrap();
+        assert!(plain.disparity_px.get(20, 10).unwrap().is_finite());
+        for x in [20, 21, 38, 39] {
+            assert!(behind.disparity_px.get(x, 10).unwrap().is_nan(), "x {x}");
+        }
+        // The patch's inside keeps its exact disparity (d = 10 px), its rim's points included.
+        assert!((behind.disparity_px.get(22, 10).unwrap() - 10.0).abs() < 1e-4);
+        assert_eq!(behind.report.edge_px, 4 * 40);
     }
 }
