@@ -23,58 +23,40 @@ pub(super) trait PathCost: Copy + Ord + Send + Sync + 'static {
     fn sub(self, o: Self) -> Self;
 }
 
-impl PathCost for u8 {
-    const PAD: Self = u8::MAX;
-    const ZERO: Self = 0;
-    const MAX_COST: u16 = 254;
-    #[inline]
-    #[allow(clippy::cast_possible_truncation)] // callers keep v ≤ 254
-    fn from_u16(v: u16) -> Self {
-        v as u8
-    }
-    #[inline(always)]
-    fn widen(self) -> u16 {
-        u16::from(self)
-    }
-    #[inline(always)]
-    fn sat_add(self, o: Self) -> Self {
-        self.saturating_add(o)
-    }
-    #[inline(always)]
-    fn add(self, o: Self) -> Self {
-        self.wrapping_add(o)
-    }
-    #[inline(always)]
-    fn sub(self, o: Self) -> Self {
-        self.wrapping_sub(o)
-    }
+/// Implements [`PathCost`] for an unsigned type with its padding value and largest cost.
+macro_rules! path_cost {
+    ($t:ty, $pad:expr, $max:expr) => {
+        impl PathCost for $t {
+            const PAD: Self = $pad;
+            const ZERO: Self = 0;
+            const MAX_COST: u16 = $max;
+            #[inline(always)]
+            #[allow(clippy::cast_possible_truncation, clippy::unnecessary_cast)] // v ≤ MAX_COST
+            fn from_u16(v: u16) -> Self {
+                v as $t
+            }
+            #[inline(always)]
+            fn widen(self) -> u16 {
+                u16::from(self)
+            }
+            #[inline(always)]
+            fn sat_add(self, o: Self) -> Self {
+                self.saturating_add(o)
+            }
+            #[inline(always)]
+            fn add(self, o: Self) -> Self {
+                self.wrapping_add(o)
+            }
+            #[inline(always)]
+            fn sub(self, o: Self) -> Self {
+                self.wrapping_sub(o)
+            }
+        }
+    };
 }
 
-impl PathCost for u16 {
-    const PAD: Self = 0x7FFF;
-    const ZERO: Self = 0;
-    const MAX_COST: u16 = 0x7FFE;
-    #[inline(always)]
-    fn from_u16(v: u16) -> Self {
-        v
-    }
-    #[inline(always)]
-    fn widen(self) -> u16 {
-        self
-    }
-    #[inline(always)]
-    fn sat_add(self, o: Self) -> Self {
-        self.saturating_add(o)
-    }
-    #[inline(always)]
-    fn add(self, o: Self) -> Self {
-        self.wrapping_add(o)
-    }
-    #[inline(always)]
-    fn sub(self, o: Self) -> Self {
-        self.wrapping_sub(o)
-    }
-}
+path_cost!(u8, u8::MAX, 254);
+path_cost!(u16, 0x7FFF, 0x7FFE);
 
 /// The large-jump penalty across the intensity step from `a` to `b`: `P2 · s / (|ΔI| + s)`,
 /// never below `P1 + 1` (`s` = 0: constant `P2`).
