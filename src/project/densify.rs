@@ -23,6 +23,7 @@ use serde::{Deserialize, Serialize};
 use spade::handles::FixedVertexHandle;
 use spade::{DelaunayTriangulation, Point2, Triangulation};
 
+use super::densify_near::nearest_within;
 use super::zbuffer::project_points;
 use super::{
     DensifyConfig, PhotometricPair, ProjectError, ProjectedDisparity, ProjectionConfig,
@@ -67,15 +68,6 @@ struct Vertex {
     d: f64,
     noc: bool,
     xyz: Vector3<f64>,
-}
-
-/// Why a triangle was not filled.
-enum Outcome {
-    Long,
-    NotOneSurface,
-    Flagged,
-    /// Filled: (pixel index, disparity, in noc).
-    Fill(Vec<(usize, f32, bool)>),
 }
 
 /// Densifies `disparity` in place (both maps and the report's `valid_px` and `noc_px`) and
@@ -124,56 +116,82 @@ pub fn densify(
     let mut mask = ImageBuf::filled(w, h, false);
     if vertices.len() >= 3 {
         let points: Vec<Point2<f64>> = vertices.iter().map(|v| Point2::new(v.x, v.y)).collect();
+        // The triangulation is serial; the foreground test's map does not need it, so it is
+        // built beside it on the other threads.
+        let (tri, near) = rayon::join(
+            || DelaunayTriangulation::<Point2<f64>>::bulk_load_stable(points),
+            || {
+                let hits = match unfiltered_z_m {
+                    Some(u) => {
+                        let own = disparity.nearest_z_m.as_slice();
+                        let both = own.iter().zip(u.as_slice()).map(|(a, b)| a.min(*b));
+                        ImageBuf::from_vec(w, h, both.collect()).unwrap_or_else(|| u.clone())
+                    }
+                    None => disparity.nearest_z_m.clone(),
+                };
+                nearest_within(&hits, config.foreground_radius_px(geometry.fx_px))
+            },
+        );
         // Pixel centres are finite and distinct, so insertion cannot fail; `stable` keeps the
         // vertices in input order, so handles index `vertices` and the result is deterministic.
-        let tri = DelaunayTriangulation::<Point2<f64>>::bulk_load_stable(points).map_err(|e| {
-            ProjectError::BadConfig {
-                reason: format!("the triangulation of {} pixels failed: {e}", vertices.len()),
-            }
+        let tri = tri.map_err(|e| ProjectError::BadConfig {
+            reason: format!("the triangulation of {} pixels failed: {e}", vertices.len()),
         })?;
         let faces: Vec<[usize; 3]> = tri
             .inner_faces()
             .map(|f| f.vertices().map(|v| FixedVertexHandle::index(&v.fix())))
             .collect();
+        drop(tri);
         report.triangles = faces.len();
-        let outcomes: Vec<Outcome> = faces
-            .par_iter()
-            .with_min_len(256)
-            .map(|f| triangle(f, &vertices, disparity, geometry, config))
+        if u32::try_from(faces.len()).is_err() {
+            return Err(ProjectError::BadConfig {
+                reason: format!("{} triangles are more than 2³² − 1", faces.len()),
+            });
+        }
+        let scene = Scene {
+            vs: &vertices,
+            d: disparity,
+            g: geometry,
+            cfg: config,
+            near: &near,
+            max_edge_px: config.max_edge_px(geometry.fx_px),
+            min_cos: config.max_incidence_deg.to_radians().cos(),
+        };
+        // Faces in the order of their top rows (a counting sort on the first vertex, the
+        // vertices being row-major): spade's face order jumps about the image, and each test
+        // reads a few rows of three maps, which then missed the cache. Chunks run in parallel,
+        // each writing its fills into one buffer (no allocation per triangle).
+        let order = faces_by_row(&faces, &vertices, h as usize);
+        let parts: Vec<Part> = order
+            .par_chunks(FACES_PER_TASK)
+            .map(|chunk| {
+                let mut part = Part::default();
+                for &i in chunk {
+                    if let Some(f) = faces.get(i as usize) {
+                        scene.triangle(i, f, &mut part);
+                    }
+                }
+                part
+            })
             .collect();
-        let mut fills = Vec::new();
-        for o in outcomes {
-            match o {
-                Outcome::Long => report.refused_long += 1,
-                Outcome::NotOneSurface => report.refused_not_one_surface += 1,
-                Outcome::Flagged => report.refused_flagged += 1,
-                Outcome::Fill(px) => {
-                    report.triangles_filled += 1;
-                    fills.extend(px);
+        // Where triangles share pixels (their edges), the first face in spade's order wins:
+        // the smallest face index, whatever order the parts come in.
+        let mut first = vec![(u32::MAX, f32::NAN, false); (w as usize) * (h as usize)];
+        for p in parts {
+            report.refused_long += p.long;
+            report.refused_not_one_surface += p.not_one_surface;
+            report.refused_flagged += p.flagged;
+            report.triangles_filled += p.filled;
+            report.foreground_px += p.foreground_px;
+            for (face, px, v, noc) in p.fills {
+                if let Some(slot) = first.get_mut(px)
+                    && face < slot.0
+                {
+                    *slot = (face, v, noc);
                 }
             }
         }
-        let hits = match unfiltered_z_m {
-            Some(u) => {
-                let own = disparity.nearest_z_m.as_slice();
-                let both = own.iter().zip(u.as_slice()).map(|(a, b)| a.min(*b));
-                ImageBuf::from_vec(w, h, both.collect()).unwrap_or_else(|| u.clone())
-            }
-            None => disparity.nearest_z_m.clone(),
-        };
-        let near = nearest_within(&hits, config.foreground_radius_px(geometry.fx_px));
-        let fills = fills
-            .into_iter()
-            .filter(|&(p, v, _)| {
-                let z = geometry.fx_b_px_m / f64::from(v);
-                let hidden = near
-                    .get(p)
-                    .is_some_and(|&zn| f64::from(zn) * (1.0 + config.depth_margin) < z);
-                report.foreground_px += usize::from(hidden);
-                !hidden
-            })
-            .collect();
-        apply(disparity, &mut mask, fills, photometric, &mut report);
+        apply(disparity, &mut mask, &first, photometric, &mut report);
     }
     let hit = disparity
         .nearest_z_m
@@ -203,39 +221,38 @@ pub fn nearest_depth(
         .unwrap_or_else(|| ImageBuf::filled(geometry.width, geometry.height, f32::INFINITY))
 }
 
-/// The smallest of `z` within a `(2r + 1)²` box around each pixel (separable: rows, then
-/// columns).
-fn nearest_within(z: &ImageBuf<f32>, r: usize) -> Vec<f32> {
-    let (w, h) = (z.width() as usize, z.height() as usize);
-    let min_run = |s: &[f32], i: usize, n: usize| {
-        s.get(i.saturating_sub(r)..(i + r + 1).min(n))
-            .map_or(f32::INFINITY, |run| {
-                run.iter().copied().fold(f32::INFINITY, f32::min)
-            })
+/// Face indices ordered by the row of each face's first vertex (stable: face order within a
+/// row). `vertices` are row-major, so the smallest vertex index is on the top row.
+fn faces_by_row(faces: &[[usize; 3]], vertices: &[Vertex], h: usize) -> Vec<u32> {
+    // Pixel rows are whole numbers below `h`, so the casts are exact.
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let row = |f: &[usize; 3]| {
+        let top = f[0].min(f[1]).min(f[2]);
+        vertices
+            .get(top)
+            .map_or(0, |v| (v.y as usize).min(h.saturating_sub(1)))
     };
-    let rows: Vec<f32> = z
-        .as_slice()
-        .par_chunks(w.max(1))
-        .flat_map_iter(|row| (0..w).map(move |x| min_run(row, x, w)))
-        .collect();
-    // Columns via the transpose, so each run is contiguous.
-    let mut t = vec![f32::INFINITY; w * h];
-    for (p, &v) in rows.iter().enumerate() {
-        if let Some(s) = t.get_mut((p % w) * h + p / w) {
-            *s = v;
+    let mut start = vec![0usize; h + 1];
+    for f in faces {
+        if let Some(s) = start.get_mut(row(f) + 1) {
+            *s += 1;
         }
     }
-    let cols: Vec<f32> = t
-        .par_chunks(h.max(1))
-        .flat_map_iter(|col| (0..h).map(move |y| min_run(col, y, h)))
-        .collect();
-    let mut out = vec![f32::INFINITY; w * h];
-    for (q, &v) in cols.iter().enumerate() {
-        if let Some(s) = out.get_mut((q % h) * w + q / h) {
-            *s = v;
+    let mut sum = 0;
+    for s in &mut start {
+        sum += *s;
+        *s = sum;
+    }
+    let mut order = vec![0u32; faces.len()];
+    for (i, f) in faces.iter().enumerate() {
+        if let (Some(s), Ok(i)) = (start.get_mut(row(f)), u32::try_from(i)) {
+            if let Some(o) = order.get_mut(*s) {
+                *o = i;
+            }
+            *s += 1;
         }
     }
-    out
+    order
 }
 
 /// The kept pixels, row-major.
@@ -264,118 +281,172 @@ fn kept_vertices(d: &ProjectedDisparity, g: &RectifiedGeometry) -> Vec<Vertex> {
         .collect()
 }
 
-/// Tests one triangle and, when it is one surface, lists the pixels it fills.
-fn triangle(
-    f: &[usize; 3],
-    vs: &[Vertex],
-    d: &ProjectedDisparity,
-    g: &RectifiedGeometry,
-    cfg: &DensifyConfig,
-) -> Outcome {
-    let (Some(a), Some(b), Some(c)) = (vs.get(f[0]), vs.get(f[1]), vs.get(f[2])) else {
-        return Outcome::Long;
-    };
-    let max_px = cfg.max_edge_px(g.fx_px);
-    let long = [(a, b), (b, c), (c, a)].iter().any(|(p, q)| {
-        let px = (p.x - q.x).hypot(p.y - q.y);
-        px > max_px || (p.xyz - q.xyz).norm() > cfg.max_edge_m
-    });
-    if long {
-        return Outcome::Long;
-    }
-    let zs = [a.xyz.z, b.xyz.z, c.xyz.z];
-    let z_lo = zs.iter().copied().fold(f64::INFINITY, f64::min);
-    let z_hi = zs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let n = (b.xyz - a.xyz).cross(&(c.xyz - a.xyz));
-    let centroid = (a.xyz + b.xyz + c.xyz) / 3.0;
-    let cos = n.dot(&centroid).abs() / (n.norm() * centroid.norm());
-    if z_hi - z_lo > cfg.depth_margin * z_lo
-        || cos.is_nan()
-        || cos < cfg.max_incidence_deg.to_radians().cos()
-    {
-        return Outcome::NotOneSurface;
-    }
-    // Barycentric coordinates of pixel centres; a pixel on an edge belongs to both triangles
-    // (the first one applied wins).
-    let det = (b.y - c.y) * (a.x - c.x) + (c.x - b.x) * (a.y - c.y);
-    if det.abs() < 1e-12 {
-        return Outcome::NotOneSurface;
-    }
-    let w = g.width as usize;
-    let lo = |p: f64, q: f64, r: f64| p.min(q).min(r).ceil().max(0.0);
-    let hi = |p: f64, q: f64, r: f64, n: u32| p.max(q).max(r).floor().min(f64::from(n) - 1.0);
-    // Within the image (clamped above), so the casts are exact.
-    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    let (x0, x1, y0, y1) = (
-        lo(a.x, b.x, c.x) as usize,
-        hi(a.x, b.x, c.x, g.width) as usize,
-        lo(a.y, b.y, c.y) as usize,
-        hi(a.y, b.y, c.y, g.height) as usize,
-    );
-    let occ = d.disparity_px.as_slice();
-    let zmin = d.nearest_z_m.as_slice();
-    let noc = a.noc && b.noc && c.noc;
-    let eps = -1e-9;
-    let mut out = Vec::new();
-    for y in y0..=y1 {
-        for x in x0..=x1 {
-            #[allow(clippy::cast_precision_loss)]
-            let (px, py) = (x as f64, y as f64);
-            let l1 = ((b.y - c.y) * (px - c.x) + (c.x - b.x) * (py - c.y)) / det;
-            let l2 = ((c.y - a.y) * (px - c.x) + (a.x - c.x) * (py - c.y)) / det;
-            let l3 = 1.0 - l1 - l2;
-            if l1 < eps || l2 < eps || l3 < eps {
-                continue;
-            }
-            let p = y * w + x;
-            if occ.get(p).is_some_and(|v| v.is_finite()) {
-                continue;
-            }
-            if zmin.get(p).is_some_and(|z| z.is_finite()) {
-                return Outcome::Flagged;
-            }
-            // An affine function of (u, v): exact on a plane, whose disparity is affine.
-            #[allow(clippy::cast_possible_truncation)]
-            let v = (l1 * a.d + l2 * b.d + l3 * c.d) as f32;
-            out.push((p, v, noc));
-        }
-    }
-    Outcome::Fill(out)
+/// Faces per parallel task: enough to amortise a task, few enough to balance two cores.
+const FACES_PER_TASK: usize = 2048;
+
+/// What the triangle tests read.
+struct Scene<'a> {
+    vs: &'a [Vertex],
+    d: &'a ProjectedDisparity,
+    g: &'a RectifiedGeometry,
+    cfg: &'a DensifyConfig,
+    /// The nearest hit within the foreground radius of each pixel ([`nearest_within`]).
+    near: &'a [f32],
+    /// `cfg.max_edge_px(g.fx_px)`.
+    max_edge_px: f64,
+    /// The cosine of `cfg.max_incidence_deg`.
+    min_cos: f64,
 }
 
-/// Writes the fills (first one per pixel wins), confirms them with the right image and updates
-/// the counts.
+/// Whether an edge of `dx` by `dy` pixels is longer than `max`: `dx.hypot(dy) > max`, decided
+/// from the squares where they are clear of the boundary by far more than hypot's error (under
+/// an ulp), so the libm call is made only near it. The offsets are whole pixels, so the squares
+/// are exact.
+fn longer(dx: f64, dy: f64, max: f64) -> bool {
+    let (s, m) = (dx * dx + dy * dy, max * max);
+    if s > m * (1.0 + 1e-9) {
+        true
+    } else if s < m * (1.0 - 1e-9) {
+        false
+    } else {
+        dx.hypot(dy) > max
+    }
+}
+
+/// The outcomes of a run of triangles: counts, and the candidate fills (face index, pixel
+/// index, disparity, in noc) that passed the foreground test.
+#[derive(Default)]
+struct Part {
+    long: usize,
+    not_one_surface: usize,
+    flagged: usize,
+    filled: usize,
+    foreground_px: usize,
+    fills: Vec<(u32, usize, f32, bool)>,
+}
+
+impl Scene<'_> {
+    /// Tests one triangle and, when it is one surface, appends the pixels it fills that pass
+    /// the foreground test to `part.fills`.
+    fn triangle(&self, face: u32, f: &[usize; 3], part: &mut Part) {
+        let (vs, d, g, cfg) = (self.vs, self.d, self.g, self.cfg);
+        let (Some(a), Some(b), Some(c)) = (vs.get(f[0]), vs.get(f[1]), vs.get(f[2])) else {
+            part.long += 1;
+            return;
+        };
+        let long = [(a, b), (b, c), (c, a)].iter().any(|(p, q)| {
+            longer(p.x - q.x, p.y - q.y, self.max_edge_px)
+                || (p.xyz - q.xyz).norm() > cfg.max_edge_m
+        });
+        if long {
+            part.long += 1;
+            return;
+        }
+        let zs = [a.xyz.z, b.xyz.z, c.xyz.z];
+        let z_lo = zs.iter().copied().fold(f64::INFINITY, f64::min);
+        let z_hi = zs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let n = (b.xyz - a.xyz).cross(&(c.xyz - a.xyz));
+        let centroid = (a.xyz + b.xyz + c.xyz) / 3.0;
+        let cos = n.dot(&centroid).abs() / (n.norm() * centroid.norm());
+        if z_hi - z_lo > cfg.depth_margin * z_lo || cos.is_nan() || cos < self.min_cos {
+            part.not_one_surface += 1;
+            return;
+        }
+        // Barycentric coordinates of pixel centres; a pixel on an edge belongs to both
+        // triangles (the first one applied wins).
+        let det = (b.y - c.y) * (a.x - c.x) + (c.x - b.x) * (a.y - c.y);
+        if det.abs() < 1e-12 {
+            part.not_one_surface += 1;
+            return;
+        }
+        let w = g.width as usize;
+        let lo = |p: f64, q: f64, r: f64| p.min(q).min(r).ceil().max(0.0);
+        let hi = |p: f64, q: f64, r: f64, n: u32| p.max(q).max(r).floor().min(f64::from(n) - 1.0);
+        // Within the image (clamped above), so the casts are exact.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let (x0, x1, y0, y1) = (
+            lo(a.x, b.x, c.x) as usize,
+            hi(a.x, b.x, c.x, g.width) as usize,
+            lo(a.y, b.y, c.y) as usize,
+            hi(a.y, b.y, c.y, g.height) as usize,
+        );
+        let occ = d.disparity_px.as_slice();
+        let zmin = d.nearest_z_m.as_slice();
+        let noc = a.noc && b.noc && c.noc;
+        let eps = -1e-9;
+        let start = part.fills.len();
+        let mut foreground = 0;
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                #[allow(clippy::cast_precision_loss)]
+                let (px, py) = (x as f64, y as f64);
+                let l1 = ((b.y - c.y) * (px - c.x) + (c.x - b.x) * (py - c.y)) / det;
+                let l2 = ((c.y - a.y) * (px - c.x) + (a.x - c.x) * (py - c.y)) / det;
+                let l3 = 1.0 - l1 - l2;
+                if l1 < eps || l2 < eps || l3 < eps {
+                    continue;
+                }
+                let p = y * w + x;
+                if occ.get(p).is_some_and(|v| v.is_finite()) {
+                    continue;
+                }
+                if zmin.get(p).is_some_and(|z| z.is_finite()) {
+                    part.fills.truncate(start);
+                    part.flagged += 1;
+                    return;
+                }
+                // An affine function of (u, v): exact on a plane, whose disparity is affine.
+                #[allow(clippy::cast_possible_truncation)]
+                let v = (l1 * a.d + l2 * b.d + l3 * c.d) as f32;
+                // The occlusion test: a hit nearby nearer by more than the margin hides it.
+                let z = g.fx_b_px_m / f64::from(v);
+                let hidden = self
+                    .near
+                    .get(p)
+                    .is_some_and(|&zn| f64::from(zn) * (1.0 + cfg.depth_margin) < z);
+                if hidden {
+                    foreground += 1;
+                } else {
+                    part.fills.push((face, p, v, noc));
+                }
+            }
+        }
+        part.filled += 1;
+        part.foreground_px += foreground;
+    }
+}
+
+/// Writes the fills (`first`: per pixel the winning face, u32::MAX for none, with its
+/// disparity and noc flag), confirms them with the right image and updates the counts.
 fn apply(
     d: &mut ProjectedDisparity,
     mask: &mut ImageBuf<bool>,
-    fills: Vec<(usize, f32, bool)>,
+    first: &[(u32, f32, bool)],
     photometric: Option<&PhotometricPair>,
     report: &mut DensifyReport,
 ) {
     let w = mask.width() as usize;
-    let mut chosen = Vec::with_capacity(fills.len());
-    {
-        let m = mask.as_mut_slice();
-        for f in fills {
-            if let Some(slot) = m.get_mut(f.0)
-                && !*slot
-            {
-                *slot = true;
-                chosen.push(f);
-            }
+    // In row order: the photometric check of neighbouring pixels then reads the same census
+    // rows one after another. The order changes no pixel's outcome and no count.
+    let chosen: Vec<(usize, f32, bool)> = first
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| f.0 != u32::MAX)
+        .map(|(p, &(_, v, noc))| (p, v, noc))
+        .collect();
+    for &(p, _, _) in &chosen {
+        if let Some(m) = mask.as_mut_slice().get_mut(p) {
+            *m = true;
         }
     }
     let contradicted: Vec<bool> = match photometric {
         None => vec![false; chosen.len()],
-        Some(pair) => chosen
-            .par_iter()
-            .with_min_len(512)
-            .map(|&(p, v, _)| {
-                #[allow(clippy::cast_possible_truncation)]
-                let (x, y) = ((p % w) as u32, (p / w) as u32);
-                pair.contradicts(x, y, v)
-            })
-            .collect(),
+        Some(pair) => pair.contradicted(&chosen, |_, &(p, v, _)| {
+            // Within the image, so the casts are exact.
+            #[allow(clippy::cast_possible_truncation)]
+            let (x, y) = ((p % w) as u32, (p / w) as u32);
+            Some((x, y, v))
+        }),
     };
     let m = mask.as_mut_slice();
     let occ = d.disparity_px.as_mut_slice();
@@ -404,6 +475,28 @@ fn apply(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn edge_length_from_squares_is_hypot() {
+        for max in [
+            0.5,
+            1.0,
+            2.0,
+            5.0,
+            7.68,
+            8.0,
+            5f64.sqrt(),
+            50f64.sqrt(),
+            12.000_000_1,
+        ] {
+            for dx in -20..=20 {
+                for dy in -20..=20 {
+                    let (dx, dy) = (f64::from(dx), f64::from(dy));
+                    assert_eq!(longer(dx, dy, max), dx.hypot(dy) > max, "{dx} {dy} {max}");
+                }
+            }
+        }
+    }
     use crate::project::{ProjectionConfig, project_disparity};
 
     fn geometry(w: u32, h: u32) -> RectifiedGeometry {

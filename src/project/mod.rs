@@ -9,6 +9,7 @@
 mod config;
 mod densify;
 mod densify_config;
+mod densify_near;
 mod disparity;
 mod edge;
 mod error;

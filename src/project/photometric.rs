@@ -190,8 +190,11 @@ impl PhotometricPair {
 
     /// Census cost of matching left `(x, y)` at integer disparity `k`, summed over the
     /// aggregation box (None where a census window leaves its image: a clipped window's codes
-    /// do not compare).
-    fn cost(&self, x: u32, y: u32, k: i64) -> Option<u32> {
+    /// do not compare), or any partial sum at which `stop` holds: the sum only grows row by
+    /// row, so a caller that only asks whether the cost passes a bound learns it after the
+    /// first rows on most pixels (a wrong disparity's cost passes the bound within a row).
+    #[inline(always)]
+    fn cost_until(&self, x: u32, y: u32, k: i64, stop: impl Fn(u32) -> bool) -> Option<u32> {
         let a = i64::from(self.config.aggregate_radius_px);
         let r = i64::from(self.config.census_radius_px) + a;
         let inside = |c: i64, n: u32| c >= r && c + r < i64::from(n);
@@ -209,40 +212,133 @@ impl PhotometricPair {
         let ((l0, l1), (r0, r1)) = (span(x)?, span(x - k)?);
         let mut sum = 0;
         for yy in y - a..=y + a {
+            if stop(sum) {
+                return Some(sum);
+            }
             let yy = u32::try_from(yy).ok()?;
             let left = self.left.row(yy).get(l0..l1)?;
             let right = self.right.row(yy).get(r0..r1)?;
-            sum += left
-                .iter()
-                .zip(right)
-                .map(|(l, r)| (l ^ r).count_ones())
-                .sum::<u32>();
+            for (l, r) in left.iter().zip(right) {
+                sum += (l ^ r).count_ones();
+            }
         }
         Some(sum)
     }
 
-    /// Whether the right image contradicts disparity `d` at left `(x, y)`.
-    pub(crate) fn contradicts(&self, x: u32, y: u32, d: f32) -> bool {
+    /// Whether the right image contradicts disparity `d` at left `(x, y)`: some other
+    /// disparity's cost plus the margin is below the pixel's own cost. Decided with the same
+    /// comparisons as summing every cost in full, but each sum stops as soon as its outcome is
+    /// known (an own cost at the best so far, another cost at the own cost less the margin),
+    /// and the search stops at the first contradicting disparity.
+    #[inline(always)]
+    fn contradicts(&self, x: u32, y: u32, d: f32) -> bool {
         let c = &self.config;
         let d = f64::from(d);
         let (lo, hi) = ((d - c.tolerance_px).ceil(), (d + c.tolerance_px).floor());
         // Finite and < 256 px (the projection's cap), so the casts are exact.
         #[allow(clippy::cast_possible_truncation)]
         let (lo, hi, centre) = (lo as i64, hi.max(lo) as i64, d.round() as i64);
-        // Every disparity of the pixel's own must be comparable, or it is not checked.
-        let own = (lo..=hi).try_fold(None::<u32>, |m, k| {
-            self.cost(x, y, k).map(|c| Some(m.map_or(c, |m| m.min(c))))
-        });
-        let Some(Some(own)) = own else {
-            return false;
-        };
-        let s = i64::from(c.search_px);
-        let other = (centre - s..=centre + s)
-            .filter(|k| !(lo..=hi).contains(k))
-            .filter_map(|k| self.cost(x, y, k))
-            .min();
+        // Every disparity of the pixel's own must be comparable, or it is not checked. A sum
+        // stopped at the best so far is not below it, so the minimum is unchanged. (Plain
+        // loops: an iterator adapter's fold is a function of its own, compiled without the
+        // instruction set `contradicted` dispatches to.)
+        let mut own = u32::MAX;
+        let mut k = lo;
+        while k <= hi {
+            let best = own;
+            let Some(c) = self.cost_until(x, y, k, |s| s >= best) else {
+                return false;
+            };
+            own = own.min(c);
+            k += 1;
+        }
         let box_px = (2 * c.aggregate_radius_px + 1).pow(2);
-        other.is_some_and(|o| f64::from(o) + c.margin_bits * f64::from(box_px) < f64::from(own))
+        let margin = c.margin_bits * f64::from(box_px);
+        let own_f = f64::from(own);
+        // `o + margin < own` is monotone in `o`: it holds exactly for `o < bound`, which is
+        // found once with that test, so the sums compare integers.
+        let beats = |o: u32| f64::from(o) + margin < own_f;
+        // Within 0..=own (margin ≥ 0, so `own` itself does not beat), so the cast is exact.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let mut bound = (own_f - margin).ceil().clamp(0.0, own_f) as u32;
+        while bound > 0 && !beats(bound - 1) {
+            bound -= 1;
+        }
+        while bound < own && beats(bound) {
+            bound += 1;
+        }
+        if bound == 0 {
+            return false;
+        }
+        let s = i64::from(c.search_px);
+        let mut k = centre - s;
+        while k <= centre + s {
+            // A partial sum at the bound already fails, and so does the whole.
+            if !(lo..=hi).contains(&k)
+                && self
+                    .cost_until(x, y, k, |o| o >= bound)
+                    .is_some_and(|o| o < bound)
+            {
+                return true;
+            }
+            k += 1;
+        }
+        false
+    }
+}
+
+impl PhotometricPair {
+    /// Which of `items` the right image contradicts, in parallel: `at(i, item)` gives the
+    /// pixel and disparity of item `i`, or None where it is not to be checked.
+    pub(crate) fn contradicted<T: Sync>(
+        &self,
+        items: &[T],
+        at: impl Fn(usize, &T) -> Option<(u32, u32, f32)> + Sync,
+    ) -> Vec<bool> {
+        use rayon::prelude::*;
+        let arch = pulp::Arch::new();
+        let mut out = vec![false; items.len()];
+        out.par_chunks_mut(CHECKS_PER_TASK)
+            .zip(items.par_chunks(CHECKS_PER_TASK))
+            .enumerate()
+            .for_each(|(n, (out, items))| {
+                arch.dispatch(Checks {
+                    pair: self,
+                    first: n * CHECKS_PER_TASK,
+                    items,
+                    at: &at,
+                    out,
+                });
+            });
+        out
+    }
+}
+
+/// Pixels per parallel task of [`PhotometricPair::contradicted`].
+const CHECKS_PER_TASK: usize = 512;
+
+/// A run of checks as a unit of work for [`pulp::Arch::dispatch`]: `with_simd` and the cost
+/// sums it inlines are compiled for the instruction set found, so a census cost's popcounts are
+/// one instruction each where the CPU has it (x86-64-v2 and up) instead of a dozen bit
+/// operations; the same integers on every instruction set.
+struct Checks<'a, T, F> {
+    pair: &'a PhotometricPair,
+    /// The index of `items[0]`.
+    first: usize,
+    items: &'a [T],
+    at: &'a F,
+    out: &'a mut [bool],
+}
+
+impl<T, F: Fn(usize, &T) -> Option<(u32, u32, f32)>> pulp::WithSimd for Checks<'_, T, F> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        for (i, (o, item)) in self.out.iter_mut().zip(self.items).enumerate() {
+            *o = (self.at)(self.first + i, item)
+                .is_some_and(|(x, y, d)| self.pair.contradicts(x, y, d));
+        }
     }
 }
 
@@ -268,20 +364,13 @@ pub fn apply_photometric_check(
             height: h,
         });
     }
-    let drop: Vec<bool> = {
-        use rayon::prelude::*;
-        let d = disparity.disparity_px.as_slice();
-        (0..d.len())
-            .into_par_iter()
-            .with_min_len(1024)
-            .map(|p| {
-                let v = d.get(p).copied().unwrap_or(f32::NAN);
-                #[allow(clippy::cast_possible_truncation)]
-                let (x, y) = ((p % w as usize) as u32, (p / w as usize) as u32);
-                v.is_finite() && pair.contradicts(x, y, v)
-            })
-            .collect()
-    };
+    let w = w as usize;
+    let drop = pair.contradicted(disparity.disparity_px.as_slice(), |p, &v| {
+        // Within the image, so the casts are exact.
+        #[allow(clippy::cast_possible_truncation)]
+        let (x, y) = ((p % w) as u32, (p / w) as u32);
+        v.is_finite().then_some((x, y, v))
+    });
     let mut deleted = 0;
     let occ = disparity.disparity_px.as_mut_slice().iter_mut();
     let noc = disparity.disparity_noc_px.as_mut_slice().iter_mut();
@@ -342,6 +431,69 @@ mod tests {
             ImageBuf::from_vec(w, h, l).unwrap(),
             ImageBuf::from_vec(w, h, r).unwrap(),
         )
+    }
+
+    /// The check of the first version: every cost summed in full, then compared.
+    fn contradicts_in_full(p: &PhotometricPair, x: u32, y: u32, d: f32) -> bool {
+        let c = &p.config;
+        let d = f64::from(d);
+        let (lo, hi) = ((d - c.tolerance_px).ceil(), (d + c.tolerance_px).floor());
+        let (lo, hi, centre) = (lo as i64, hi.max(lo) as i64, d.round() as i64);
+        let full = |k| p.cost_until(x, y, k, |_| false);
+        let own = (lo..=hi).try_fold(None::<u32>, |m, k| {
+            full(k).map(|c| Some(m.map_or(c, |m| m.min(c))))
+        });
+        let Some(Some(own)) = own else {
+            return false;
+        };
+        let s = i64::from(c.search_px);
+        let other = (centre - s..=centre + s)
+            .filter(|k| !(lo..=hi).contains(k))
+            .filter_map(full)
+            .min();
+        let box_px = (2 * c.aggregate_radius_px + 1).pow(2);
+        other.is_some_and(|o| f64::from(o) + c.margin_bits * f64::from(box_px) < f64::from(own))
+    }
+
+    #[test]
+    fn stopping_sums_early_decides_as_the_full_sums() {
+        let (l, r) = pair();
+        let mut state = 3u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            state >> 33
+        };
+        let mut dropped = 0;
+        for (search_px, tolerance_px, aggregate_radius_px, margin_bits) in [
+            (8, 1.0, 2, 4.0),
+            (3, 0.5, 1, 0.3),
+            (12, 2.0, 0, 1.7),
+            (8, 1.0, 3, 0.0),
+        ] {
+            let cfg = PhotometricConfig {
+                search_px,
+                tolerance_px,
+                aggregate_radius_px,
+                margin_bits,
+                ..PhotometricConfig::default()
+            };
+            let p = PhotometricPair::new(&l, &r, &cfg).unwrap();
+            for _ in 0..3000 {
+                let (x, y) = ((next() % 60) as u32, (next() % 30) as u32);
+                // Near the truth (5 px) and far from it, fractional.
+                let d = (next() % 2000) as f32 / 100.0;
+                let full = contradicts_in_full(&p, x, y, d);
+                assert_eq!(p.contradicts(x, y, d), full, "({x}, {y}) d {d} {cfg:?}");
+                dropped += usize::from(full);
+            }
+        }
+        // Both outcomes were exercised.
+        assert!(
+            (500..11_000).contains(&dropped),
+            "{dropped} of 12000 dropped"
+        );
     }
 
     #[test]
