@@ -1,13 +1,13 @@
 //! Which search answers a cloud: Morton groups sharing candidate lists, or one k-d tree query
 //! per point, chosen from the cloud's measured shape.
 //!
-//! A group pays when its members' neighbourhoods overlap: a member reads the candidates within
-//! about `r_k + e` of the group's centre (`r_k` its k-th neighbour distance, `e ≤ h` its offset
-//! from the centre, `h` the group box's half-diagonal), so the work per member grows as
-//! `((r_k + h) / r_k)³`. On dense, isotropic clouds `h` is a fraction of `r_k` and the groups
-//! win; on a spinning scan 32 Morton-consecutive points run along a ring (rings 0.1–1 m apart
-//! at 10–80 m, points a few cm apart along them), `h` is many times `r_k` at small k, and one
-//! query per point is faster (at larger k the groups' shared lists still pay on such scans). The ratio is measured on a fixed sample of groups, so the
+//! A group pays when its members' neighbourhoods overlap: every member reads the candidates
+//! near the group's box, and the box's size `h` (half-diagonal) against `r_k` (the k-th
+//! neighbour distance) says how much of the list a member shares. On a spinning scan 32
+//! Morton-consecutive points run along a ring (rings 0.1–1 m apart at 10–80 m, points a few
+//! cm apart along them): at k = 2, `h` is many times `r_k` and one query per point is faster;
+//! at k ≥ 20 the groups' shared lists pay on every cloud measured. The ratio is measured on a
+//! fixed sample of groups, so the
 //! choice, like the results, is the same at any thread count; the results do not depend on
 //! the choice at all (both searches are exact).
 
@@ -20,12 +20,12 @@ use super::{GROUP, Knn};
 /// Groups sampled to measure the shape (every n-th group, evenly spread).
 const SAMPLED_GROUPS: usize = 64;
 
-/// Above this median `h / r_k`, per-point queries are chosen. Measured on 2 busy cores (SOR,
-/// Open3D rules, in-process, `bench/peers/real_speed.py`'s KITTI HDL-64 scans): the spread is
-/// 5.6–8.3 at k = 2, where per-point queries took 0.56 s against the groups' 0.81 s on 120k
-/// points (0.38 against 0.52 s on 62k); 2.9–3.3 at k = 20, where both took about the same;
-/// 2.0–2.4 at k = 50, where the groups were 2–3× faster. Generated volumes and rosette scans
-/// measure below 1.5.
+/// Above this median `h / r_k`, per-point queries are chosen. The spread is 5.6–8.3 at k = 2
+/// on `bench/peers/real_speed.py`'s KITTI HDL-64 scans, 2.9–3.3 at k = 20 and 2.0–2.4 at k = 50;
+/// generated volumes measure below 1.5. CPU time of `cloud filter` (Open3D rules, 2 busy
+/// cores), per-point against groups: at k = 2 116 against 125 ms on a 120k-point scan, 55–59
+/// against 74–79 ms on 62k–65k, 132 against 168 ms on a `synth field` rosette; at k = 20 the
+/// groups took 0.53–0.85× the per-point time on the same clouds, at k = 50 0.36–0.57×.
 const MAX_GROUP_SPREAD: f64 = 4.0;
 
 /// The search [`Knn::map_neighbours`] runs.

@@ -8,13 +8,16 @@ pub(super) struct GroupBoxes {
     levels: Vec<Vec<([f32; 3], [f32; 3])>>,
 }
 
-/// Squared distance from `c` to a box (0 inside).
-fn box_dist2(c: [f32; 3], b: &([f32; 3], [f32; 3])) -> f32 {
+/// Squared distance between two boxes (0 where they overlap).
+fn box_box_dist2(q: &([f32; 3], [f32; 3]), b: &([f32; 3], [f32; 3])) -> f32 {
     (0..3).fold(0.0, |acc, a| {
-        let d = (b.0[a] - c[a]).max(c[a] - b.1[a]).max(0.0);
+        let d = (b.0[a] - q.1[a]).max(q.0[a] - b.1[a]).max(0.0);
         acc + d * d
     })
 }
+
+// A run's hits fit one 64-bit mask.
+const _: () = assert!(GROUP <= 64);
 
 impl GroupBoxes {
     pub(super) fn new(pts: &[[f32; 3]]) -> Self {
@@ -54,15 +57,16 @@ impl GroupBoxes {
         Self { levels }
     }
 
-    /// Appends to `out` (cleared first) every point within `reach` of `c`, and possibly a few
-    /// just beyond it (the f32 test carries a margin above its rounding), in Morton order.
+    /// Appends to `out` (cleared first) every point within `reach` of the box `q` (and
+    /// possibly a few just beyond it), in Morton order.
     /// Stops and returns false as soon as more than `cap` are found (a group too spread for
     /// one list is split; gathering its whole list first cost most of the time on clouds with
-    /// scattered outliers, whose Morton runs span metres).
+    /// scattered outliers, whose Morton runs span metres). Box bounds are point coordinates, so
+    /// the f32 differences are exact or within a relative 2⁻²⁴, far inside the margin.
     pub(super) fn gather(
         &self,
         pts: &[[f32; 3]],
-        c: [f32; 3],
+        q: &([f32; 3], [f32; 3]),
         reach: f64,
         cap: usize,
         out: &mut Vec<u32>,
@@ -76,7 +80,7 @@ impl GroupBoxes {
             let Some(b) = self.levels.get(level).and_then(|l| l.get(i)) else {
                 continue;
             };
-            if box_dist2(c, b) > r2 {
+            if box_box_dist2(q, b) > r2 {
                 continue;
             }
             if level > 0 {
@@ -88,20 +92,33 @@ impl GroupBoxes {
             let run = pts
                 .get(first..(first + GROUP).min(pts.len()))
                 .unwrap_or(&[]);
-            // Branch-free compaction, as in Knn::group.
-            let mut len = out.len();
-            out.resize(len + run.len(), 0);
-            for (j, p) in run.iter().enumerate() {
-                let (dx, dy, dz) = (p[0] - c[0], p[1] - c[1], p[2] - c[2]);
-                if let Some(slot) = out.get_mut(len) {
-                    #[allow(clippy::cast_possible_truncation)]
-                    let id = (first + j) as u32;
-                    *slot = id;
+            // A run whose farthest corner is within reach is taken whole, untested.
+            let far = (0..3).fold(0.0_f32, |acc, a| {
+                let d = (b.1[a] - q.0[a]).max(q.1[a] - b.0[a]).max(0.0);
+                acc + d * d
+            });
+            if far <= r2 {
+                #[allow(clippy::cast_possible_truncation)]
+                out.extend((first..first + run.len()).map(|j| j as u32));
+                if out.len() > cap {
+                    return false;
                 }
-                len += usize::from((dx * dx + dy * dy) + dz * dz <= r2);
+                continue;
             }
-            out.truncate(len);
-            if len > cap {
+            // A mask first (no store per point tested: most runs gathered this way are mostly
+            // out of reach), then one push per point in reach.
+            let mut mask = 0u64;
+            for (j, p) in run.iter().enumerate() {
+                let gap = |a: usize| (p[a] - q.1[a]).max(q.0[a] - p[a]).max(0.0);
+                let (dx, dy, dz) = (gap(0), gap(1), gap(2));
+                mask |= u64::from((dx * dx + dy * dy) + dz * dz <= r2) << j;
+            }
+            while mask != 0 {
+                #[allow(clippy::cast_possible_truncation)]
+                out.push((first + mask.trailing_zeros() as usize) as u32);
+                mask &= mask - 1;
+            }
+            if out.len() > cap {
                 return false;
             }
         }
