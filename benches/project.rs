@@ -64,13 +64,7 @@ fn ks_pipeline(c: &mut Criterion) {
     g.throughput(Throughput::Elements(xyz.len() as u64));
     g.bench_function("ks_pipeline_300k_pts_1280x720", |b| {
         b.iter(|| {
-            let kept = tspfa_filter(black_box(xyz), &TspfaConfig::default()).unwrap();
-            let pts: Vec<[f32; 3]> = xyz
-                .iter()
-                .zip(&kept.keep)
-                .filter(|(_, k)| **k)
-                .map(|(p, _)| *p)
-                .collect();
+            let pts = kept_points(black_box(xyz));
             let mut d = project_disparity(&pts, &geometry, &ProjectionConfig::default()).unwrap();
             let l = rectifier.rectify(&left, Side::Left).unwrap();
             let mask = sky_mask(
@@ -84,6 +78,16 @@ fn ks_pipeline(c: &mut Criterion) {
     g.finish();
 }
 
+/// The points stage 1 (TSPFA, defaults) keeps, as `dataset build` projects them.
+fn kept_points(xyz: &[[f32; 3]]) -> Vec<[f32; 3]> {
+    let kept = tspfa_filter(xyz, &TspfaConfig::default()).unwrap();
+    xyz.iter()
+        .zip(&kept.keep)
+        .filter(|(_, k)| **k)
+        .map(|(p, _)| *p)
+        .collect()
+}
+
 /// `--densify` on one frame as `dataset build` runs it: the stage-1-filtered disparity filled
 /// where a triangle is one surface, checked against the unfiltered cloud's nearest depths and
 /// the photometric pair.
@@ -91,13 +95,7 @@ fn densify_frame(c: &mut Criterion) {
     let xyz = common::cloud_xyz_m();
     let geometry = RectifiedGeometry::new(common::rig(), &common::rectification()).unwrap();
     let cfg = ProjectionConfig::default();
-    let kept = tspfa_filter(xyz, &TspfaConfig::default()).unwrap();
-    let pts: Vec<[f32; 3]> = xyz
-        .iter()
-        .zip(&kept.keep)
-        .filter(|(_, k)| **k)
-        .map(|(p, _)| *p)
-        .collect();
+    let pts = kept_points(xyz);
     let disparity = project_disparity(&pts, &geometry, &cfg).unwrap();
     let (left, right) = common::rectified_gray_pair();
     let pair = PhotometricPair::new(left, right, &PhotometricConfig::default()).unwrap();
