@@ -20,9 +20,8 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use spade::handles::FixedVertexHandle;
-use spade::{DelaunayTriangulation, Point2, Triangulation};
 
+use super::densify_bands::banded_faces;
 use super::densify_near::nearest_within;
 use super::zbuffer::project_points;
 use super::{
@@ -51,6 +50,9 @@ pub struct DensifyReport {
     pub refused_not_one_surface: usize,
     /// Triangles refused for a hit-and-dropped pixel inside.
     pub refused_flagged: usize,
+    /// Triangles with every edge short enough that were not tested: slivers whose
+    /// circumcircle is wider than the triangulation bands' margin (a few pixels' area each).
+    pub refused_unresolved: usize,
     /// Candidate pixels (counted once per triangle) left unfilled because a LiDAR hit nearby
     /// is nearer.
     pub foreground_px: usize,
@@ -115,11 +117,13 @@ pub fn densify(
     };
     let mut mask = ImageBuf::filled(w, h, false);
     if vertices.len() >= 3 {
-        let points: Vec<Point2<f64>> = vertices.iter().map(|v| Point2::new(v.x, v.y)).collect();
-        // The triangulation is serial; the foreground test's map does not need it, so it is
-        // built beside it on the other threads.
+        // Pixel centres: whole numbers below the image size, so the casts are exact.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let xy: Vec<(u32, u32)> = vertices.iter().map(|v| (v.x as u32, v.y as u32)).collect();
+        let max_edge_px = config.max_edge_px(geometry.fx_px);
+        // The foreground test's map does not need the triangles, so it is built beside them.
         let (tri, near) = rayon::join(
-            || DelaunayTriangulation::<Point2<f64>>::bulk_load_stable(points),
+            || banded_faces(&xy, h, band_margin_px(max_edge_px), max_edge_px),
             || {
                 let hits = match unfiltered_z_m {
                     Some(u) => {
@@ -132,17 +136,12 @@ pub fn densify(
                 nearest_within(&hits, config.foreground_radius_px(geometry.fx_px))
             },
         );
-        // Pixel centres are finite and distinct, so insertion cannot fail; `stable` keeps the
-        // vertices in input order, so handles index `vertices` and the result is deterministic.
-        let tri = tri.map_err(|e| ProjectError::BadConfig {
+        // Pixel centres are finite and distinct, so insertion cannot fail.
+        let (faces, unresolved) = tri.map_err(|e| ProjectError::BadConfig {
             reason: format!("the triangulation of {} pixels failed: {e}", vertices.len()),
         })?;
-        let faces: Vec<[usize; 3]> = tri
-            .inner_faces()
-            .map(|f| f.vertices().map(|v| FixedVertexHandle::index(&v.fix())))
-            .collect();
-        drop(tri);
         report.triangles = faces.len();
+        report.refused_unresolved = unresolved;
         if u32::try_from(faces.len()).is_err() {
             return Err(ProjectError::BadConfig {
                 reason: format!("{} triangles are more than 2³² − 1", faces.len()),
@@ -154,8 +153,8 @@ pub fn densify(
             g: geometry,
             cfg: config,
             near: &near,
-            max_edge_px: config.max_edge_px(geometry.fx_px),
-            min_cos: config.max_incidence_deg.to_radians().cos(),
+            max_edge_px,
+            min_cos2: config.max_incidence_deg.to_radians().cos().powi(2),
         };
         // Faces in the order of their top rows (a counting sort on the first vertex, the
         // vertices being row-major): spade's face order jumps about the image, and each test
@@ -281,6 +280,16 @@ fn kept_vertices(d: &ProjectedDisparity, g: &RectifiedGeometry) -> Vec<Vertex> {
         .collect()
 }
 
+/// Rows each triangulation band reaches beyond its own: four maximum edge lengths `L`. A
+/// triangle no band resolves has a circumradius `R` over that, so when all its edges are
+/// short its area `abc / 4R` is under `L² / 16` (4 px² at 1280×720).
+fn band_margin_px(max_edge_px: f64) -> u32 {
+    // Clamped to a frame's rows, so the cast is exact.
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let m = (4.0 * max_edge_px).ceil().clamp(1.0, 65_535.0) as u32;
+    m
+}
+
 /// Faces per parallel task: enough to amortise a task, few enough to balance two cores.
 const FACES_PER_TASK: usize = 2048;
 
@@ -294,8 +303,8 @@ struct Scene<'a> {
     near: &'a [f32],
     /// `cfg.max_edge_px(g.fx_px)`.
     max_edge_px: f64,
-    /// The cosine of `cfg.max_incidence_deg`.
-    min_cos: f64,
+    /// The squared cosine of `cfg.max_incidence_deg`.
+    min_cos2: f64,
 }
 
 /// Whether an edge of `dx` by `dy` pixels is longer than `max`: `dx.hypot(dy) > max`, decided
@@ -334,9 +343,10 @@ impl Scene<'_> {
             part.long += 1;
             return;
         };
+        let max_m2 = cfg.max_edge_m * cfg.max_edge_m;
         let long = [(a, b), (b, c), (c, a)].iter().any(|(p, q)| {
             longer(p.x - q.x, p.y - q.y, self.max_edge_px)
-                || (p.xyz - q.xyz).norm() > cfg.max_edge_m
+                || (p.xyz - q.xyz).norm_squared() > max_m2
         });
         if long {
             part.long += 1;
@@ -345,20 +355,28 @@ impl Scene<'_> {
         let zs = [a.xyz.z, b.xyz.z, c.xyz.z];
         let z_lo = zs.iter().copied().fold(f64::INFINITY, f64::min);
         let z_hi = zs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        // The normal's angle to the line of sight, compared as squares (no square roots).
         let n = (b.xyz - a.xyz).cross(&(c.xyz - a.xyz));
-        let centroid = (a.xyz + b.xyz + c.xyz) / 3.0;
-        let cos = n.dot(&centroid).abs() / (n.norm() * centroid.norm());
-        if z_hi - z_lo > cfg.depth_margin * z_lo || cos.is_nan() || cos < self.min_cos {
+        let centroid = a.xyz + b.xyz + c.xyz;
+        let (nn, cc, dot) = (n.norm_squared(), centroid.norm_squared(), n.dot(&centroid));
+        let grazing = !(nn > 0.0 && cc > 0.0) || dot * dot < self.min_cos2 * nn * cc;
+        if z_hi - z_lo > cfg.depth_margin * z_lo || grazing {
             part.not_one_surface += 1;
             return;
         }
-        // Barycentric coordinates of pixel centres; a pixel on an edge belongs to both
-        // triangles (the first one applied wins).
+        // Barycentric coordinates of pixel centres, affine in (x, y); a pixel on an edge
+        // belongs to both triangles (the first one applied wins).
         let det = (b.y - c.y) * (a.x - c.x) + (c.x - b.x) * (a.y - c.y);
         if det.abs() < 1e-12 {
             part.not_one_surface += 1;
             return;
         }
+        let inv = 1.0 / det;
+        let (l1x, l1y) = ((b.y - c.y) * inv, (c.x - b.x) * inv);
+        let (l2x, l2y) = ((c.y - a.y) * inv, (a.x - c.x) * inv);
+        // Disparity is affine in the barycentric coordinates, so in (x, y): exact on a plane,
+        // whose disparity is affine.
+        let (dx_a, dx_b) = (a.d - c.d, b.d - c.d);
         let w = g.width as usize;
         let lo = |p: f64, q: f64, r: f64| p.min(q).min(r).ceil().max(0.0);
         let hi = |p: f64, q: f64, r: f64, n: u32| p.max(q).max(r).floor().min(f64::from(n) - 1.0);
@@ -374,14 +392,18 @@ impl Scene<'_> {
         let zmin = d.nearest_z_m.as_slice();
         let noc = a.noc && b.noc && c.noc;
         let eps = -1e-9;
+        // The occlusion test, `fx·B / v > z_near·(1 + margin)`, without a division.
+        let near_scale = 1.0 + cfg.depth_margin;
         let start = part.fills.len();
         let mut foreground = 0;
         for y in y0..=y1 {
+            #[allow(clippy::cast_precision_loss)]
+            let ry = y as f64 - c.y;
             for x in x0..=x1 {
                 #[allow(clippy::cast_precision_loss)]
-                let (px, py) = (x as f64, y as f64);
-                let l1 = ((b.y - c.y) * (px - c.x) + (c.x - b.x) * (py - c.y)) / det;
-                let l2 = ((c.y - a.y) * (px - c.x) + (a.x - c.x) * (py - c.y)) / det;
+                let rx = x as f64 - c.x;
+                let l1 = l1x * rx + l1y * ry;
+                let l2 = l2x * rx + l2y * ry;
                 let l3 = 1.0 - l1 - l2;
                 if l1 < eps || l2 < eps || l3 < eps {
                     continue;
@@ -395,15 +417,13 @@ impl Scene<'_> {
                     part.flagged += 1;
                     return;
                 }
-                // An affine function of (u, v): exact on a plane, whose disparity is affine.
                 #[allow(clippy::cast_possible_truncation)]
-                let v = (l1 * a.d + l2 * b.d + l3 * c.d) as f32;
-                // The occlusion test: a hit nearby nearer by more than the margin hides it.
-                let z = g.fx_b_px_m / f64::from(v);
+                let v = (c.d + l1 * dx_a + l2 * dx_b) as f32;
+                // A hit nearby nearer by more than the margin hides it.
                 let hidden = self
                     .near
                     .get(p)
-                    .is_some_and(|&zn| f64::from(zn) * (1.0 + cfg.depth_margin) < z);
+                    .is_some_and(|&zn| f64::from(zn) * near_scale * f64::from(v) < g.fx_b_px_m);
                 if hidden {
                     foreground += 1;
                 } else {

@@ -8,6 +8,7 @@
 
 mod config;
 mod densify;
+mod densify_bands;
 mod densify_config;
 mod densify_near;
 mod disparity;
