@@ -54,6 +54,10 @@ pub struct FruitConfig {
     /// overexposed sky and grey wire, whose noise can pass the red–green threshold, are
     /// under 0.1).
     pub min_saturation: f64,
+    /// Pixels less saturated than this are not fruit, whatever their red–green ratio
+    /// (HSV saturation; a grey post or wire sits at R ≈ G, where noise passes the colour
+    /// threshold, but under 0.15, while brown skin is 0.4–0.6).
+    pub grow_min_saturation: f64,
     /// A calyx pixel is darker than this fraction of the skin's median luminance (0.45).
     pub calyx_dark_fraction: f64,
     /// Smallest calyx, px (3).
@@ -88,6 +92,7 @@ impl Default for FruitConfig {
             max_ridge: 1.0,
             min_score: 0.05,
             min_saturation: 0.15,
+            grow_min_saturation: 0.2,
             calyx_dark_fraction: 0.45,
             calyx_min_px: 3,
             calyx_max_area_fraction: 0.25,
@@ -103,7 +108,7 @@ impl FruitConfig {
     /// # Errors
     /// [`DetectError::BadConfig`] naming the first setting out of range.
     pub fn validate(&self) -> Result<(), DetectError> {
-        let checks: [(&'static str, f64, bool, &'static str); 11] = [
+        let checks: [(&'static str, f64, bool, &'static str); 12] = [
             (
                 "homomorphic_gamma_high",
                 self.homomorphic_gamma_high,
@@ -157,6 +162,12 @@ impl FruitConfig {
                 "min_saturation",
                 self.min_saturation,
                 (0.0..=1.0).contains(&self.min_saturation),
+                "must be in [0, 1]",
+            ),
+            (
+                "grow_min_saturation",
+                self.grow_min_saturation,
+                (0.0..=1.0).contains(&self.grow_min_saturation),
                 "must be in [0, 1]",
             ),
             (

@@ -3,8 +3,8 @@
 use super::{
     ColourFeature, DetectError, FruitConfig, Homomorphic, TrackConfig, TrackInput, clean_mask,
     colour_feature, disc_saturation, distance_transform, find_calyx, histogram, homomorphic_filter,
-    inscribed_circle_peaks, pick_ranks, refine_calyx, region_grow, ridge_ratio, select_threshold,
-    split_regions, track_fruits,
+    inscribed_circle_peaks, pick_ranks, refine_calyx, region_grow, ridge_ratio, saturation,
+    select_threshold, split_regions, track_fruits,
 };
 use crate::eval::BoxXywh;
 use crate::image::{AnyImage, ImageBuf, LumaWeights, gray_f32};
@@ -104,7 +104,8 @@ pub fn detect_fruit(
             .as_slice()
             .iter()
             .zip(feature.as_slice())
-            .map(|(&g, &f)| g && f > floor)
+            .zip(image.as_slice())
+            .map(|((&g, &f), &p)| g && f > floor && saturation(p) >= cfg.grow_min_saturation)
             .collect(),
     )
     .unwrap_or(grown);
@@ -323,6 +324,7 @@ mod tests {
         assert!(found.is_empty(), "{found:?}");
         let no_gate = FruitConfig {
             min_saturation: 0.0,
+            grow_min_saturation: 0.0,
             ..FruitConfig::default()
         };
         let ungated = kiwis(&no_gate);
@@ -331,6 +333,51 @@ mod tests {
                 .iter()
                 .any(|c| (c[0] - 50.0).hypot(c[1] - 50.0) < 4.0),
             "without the gate the glare is a fruit: {ungated:?}"
+        );
+    }
+
+    #[test]
+    fn a_grey_post_touching_a_fruit_is_not_grown_into() {
+        // A kiwi against a grey post whose sensor noise puts R a few levels above G on most of
+        // its pixels: red enough for the colour threshold, but colourless.
+        let img = ImageBuf::from_fn(160, 100, |x, y| {
+            let (xf, yf) = (f64::from(x), f64::from(y));
+            if (xf - 60.0).hypot(yf - 50.0) <= 11.0 {
+                [130, 95, 55]
+            } else if (71..=100).contains(&x) {
+                if (3 * x + y) % 4 == 0 {
+                    [96, 98, 92]
+                } else {
+                    [104, 94, 90]
+                }
+            } else if (xf - 30.0).hypot(yf - 30.0) < 14.0 {
+                [30, 70, 25]
+            } else {
+                [150, 190, 240]
+            }
+        });
+        let kiwis = |cfg: &FruitConfig| -> Vec<BoxXywh> {
+            detect_fruit(&img, cfg)
+                .unwrap()
+                .iter()
+                .filter(|b| b.class == FruitClass::Kiwi)
+                .map(|b| b.bbox)
+                .collect()
+        };
+        let found = kiwis(&FruitConfig::default());
+        assert_eq!(found.len(), 1, "{found:?}");
+        let b = found[0];
+        assert!(
+            (b.x - 49.0).abs() <= 1.0 && (b.w - 23.0).abs() <= 1.0 && (b.h - 23.0).abs() <= 1.0,
+            "{b:?}"
+        );
+        let ungated = kiwis(&FruitConfig {
+            grow_min_saturation: 0.0,
+            ..FruitConfig::default()
+        });
+        assert!(
+            ungated.iter().all(|b| b.w > 26.0),
+            "without the gate the post joins the fruit: {ungated:?}"
         );
     }
 
