@@ -13,7 +13,7 @@ use lidarstereo::io::{self, Provenance};
 use lidarstereo::locate::{LocateFruitConfig, RectView, locate_fruits};
 use lidarstereo::project::RectifiedGeometry;
 use lidarstereo::runner::{
-    FruitRecord, UnlocatedRecord, fruit_records, fruit_rows, locate_boxes_from_yolo,
+    FruitRecord, SkippedRecord, UnlocatedRecord, fruit_records, fruit_rows, locate_boxes_from_yolo,
 };
 
 /// Arguments of `locate`.
@@ -38,6 +38,10 @@ pub struct LocateArgs {
     /// Settings (TOML, the keys of the `config` block that --json prints).
     #[arg(long, value_name = "TOML")]
     pub config: Option<PathBuf>,
+    /// Skip fruit boxes whose confidence is under S, with their calyx box (the config's
+    /// `min_score`; boxes without a confidence always count).
+    #[arg(long, value_name = "S")]
+    pub min_score: Option<f64>,
     /// --force, --json, --quiet.
     #[command(flatten)]
     pub output: super::flags::OutputFlags,
@@ -59,6 +63,10 @@ pub struct LocateReport {
     pub fruits: Vec<FruitRecord>,
     /// Boxes without a position and why.
     pub unlocated: Vec<UnlocatedRecord>,
+    /// How many boxes were under `min_score` (fruit boxes with their calyx box).
+    pub skipped_count: usize,
+    /// Those boxes, not located.
+    pub skipped: Vec<SkippedRecord>,
 }
 
 /// Runs `locate`.
@@ -68,10 +76,13 @@ pub struct LocateReport {
 /// the wrong size.
 pub fn run(args: &LocateArgs) -> anyhow::Result<ExitCode> {
     super::flags::refuse_existing([args.out.as_path()], args.output.force)?;
-    let config: LocateFruitConfig = match &args.config {
+    let mut config: LocateFruitConfig = match &args.config {
         Some(path) => super::args::read_toml(path)?,
         None => LocateFruitConfig::default(),
     };
+    if let Some(s) = args.min_score {
+        config.min_score = s;
+    }
     config.validate()?;
     let rig = io::read_rig(&args.rig)?;
     let rig_ctx = || args.rig.display().to_string();
@@ -82,8 +93,8 @@ pub fn run(args: &LocateArgs) -> anyhow::Result<ExitCode> {
     let (boxes, lines) = locate_boxes_from_yolo(&labels, rig.left.width, rig.left.height);
     let outcome = locate_fruits(&view, &disparity, &boxes, &config)
         .with_context(|| args.disparity.display().to_string())?;
-    let (fruits, unlocated) = fruit_records(&outcome, &lines);
-    io::write_fruit_csv(&args.out, &fruit_rows(&fruits, args.frame))?;
+    let records = fruit_records(&outcome, &lines);
+    io::write_fruit_csv(&args.out, &fruit_rows(&records.fruits, args.frame))?;
     let report = LocateReport {
         schema: "lidarstereo/locate/v1",
         provenance: Provenance::for_run(
@@ -92,8 +103,10 @@ pub fn run(args: &LocateArgs) -> anyhow::Result<ExitCode> {
         )?,
         config,
         out: args.out.display().to_string(),
-        fruits,
-        unlocated,
+        fruits: records.fruits,
+        unlocated: records.unlocated,
+        skipped_count: records.skipped.len(),
+        skipped: records.skipped,
     };
     if args.output.json {
         output::json(&report)?;
@@ -104,10 +117,11 @@ pub fn run(args: &LocateArgs) -> anyhow::Result<ExitCode> {
             .filter(|f| f.class == lidarstereo::locate::FruitBoxClass::Calyx)
             .count();
         output::line(&format!(
-            "located {} fruits ({calyx} at their calyx, {} at the fruit box centre); {} boxes without a position; wrote {}",
+            "located {} fruits ({calyx} at their calyx, {} at the fruit box centre); {} boxes without a position; {} under the score; wrote {}",
             report.fruits.len(),
             report.fruits.len() - calyx,
             report.unlocated.len(),
+            report.skipped_count,
             report.out
         ));
     }

@@ -12,8 +12,8 @@ use super::output;
 use lidarstereo::io::{self, Provenance};
 use lidarstereo::locate::{FruitBoxClass, LocateFruitConfig};
 use lidarstereo::runner::{
-    DetectorSource, FruitRecord, RunOutcome, RunPlan, StepTimes, StereoSource, UnlocatedRecord,
-    create_staging, discard_staging, publish_staging, run_captures,
+    DetectorSource, FruitRecord, RunOutcome, RunPlan, SkippedRecord, StepTimes, StereoSource,
+    UnlocatedRecord, create_staging, discard_staging, publish_staging, run_captures,
 };
 use lidarstereo::stereo::SgmConfig;
 
@@ -49,6 +49,10 @@ pub struct RunArgs {
     /// Localisation settings (TOML, the keys of `locate --json`'s `config`).
     #[arg(long, value_name = "TOML")]
     pub locate_config: Option<PathBuf>,
+    /// Skip fruit boxes whose confidence is under S, with their calyx box (the locate
+    /// config's `min_score`; boxes without a confidence always count).
+    #[arg(long, value_name = "S")]
+    pub min_score: Option<f64>,
     /// `eval locate`'s gate, mm.
     #[arg(long, value_name = "MM", default_value_t = 30.0)]
     pub max_match_mm: f64,
@@ -140,6 +144,10 @@ pub struct CaptureReport {
     pub fruits: Vec<FruitRecord>,
     /// Boxes without a position.
     pub unlocated: Vec<UnlocatedRecord>,
+    /// How many boxes were under `min_score`.
+    pub skipped_count: usize,
+    /// Those boxes, not located.
+    pub skipped: Vec<SkippedRecord>,
     /// Its disparity against truth.
     pub stereo: Option<StereoFigures>,
 }
@@ -168,6 +176,8 @@ pub struct RunReport {
     pub truth: Option<String>,
     /// Localisation settings.
     pub locate_config: LocateFruitConfig,
+    /// Boxes under `min_score` over all captures, not located.
+    pub skipped_count: usize,
     /// Per capture, in name order.
     pub captures: Vec<CaptureReport>,
     /// With `--truth`.
@@ -217,11 +227,14 @@ fn report(args: &RunArgs, plan: &RunPlan, outcome: &RunOutcome) -> anyhow::Resul
             boxes: c.labels.len(),
             fruits: c.fruits.clone(),
             unlocated: c.unlocated.clone(),
+            skipped_count: c.skipped.len(),
+            skipped: c.skipped.clone(),
             stereo: ev
                 .and_then(|e| e.stereo_per_capture.get(k))
                 .map(stereo_figures),
         })
-        .collect();
+        .collect::<Vec<CaptureReport>>();
+    let skipped_count = captures.iter().map(|c| c.skipped_count).sum();
     let evaluation = ev.map(|e| {
         let l = &e.locate;
         EvaluationReport {
@@ -257,6 +270,7 @@ fn report(args: &RunArgs, plan: &RunPlan, outcome: &RunOutcome) -> anyhow::Resul
         detector: args.detector.clone(),
         truth: args.truth.as_ref().map(|p| p.display().to_string()),
         locate_config: plan.locate,
+        skipped_count,
         captures,
         evaluation,
         timing: None,
@@ -282,10 +296,14 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
             args.max_match_mm
         );
     }
-    let locate: LocateFruitConfig = match &args.locate_config {
+    let mut locate: LocateFruitConfig = match &args.locate_config {
         Some(path) => super::args::read_toml(path)?,
         None => LocateFruitConfig::default(),
     };
+    if let Some(s) = args.min_score {
+        locate.min_score = s;
+    }
+    locate.validate()?;
     let plan = RunPlan {
         rig: args.rig.clone(),
         captures: args.captures.clone(),
@@ -345,8 +363,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
 fn print_summary(r: &RunReport, out: &std::path::Path) {
     let fruits: usize = r.captures.iter().map(|c| c.fruits.len()).sum();
     output::line(&format!(
-        "{} captures, {fruits} fruits located; wrote {}",
+        "{} captures, {fruits} fruits located, {} boxes under the score skipped; wrote {}",
         r.captures.len(),
+        r.skipped_count,
         out.display()
     ));
     if let Some(t) = &r.timing {

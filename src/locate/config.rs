@@ -25,6 +25,9 @@ pub enum FruitDepth {
     Surface,
 }
 
+/// [`LocateFruitConfig::min_score`]'s default.
+pub const DEFAULT_MIN_SCORE: f64 = 0.2;
+
 /// Settings of fruit localisation.
 #[derive(
     Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
@@ -46,6 +49,11 @@ pub struct LocateFruitConfig {
     /// A calyx box belongs to a fruit box when at least this fraction of its area lies inside
     /// it (0.5): the calyx sits just beyond the fruit's tip, so its box pokes out of the fruit's.
     pub calyx_inside_fraction: f64,
+    /// Fruit boxes whose detector confidence is under this are skipped, with their calyx box
+    /// (reported, not located); boxes without a confidence (labels) always count. 0.2,
+    /// measured with the built-in detector on `synth field`'s loop captures: 23 unmatched
+    /// positions left of 532, 302 truth fruits located of 305 (README, "Fruit localisation").
+    pub min_score: f64,
 }
 
 impl Default for LocateFruitConfig {
@@ -56,6 +64,7 @@ impl Default for LocateFruitConfig {
             min_valid_px: 3,
             fruit_depth: FruitDepth::Centre,
             calyx_inside_fraction: 0.5,
+            min_score: DEFAULT_MIN_SCORE,
         }
     }
 }
@@ -80,6 +89,13 @@ impl LocateFruitConfig {
         frac("calyx_central_fraction", self.calyx_central_fraction)?;
         frac("fruit_central_fraction", self.fruit_central_fraction)?;
         frac("calyx_inside_fraction", self.calyx_inside_fraction)?;
+        if !(0.0..=1.0).contains(&self.min_score) {
+            return Err(LocateError::BadConfig {
+                key: "min_score",
+                value: self.min_score,
+                reason: "must be in [0, 1]",
+            });
+        }
         if self.min_valid_px == 0 {
             return Err(LocateError::BadConfig {
                 key: "min_valid_px",

@@ -37,6 +37,15 @@ pub struct UnlocatedBox {
     pub reason: String,
 }
 
+/// A box under [`LocateFruitConfig::min_score`], not located.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SkippedBox {
+    /// Index of the box in the input.
+    pub box_index: usize,
+    /// Its confidence (a calyx box skipped with its fruit box has its own).
+    pub score: Option<f64>,
+}
+
 /// The result of [`locate_fruits`].
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LocateOutcome {
@@ -45,12 +54,15 @@ pub struct LocateOutcome {
     /// Boxes that gave no point: fruit boxes without a usable disparity, and calyx boxes that
     /// belong to no fruit box.
     pub unlocated: Vec<UnlocatedBox>,
+    /// Boxes under the score: fruit boxes with their calyx box, and lone calyx boxes.
+    pub skipped: Vec<SkippedBox>,
 }
 
 /// Locates each fruit box of `boxes` (raw left image) on `disparity` (rectified left frame):
 /// the centre of its calyx box, or where that has too few valid disparities or there is none,
 /// the centre of the fruit box; the disparity is the median over the central part of that box
-/// ([`LocateFruitConfig`]).
+/// ([`LocateFruitConfig`]). Fruit boxes under `cfg.min_score`, with their calyx box, and calyx
+/// boxes in no fruit box under it are skipped.
 ///
 /// # Errors
 /// [`LocateError::DisparitySize`] when the map is not the rectified size;
@@ -74,9 +86,26 @@ pub fn locate_fruits(
     let pairs = pair_calyx_boxes(boxes, cfg.calyx_inside_fraction);
     let mut out = LocateOutcome::default();
     let mut calyx_used = vec![false; boxes.len()];
+    let below = |i: usize| {
+        boxes
+            .get(i)
+            .and_then(|b| b.score)
+            .is_some_and(|s| s < cfg.min_score)
+    };
+    let skip = |i: usize| SkippedBox {
+        box_index: i,
+        score: boxes.get(i).and_then(|b| b.score),
+    };
     for &(ki, ci) in &pairs {
         if let Some(u) = ci.and_then(|c| calyx_used.get_mut(c)) {
             *u = true;
+        }
+        // Pairing comes first, so a skipped fruit takes its calyx along rather than leaving it
+        // to be reported as a calyx in no fruit.
+        if below(ki) {
+            out.skipped.push(skip(ki));
+            out.skipped.extend(ci.map(skip));
+            continue;
         }
         let calyx = ci.and_then(|c| boxes.get(c));
         let from_calyx = calyx.map(|b| {
@@ -140,6 +169,10 @@ pub fn locate_fruits(
     }
     for (i, b) in boxes.iter().enumerate() {
         if b.class == FruitBoxClass::Calyx && !calyx_used.get(i).copied().unwrap_or(true) {
+            if below(i) {
+                out.skipped.push(skip(i));
+                continue;
+            }
             out.unlocated.push(UnlocatedBox {
                 box_index: i,
                 reason: "a calyx box inside no fruit box".into(),
@@ -147,6 +180,7 @@ pub fn locate_fruits(
         }
     }
     out.unlocated.sort_by_key(|u| u.box_index);
+    out.skipped.sort_by_key(|u| u.box_index);
     Ok(out)
 }
 

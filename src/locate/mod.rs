@@ -20,8 +20,8 @@ mod rect_view;
 mod sample;
 
 pub use boxes::{FruitBoxClass, LocateBox, PixelBox, pair_calyx_boxes};
-pub use config::{FruitDepth, LocateFruitConfig};
+pub use config::{DEFAULT_MIN_SCORE, FruitDepth, LocateFruitConfig};
 pub use error::LocateError;
-pub use locate_fruits::{LocateOutcome, LocatedFruit, UnlocatedBox, locate_fruits};
+pub use locate_fruits::{LocateOutcome, LocatedFruit, SkippedBox, UnlocatedBox, locate_fruits};
 pub use rect_view::RectView;
 pub use sample::{DisparitySample, sample_disparity};

@@ -6,8 +6,8 @@ use std::time::Instant;
 use super::external_command::{fill_template, run_command};
 use super::sources::{first_existing, per_capture_candidates};
 use super::{
-    DetectorSource, FruitRecord, RunError, StereoSource, UnlocatedRecord, fruit_records,
-    fruit_rows, locate_boxes_from_yolo,
+    DetectorSource, FruitRecord, RunError, SkippedRecord, StereoSource, UnlocatedRecord,
+    fruit_records, fruit_rows, locate_boxes_from_yolo,
 };
 use crate::camera::Rig;
 use crate::dataset::Capture;
@@ -71,6 +71,8 @@ pub struct CaptureOutput {
     pub fruits: Vec<FruitRecord>,
     /// Boxes that gave no position.
     pub unlocated: Vec<UnlocatedRecord>,
+    /// Boxes under the score threshold, not located.
+    pub skipped: Vec<SkippedRecord>,
     /// Time per step.
     pub times: StepTimes,
 }
@@ -164,7 +166,7 @@ pub fn process_capture(
     let (boxes, lines) = locate_boxes_from_yolo(&labels, ctx.rig.left.width, ctx.rig.left.height);
     let outcome = locate_fruits(&ctx.view, &disparity, &boxes, &ctx.locate)
         .map_err(|e| step(name, "locating")(e.to_string()))?;
-    let (fruits, unlocated) = fruit_records(&outcome, &lines);
+    let records = fruit_records(&outcome, &lines);
     std::fs::create_dir_all(out_dir)
         .map_err(|e| io_err(name)(IoError::os("create directory", out_dir, e)))?;
     io::write_disparity(
@@ -174,8 +176,11 @@ pub fn process_capture(
     )
     .map_err(io_err(name))?;
     io::write_yolo_labels(&out_dir.join("labels.txt"), &labels).map_err(io_err(name))?;
-    io::write_fruit_csv(&out_dir.join("fruit.csv"), &fruit_rows(&fruits, frame))
-        .map_err(io_err(name))?;
+    io::write_fruit_csv(
+        &out_dir.join("fruit.csv"),
+        &fruit_rows(&records.fruits, frame),
+    )
+    .map_err(io_err(name))?;
     times.locate_s = t3.elapsed().as_secs_f64();
     times.total_s = t0.elapsed().as_secs_f64();
     Ok(CaptureOutput {
@@ -184,8 +189,9 @@ pub fn process_capture(
         left_image: left_path,
         disparity,
         labels,
-        fruits,
-        unlocated,
+        fruits: records.fruits,
+        unlocated: records.unlocated,
+        skipped: records.skipped,
         times,
     })
 }

@@ -77,12 +77,29 @@ pub struct UnlocatedRecord {
     pub reason: String,
 }
 
+/// A box under the score threshold, not located.
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct SkippedRecord {
+    /// Its 0-based line in the label file.
+    pub line: usize,
+    /// Its confidence.
+    pub score: Option<f64>,
+}
+
+/// The records of a [`LocateOutcome`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LocateRecords {
+    /// Located fruits.
+    pub fruits: Vec<FruitRecord>,
+    /// Boxes that gave no position.
+    pub unlocated: Vec<UnlocatedRecord>,
+    /// Boxes under the score threshold.
+    pub skipped: Vec<SkippedRecord>,
+}
+
 /// The records of `outcome`; `lines` maps box indices to label-file lines.
 #[must_use]
-pub fn fruit_records(
-    outcome: &LocateOutcome,
-    lines: &[usize],
-) -> (Vec<FruitRecord>, Vec<UnlocatedRecord>) {
+pub fn fruit_records(outcome: &LocateOutcome, lines: &[usize]) -> LocateRecords {
     let line = |i: usize| lines.get(i).copied().unwrap_or(i);
     let located = outcome
         .located
@@ -111,7 +128,19 @@ pub fn fruit_records(
             reason: u.reason.clone(),
         })
         .collect();
-    (located, unlocated)
+    let skipped = outcome
+        .skipped
+        .iter()
+        .map(|s| SkippedRecord {
+            line: line(s.box_index),
+            score: s.score,
+        })
+        .collect();
+    LocateRecords {
+        fruits: located,
+        unlocated,
+        skipped,
+    }
 }
 
 /// Fruit CSV rows of `records` in frame `frame`.

@@ -19,7 +19,8 @@ pub use crops::crop_png;
 pub use error::RunError;
 pub use external_command::{fill_template, run_command};
 pub use fruit_records::{
-    FruitRecord, UnlocatedRecord, fruit_records, fruit_rows, locate_boxes_from_yolo,
+    FruitRecord, LocateRecords, SkippedRecord, UnlocatedRecord, fruit_records, fruit_rows,
+    locate_boxes_from_yolo,
 };
 pub use run_loop::{RunOutcome, RunPlan, run_captures};
 pub use sources::{DetectorSource, StereoSource};

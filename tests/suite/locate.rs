@@ -105,3 +105,78 @@ fn bad_inputs_are_named() {
     assert!(err.contains("bad.txt"), "{err}");
     assert!(!out.path().join("f.csv").exists());
 }
+
+#[test]
+fn boxes_under_the_score_are_skipped_and_counted() {
+    let field = field_720();
+    let out = tempfile::tempdir().unwrap();
+    let t = field.join("truth").join("000000");
+    let truth = std::fs::read_to_string(t.join("labels.txt")).unwrap();
+    // The same boxes with confidences: the first kiwi at 0.1, the rest at 1.
+    let with_conf = |first: &str| -> String {
+        truth
+            .lines()
+            .enumerate()
+            .map(|(i, l)| format!("{l} {}\n", if i == 0 { first } else { "1" }))
+            .collect()
+    };
+    assert!(truth.starts_with("0 "), "line 0 is a kiwi");
+    let locate = |labels: &str, name: &str, extra: &[&str]| -> (serde_json::Value, String) {
+        let path = out.path().join(format!("{name}.txt"));
+        std::fs::write(&path, labels).unwrap();
+        let csv = out.path().join(format!("{name}.csv"));
+        let json = bin()
+            .args(["locate", "--rig", s(&field.join("rig.json"))])
+            .args(["--disparity", s(&t.join("disparity.pfm"))])
+            .args(["--detections", s(&path), "--out", s(&csv), "--json"])
+            .args(extra)
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone();
+        (
+            serde_json::from_slice(&json).unwrap(),
+            std::fs::read_to_string(&csv).unwrap(),
+        )
+    };
+    let (plain, plain_csv) = locate(&truth, "plain", &[]);
+    let (ones, ones_csv) = locate(&with_conf("1"), "ones", &[]);
+    assert_eq!(plain["skipped_count"], 0);
+    assert_eq!(ones["skipped_count"], 0);
+    assert_eq!(
+        plain_csv, ones_csv,
+        "labels without or with confidence 1 locate alike"
+    );
+    let (low, _) = locate(&with_conf("0.1"), "low", &[]);
+    assert_eq!(low["config"]["min_score"], 0.2);
+    let skipped = low["skipped"].as_array().unwrap();
+    assert_eq!(
+        low["skipped_count"].as_u64().unwrap() as usize,
+        skipped.len()
+    );
+    assert_eq!(skipped[0]["line"], 0);
+    assert_eq!(skipped[0]["score"], 0.1);
+    let lines = |r: &serde_json::Value| -> Vec<u64> {
+        r["fruits"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f["fruit_line"].as_u64().unwrap())
+            .collect()
+    };
+    let (all, kept) = (lines(&plain), lines(&low));
+    assert!(all.contains(&0) && !kept.contains(&0), "{kept:?}");
+    assert_eq!(kept.len() + 1, all.len());
+    // A calyx box skipped with its fruit is not reported as a calyx in no fruit.
+    let skipped_lines: Vec<u64> = skipped
+        .iter()
+        .map(|b| b["line"].as_u64().unwrap())
+        .collect();
+    for u in low["unlocated"].as_array().unwrap() {
+        assert!(!skipped_lines.contains(&u["line"].as_u64().unwrap()), "{u}");
+    }
+    let (zero, _) = locate(&with_conf("0.1"), "zero", &["--min-score", "0"]);
+    assert_eq!(zero["skipped_count"], 0);
+    assert_eq!(lines(&zero), all);
+}
