@@ -242,7 +242,7 @@ pub fn report_html(report: &RunReport, outcome: &RunOutcome) -> anyhow::Result<S
         }
         h.push_str("</table>\n");
     }
-    h.push_str("<h2>Captures</h2>\n<table><tr><th>capture</th><th>boxes</th><th>located</th><th>at calyx</th><th>unlocated</th><th>EPE px</th><th>bad-3</th></tr>\n");
+    h.push_str("<h2>Captures</h2>\n<table><tr><th>capture</th><th>boxes</th><th>located</th><th>at calyx</th><th>unlocated</th><th>under min score</th><th>EPE px</th><th>bad-3</th></tr>\n");
     for c in &report.captures {
         let calyx = c
             .fruits
@@ -251,11 +251,12 @@ pub fn report_html(report: &RunReport, outcome: &RunOutcome) -> anyhow::Result<S
             .count();
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{calyx}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{calyx}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             escape(&c.name),
             c.boxes,
             c.fruits.len(),
             c.unlocated.len(),
+            c.skipped.len(),
             opt(c.stereo.as_ref().and_then(|s| s.epe_px), 3),
             opt(c.stereo.as_ref().and_then(|s| s.bad3), 4)
         );
