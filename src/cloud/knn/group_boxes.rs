@@ -16,6 +16,18 @@ fn box_box_dist2(q: &([f32; 3], [f32; 3]), b: &([f32; 3], [f32; 3])) -> f32 {
     })
 }
 
+/// A list whose runs in reach hold more than this many times the cap is refused before any
+/// point is tested.
+const LIST_BOUND_OVER_CAP: usize = 2;
+
+/// Buffers of [`GroupBoxes::gather`], reused across groups.
+#[derive(Default)]
+pub(super) struct GatherScratch {
+    stack: Vec<(usize, usize)>,
+    /// Runs in reach, and whether each is in reach whole.
+    runs: Vec<(usize, bool)>,
+}
+
 // A run's hits fit one 64-bit mask.
 const _: () = assert!(GROUP <= 64);
 
@@ -59,9 +71,12 @@ impl GroupBoxes {
 
     /// Appends to `out` (cleared first) every point within `reach` of the box `q` (and
     /// possibly a few just beyond it), in Morton order.
-    /// Stops and returns false as soon as more than `cap` are found (a group too spread for
-    /// one list is split; gathering its whole list first cost most of the time on clouds with
-    /// scattered outliers, whose Morton runs span metres). Box bounds are point coordinates, so
+    /// Returns false, without gathering, when the runs near the box hold more than
+    /// `LIST_BOUND_OVER_CAP` × `cap` points, and stops and returns false as soon as more than
+    /// `cap` are found (a group too spread for one list is split; gathering its whole list
+    /// first cost most of the time on clouds with scattered outliers, whose Morton runs span
+    /// metres, and testing the points of runs in reach until the cap was passed still cost 60 %
+    /// of the points tested on KITTI scans). Box bounds are point coordinates, so
     /// the f32 differences are exact or within a relative 2⁻²⁴, far inside the margin.
     pub(super) fn gather(
         &self,
@@ -69,14 +84,19 @@ impl GroupBoxes {
         q: &([f32; 3], [f32; 3]),
         reach: f64,
         cap: usize,
+        s: &mut GatherScratch,
         out: &mut Vec<u32>,
     ) -> bool {
         out.clear();
+        s.runs.clear();
+        s.stack.clear();
         #[allow(clippy::cast_possible_truncation)]
         let r2 = (reach * reach * (1.0 + 1e-5)) as f32;
         let top = self.levels.len().saturating_sub(1);
-        let mut stack = vec![(top, 0usize)];
-        while let Some((level, i)) = stack.pop() {
+        s.stack.push((top, 0usize));
+        let mut bound = 0usize;
+        let most = cap.saturating_mul(LIST_BOUND_OVER_CAP);
+        while let Some((level, i)) = s.stack.pop() {
             let Some(b) = self.levels.get(level).and_then(|l| l.get(i)) else {
                 continue;
             };
@@ -84,39 +104,43 @@ impl GroupBoxes {
                 continue;
             }
             if level > 0 {
-                stack.push((level - 1, 2 * i + 1));
-                stack.push((level - 1, 2 * i));
+                s.stack.push((level - 1, 2 * i + 1));
+                s.stack.push((level - 1, 2 * i));
                 continue;
             }
-            let first = i * GROUP;
-            let run = pts
-                .get(first..(first + GROUP).min(pts.len()))
-                .unwrap_or(&[]);
             // A run whose farthest corner is within reach is taken whole, untested.
             let far = (0..3).fold(0.0_f32, |acc, a| {
                 let d = (b.1[a] - q.0[a]).max(q.1[a] - b.0[a]).max(0.0);
                 acc + d * d
             });
-            if far <= r2 {
+            bound += GROUP;
+            if bound > most {
+                return false;
+            }
+            s.runs.push((i, far <= r2));
+        }
+        for &(i, whole) in &s.runs {
+            let first = i * GROUP;
+            let run = pts
+                .get(first..(first + GROUP).min(pts.len()))
+                .unwrap_or(&[]);
+            if whole {
                 #[allow(clippy::cast_possible_truncation)]
                 out.extend((first..first + run.len()).map(|j| j as u32));
-                if out.len() > cap {
-                    return false;
+            } else {
+                // A mask first (no store per point tested: most runs gathered this way are
+                // mostly out of reach), then one push per point in reach.
+                let mut mask = 0u64;
+                for (j, p) in run.iter().enumerate() {
+                    let gap = |a: usize| (p[a] - q.1[a]).max(q.0[a] - p[a]).max(0.0);
+                    let (dx, dy, dz) = (gap(0), gap(1), gap(2));
+                    mask |= u64::from((dx * dx + dy * dy) + dz * dz <= r2) << j;
                 }
-                continue;
-            }
-            // A mask first (no store per point tested: most runs gathered this way are mostly
-            // out of reach), then one push per point in reach.
-            let mut mask = 0u64;
-            for (j, p) in run.iter().enumerate() {
-                let gap = |a: usize| (p[a] - q.1[a]).max(q.0[a] - p[a]).max(0.0);
-                let (dx, dy, dz) = (gap(0), gap(1), gap(2));
-                mask |= u64::from((dx * dx + dy * dy) + dz * dz <= r2) << j;
-            }
-            while mask != 0 {
-                #[allow(clippy::cast_possible_truncation)]
-                out.push((first + mask.trailing_zeros() as usize) as u32);
-                mask &= mask - 1;
+                while mask != 0 {
+                    #[allow(clippy::cast_possible_truncation)]
+                    out.push((first + mask.trailing_zeros() as usize) as u32);
+                    mask &= mask - 1;
+                }
             }
             if out.len() > cap {
                 return false;

@@ -130,6 +130,7 @@ impl Knn {
             &(lo, hi),
             reach,
             40 * (group.len() + k.get()),
+            &mut s.gather,
             &mut s.cand,
         ) {
             if group.len() > 1 {

@@ -27,7 +27,7 @@ use rayon::prelude::*;
 
 pub(crate) use choice::Search;
 pub(crate) use dist2::{Dist2, Dist2F32, Dist2F64};
-use group_boxes::GroupBoxes;
+use group_boxes::{GatherScratch, GroupBoxes};
 pub(crate) use morton::{copy_runs, morton_order};
 
 /// The k-d tree could not be built.
@@ -216,6 +216,7 @@ fn norm(v: [f64; 3]) -> f64 {
 struct Scratch<O> {
     nearest: kiddo::kd_tree::QueryScratch<kiddo::Eytzinger, f64, 3>,
     cand: Vec<u32>,
+    gather: GatherScratch,
     cell_of: Vec<usize>,
     dks: Vec<f64>,
     /// Group members to answer again: position in the group, proved k-th distance bound.
@@ -236,6 +237,7 @@ impl<O: Copy> Scratch<O> {
         Self {
             nearest: tree.create_scratch::<SquaredEuclidean<f64>>(),
             cand: Vec::new(),
+            gather: GatherScratch::default(),
             cell_of: Vec::new(),
             dks: Vec::new(),
             retry: Vec::new(),
