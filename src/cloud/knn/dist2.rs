@@ -27,6 +27,7 @@ pub(crate) struct Dist2F64;
 impl Dist2 for Dist2F64 {
     type Out = f64;
     const ZERO: f64 = 0.0;
+    #[inline]
     fn dist2(a: &[f32; 3], b: &[f32; 3]) -> f64 {
         let d = |k: usize| f64::from(a[k]) - f64::from(b[k]);
         let (x, y, z) = (d(0), d(1), d(2));
@@ -52,6 +53,7 @@ pub(crate) struct Dist2F32;
 impl Dist2 for Dist2F32 {
     type Out = f32;
     const ZERO: f32 = 0.0;
+    #[inline]
     fn dist2(a: &[f32; 3], b: &[f32; 3]) -> f32 {
         let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
         (x * x + y * y) + z * z

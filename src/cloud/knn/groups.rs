@@ -14,6 +14,7 @@ use std::num::NonZero;
 use kiddo::SquaredEuclidean;
 use rayon::prelude::*;
 
+use super::row_dists::RowDists;
 use super::{Dist2, Knn, RUN, Scratch, norm};
 
 /// Points per query group. Measured (CPU time of `cloud filter`, Open3D rules, KITTI HDL-64
@@ -236,25 +237,23 @@ impl Knn {
                     (bin(q[a] - r - m, g), bin(q[a] + r + m, g))
                 };
                 let ((from1, to1), (from2, to2)) = (span(a1, g1), span(a2, g2));
-                s.all.clear();
+                s.rows.clear();
                 for row in from2..=to2 {
-                    let (a, b) = (
+                    s.rows.push((
                         s.start.get(row * n1 + from1).copied().unwrap_or(0),
                         s.start.get(row * n1 + to1 + 1).copied().unwrap_or(0),
-                    );
-                    if let (Some(xs), Some(ys), Some(zs)) =
-                        (s.xs.get(a..b), s.ys.get(a..b), s.zs.get(a..b))
-                    {
-                        s.all.extend(
-                            xs.iter()
-                                .zip(ys)
-                                .zip(zs)
-                                .map(|((&x, &y), &z)| D::dist2(p, &[x, y, z])),
-                        );
-                    }
+                    ));
                 }
                 let t = D::below(r * r);
-                let len = s.all.iter().filter(|&&v| v <= t).count();
+                let len = s.arch.dispatch(RowDists::<D> {
+                    p,
+                    rows: &s.rows,
+                    xs: &s.xs,
+                    ys: &s.ys,
+                    zs: &s.zs,
+                    t,
+                    out: &mut s.all,
+                });
                 if len < k.get() {
                     continue;
                 }

@@ -17,6 +17,7 @@ pub(crate) mod doubles;
 mod group_boxes;
 mod groups;
 mod morton;
+mod row_dists;
 #[cfg(test)]
 mod tests;
 
@@ -230,6 +231,9 @@ struct Scratch<O> {
     all: Vec<O>,
     near: Vec<O>,
     zeros: Vec<O>,
+    /// A member's candidate ranges, one per grid row it reads.
+    rows: Vec<(usize, usize)>,
+    arch: pulp::Arch,
 }
 
 impl<O: Copy> Scratch<O> {
@@ -249,6 +253,8 @@ impl<O: Copy> Scratch<O> {
             all: Vec::new(),
             near: Vec::new(),
             zeros: Vec::new(),
+            rows: Vec::new(),
+            arch: pulp::Arch::new(),
         }
     }
 }
