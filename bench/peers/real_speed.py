@@ -13,6 +13,7 @@ everything derived lands in bench/peers/data/, which git ignores):
 | kitti_test_000004 | cajuntai/SFA3D-by-Maudzung @ 530a147 : testing/velodyne/000004.bin | 360°, range-cropped, 65 301 points |
 | street_000000 ... | Kazuki-Hara/kitti @ 4bf765a : image2/00000{0,1,2}.png | KITTI image_2 colour photos, 1242×375 and 1224×370 |
 | street_stack | photo 000000 over 000001, cropped to 1224×720 | a 720-row real photo |
+| orchard_cherry | ai-agriculture-circuits-and-systems/CherryBBCH72 @ b57d541 : data/images/IMGP8599_*.jpg | cherry canopy against the sky, 1280×720, rebuilt by orchard_real_reference.py (CC BY 4.0) |
 
 KITTI is CC BY-NC-SA 3.0 (Geiger et al., CVPR 2012); the repositories carry its sample frames.
 
@@ -44,6 +45,8 @@ ap.add_argument("--example", default="target/release/examples/tspfa_speed")
 ap.add_argument("--std-mul", type=float, default=2.0)
 ap.add_argument("--skip-sor", action="store_true")
 ap.add_argument("--skip-otsu", action="store_true")
+ap.add_argument("--orchard", default="bench/peers/data/orchard_cherry_1280x720.png",
+                help="gray orchard photo written by orchard_real_reference.py (skipped if absent)")
 args = ap.parse_args()
 for var in ("RAYON_NUM_THREADS", "OMP_NUM_THREADS", "TBB_NUM_THREADS"):
     os.environ[var] = str(args.threads)
@@ -114,6 +117,8 @@ stack = np.vstack([a[:, :w], b[:, :w]])[:720].copy()
 p = data / "street_stack.png"
 Image.fromarray(stack).save(p)
 images.append(("street_stack", p, stack))
+if (root / args.orchard).exists():
+    images.append(("orchard_cherry", root / args.orchard, np.array(Image.open(root / args.orchard))))
 
 print(f"load before the run: {os.getloadavg()[0]:.2f} (1-min average), {os.cpu_count()} cores,"
       f" {args.threads} threads")

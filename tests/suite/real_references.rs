@@ -1,6 +1,7 @@
-//! SOR and local Otsu on real KITTI content against their peers (bench/peers/
-//! kitti_real_reference.py): Open3D's kept sets on a Velodyne HDL-64 scan, scikit-image's
-//! thresholds on a street photo, equal index for index and pixel for pixel.
+//! SOR and local Otsu on real content against their peers (bench/peers/kitti_real_reference.py,
+//! bench/peers/orchard_real_reference.py): Open3D's kept sets on a Velodyne HDL-64 scan,
+//! scikit-image's thresholds on a street photo and on orchard photos, equal index for index and
+//! pixel for pixel.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::collections::BTreeSet;
@@ -11,6 +12,18 @@ use lidarstereo::image::{AnyImage, ImageBuf, local_otsu};
 
 fn dir() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/kitti_real")
+}
+
+/// Pixels where local Otsu of `img` differs from the thresholds stored at `want`.
+fn otsu_mismatches(img: &ImageBuf<u8>, r: u32, want: &Path) -> usize {
+    let want = gray(want);
+    let got = local_otsu(img, r);
+    assert_eq!((got.width(), got.height()), (want.width(), want.height()));
+    got.as_slice()
+        .iter()
+        .zip(want.as_slice())
+        .filter(|(a, b)| a != b)
+        .count()
 }
 
 fn gray(path: &Path) -> ImageBuf<u8> {
@@ -57,14 +70,20 @@ fn local_otsu_on_a_street_photo_equals_skimage() {
     let img = gray(&dir().join("street.png"));
     assert_eq!((img.width(), img.height()), (320, 192));
     for r in [3, 7, 15] {
-        let want = gray(&dir().join(format!("street_r{r}.png")));
-        let got = local_otsu(&img, r);
-        let bad = got
-            .as_slice()
-            .iter()
-            .zip(want.as_slice())
-            .filter(|(a, b)| a != b)
-            .count();
+        let bad = otsu_mismatches(&img, r, &dir().join(format!("street_r{r}.png")));
         assert_eq!(bad, 0, "radius {r}: {bad} pixels differ");
+    }
+}
+
+#[test]
+fn local_otsu_on_orchard_photos_equals_skimage() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/orchard_real");
+    for name in ["canopy", "wires"] {
+        let img = gray(&dir.join(format!("{name}.png")));
+        assert_eq!((img.width(), img.height()), (320, 192));
+        for r in [7, 15] {
+            let bad = otsu_mismatches(&img, r, &dir.join(format!("{name}_r{r}.png")));
+            assert_eq!(bad, 0, "{name} radius {r}: {bad} pixels differ");
+        }
     }
 }
