@@ -1,15 +1,16 @@
 //! Image kernels on the synthetic 1280×720 capture: local Otsu (r = 15) and the whole sky mask
 //! on the rectified left gray image, bilinear rectification of the raw RGB pair (maps built
-//! once, as the pipeline does) and the building of those maps.
+//! once, as the pipeline does) and the building of those maps; local Otsu also on the real
+//! orchard crop of `tests/data/orchard_real` (real texture prunes the scan less).
 //! Run: `cargo bench --bench image` (add `-- --quick` for a fast look).
-#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
 mod common;
 
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use lidarstereo::image::{SkyMaskParams, local_otsu, sky_mask};
+use lidarstereo::image::{AnyImage, SkyMaskParams, local_otsu, sky_mask};
 use lidarstereo::project::PairRectifier;
 
 fn otsu_and_sky(c: &mut Criterion) {
@@ -24,6 +25,17 @@ fn otsu_and_sky(c: &mut Criterion) {
     let params = SkyMaskParams::default();
     g.bench_function("sky_mask_1280x720", |b| {
         b.iter(|| sky_mask(black_box(gray), &params));
+    });
+    let crop =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/orchard_real/canopy.png");
+    let AnyImage::Gray8(canopy) = lidarstereo::io::read_image(&crop).unwrap() else {
+        panic!("{} is not 8-bit gray", crop.display());
+    };
+    g.throughput(Throughput::Elements(
+        u64::from(canopy.width()) * u64::from(canopy.height()),
+    ));
+    g.bench_function("local_otsu_r15_orchard_320x192", |b| {
+        b.iter(|| local_otsu(black_box(&canopy), 15));
     });
     g.finish();
 }

@@ -3,12 +3,16 @@
 //! Bins are grouped in 16 chunks of 16 bins ([`BINS`]: fewer, larger chunks lengthen the
 //! store-to-load chains of the updates, more of them multiply the bound tests); each chunk keeps its count and the sum of its
 //! values (relative to the chunk's first bin) packed in one `u64`, so an update is two
-//! read-modify-writes and no branch. The Otsu scan (skimage's `_kernel_otsu`, see
-//! [`crate::stats::otsu_bin`]) starts its running maximum at the exact `σ` of the previous
-//! pixel's threshold (thresholds are spatially coherent, so this is nearly the maximum), then
-//! skips every chunk, and inside the others every bin, whose upper bound on the between-class
-//! variance is below the running maximum by a margin far above rounding. Only the survivors
-//! go through [`OtsuScan::add`], whose `f64` arithmetic and tie rule are skimage's.
+//! read-modify-writes and no branch. The chunk totals are kept in [`LANES`] partial copies
+//! (removals and additions, by disk row parity) that the scan sums: in smooth regions (sky)
+//! most updates hit one chunk, and with one copy each would wait on the previous one's store.
+//! The Otsu scan (skimage's `_kernel_otsu`, see [`crate::stats::otsu_bin`]) starts its
+//! running maximum at the exact `σ` of the previous pixel's threshold (thresholds are
+//! spatially coherent, so this is nearly the maximum) and scans that threshold's chunk first,
+//! then skips every chunk, and inside the others every bin, whose upper bound on the
+//! between-class variance is below the running maximum by a margin far above rounding. Only
+//! the survivors go through [`OtsuScan::add`], whose `f64` arithmetic and tie rule are
+//! skimage's.
 
 use crate::stats::OtsuScan;
 
@@ -18,6 +22,8 @@ const CHUNK_BITS: u32 = 4;
 const BINS: usize = 1 << CHUNK_BITS;
 /// Chunks of [`BINS`] bins.
 const CHUNKS: usize = 256 / BINS;
+/// Partial copies of the chunk totals: removals and additions, each for even and odd disk rows.
+const LANES: usize = 4;
 /// A chunk's count sits above this bit, the sum of its values' offsets in the chunk below.
 const COUNT_SHIFT: u32 = 32;
 /// Windows must hold fewer values than this: counts then fit the packing, and every `t` of
@@ -30,8 +36,9 @@ const MARGIN: f64 = 1.0 - 1e-9;
 /// A 256-bin histogram with per-chunk counts and sums, for windows of < [`MAX_POP`] values.
 pub(super) struct SlidingHistogram {
     counts: [u32; 256],
-    /// `count << 32 | Σ (v − first bin)` of each chunk.
-    chunks: [u64; CHUNKS],
+    /// `count << 32 | Σ (v − first bin)` of each chunk, in [`LANES`] parts whose wrapping sum
+    /// is the total (a removal lane alone wraps below 0).
+    chunks: [[u64; CHUNKS]; LANES],
 }
 
 /// A window histogram that slides and gives skimage's threshold and class gap.
@@ -39,6 +46,13 @@ pub(super) trait Window {
     fn add(&mut self, v: u8);
     /// Removes a value added before.
     fn remove(&mut self, v: u8);
+    /// Removes `out` (added before) and adds `inn`, for a disk row of parity `ODD` (lets an
+    /// implementation spread consecutive updates over independent storage).
+    #[inline]
+    fn replace<const ODD: bool>(&mut self, out: u8, inn: u8) {
+        self.remove(out);
+        self.add(inn);
+    }
     /// Threshold and class gap (0 unless `GAP`); `seed`, the previous pixel's threshold,
     /// only guides the search.
     fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8);
@@ -68,7 +82,7 @@ impl SlidingHistogram {
     pub(super) fn new() -> Self {
         Self {
             counts: [0; 256],
-            chunks: [0; CHUNKS],
+            chunks: [[0; CHUNKS]; LANES],
         }
     }
 
@@ -78,22 +92,47 @@ impl SlidingHistogram {
     }
 }
 
+impl SlidingHistogram {
+    /// Adds `v`, its chunk total in lane `L`.
+    #[inline]
+    fn add_in<const L: usize>(&mut self, v: u8) {
+        let c = &mut self.counts[usize::from(v)];
+        *c = c.wrapping_add(1);
+        let k = &mut self.chunks[L][usize::from(v >> CHUNK_BITS)];
+        *k = k.wrapping_add(Self::packed(v));
+    }
+
+    /// Removes `v` (added before, so no bin count wraps), its chunk total in lane `L`.
+    #[inline]
+    fn remove_in<const L: usize>(&mut self, v: u8) {
+        let c = &mut self.counts[usize::from(v)];
+        *c = c.wrapping_sub(1);
+        let k = &mut self.chunks[L][usize::from(v >> CHUNK_BITS)];
+        *k = k.wrapping_sub(Self::packed(v));
+    }
+}
+
 impl Window for SlidingHistogram {
     #[inline]
     fn add(&mut self, v: u8) {
-        let c = &mut self.counts[usize::from(v)];
-        *c = c.wrapping_add(1);
-        let k = &mut self.chunks[usize::from(v >> CHUNK_BITS)];
-        *k = k.wrapping_add(Self::packed(v));
+        self.add_in::<1>(v);
     }
 
     /// Removes a value added before (so nothing wraps).
     #[inline]
     fn remove(&mut self, v: u8) {
-        let c = &mut self.counts[usize::from(v)];
-        *c = c.wrapping_sub(1);
-        let k = &mut self.chunks[usize::from(v >> CHUNK_BITS)];
-        *k = k.wrapping_sub(Self::packed(v));
+        self.remove_in::<0>(v);
+    }
+
+    #[inline]
+    fn replace<const ODD: bool>(&mut self, out: u8, inn: u8) {
+        if ODD {
+            self.remove_in::<2>(out);
+            self.add_in::<3>(inn);
+        } else {
+            self.remove_in::<0>(out);
+            self.add_in::<1>(inn);
+        }
     }
 
     /// skimage's `_kernel_otsu` threshold of the window and the gap between its two class
@@ -101,8 +140,15 @@ impl Window for SlidingHistogram {
     /// gives the first running maximum: the `σ` of the last occupied bin at or below it.
     #[inline]
     fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8) {
+        let mut total = [0u64; CHUNKS];
+        let [l0, l1, l2, l3] = &self.chunks;
+        for (c, t) in total.iter_mut().enumerate() {
+            *t = l0[c]
+                .wrapping_add(l1[c])
+                .wrapping_add(l2[c].wrapping_add(l3[c]));
+        }
         let mut pre = [Prefix { q: 0, m: 0 }; CHUNKS + 1];
-        for (c, &k) in self.chunks.iter().enumerate() {
+        for (c, &k) in total.iter().enumerate() {
             let n = k >> COUNT_SHIFT;
             let rel = k & ((1 << COUNT_SHIFT) - 1);
             pre[c + 1] = Prefix {
@@ -122,6 +168,13 @@ impl Window for SlidingHistogram {
         // above 0 (m > 0) and not the last (q < pop).
         if at_seed.m > 0 && at_seed.q < pop {
             scan.seed_max(ctx.sigma(at_seed));
+        }
+        // The seed's chunk first, unconditionally: it most often holds the maximum, which then
+        // tightens every other chunk's test.
+        if let (Some(&lo), Some(&hi)) = (pre.get(sc), pre.get(sc + 1))
+            && hi.q != lo.q
+        {
+            self.scan_chunk(&ctx, &mut scan, sc, lo);
         }
         // The chunks beyond the seed's neighbours are first tested as one run each side
         // (mostly sparse tails, pruned together); in increasing order throughout.
@@ -144,7 +197,8 @@ impl Window for SlidingHistogram {
                 let (Some(&lo), Some(&hi)) = (pre.get(c), pre.get(c + 1)) else {
                     continue;
                 };
-                if hi.q != lo.q
+                if c != sc
+                    && hi.q != lo.q
                     && ctx.may_reach(lo, hi, c * BINS, c * BINS + BINS - 1, scan.max_sigma())
                 {
                     self.scan_chunk(&ctx, &mut scan, c, lo);
@@ -261,19 +315,20 @@ impl Ctx {
         if reach(bound(q_lo_i), q_lo) || reach(bound(q_hi_i), q_hi) {
             return true;
         }
-        // u = v at q·(us + vs) = v0 + hi.q·vs − u0 + lo.q·us, with us + vs = pop·(last − a).
-        // In f64 the crossing and the bound there are off by far less than the 1 added.
+        // u = v at q·(us + vs) = v0 + hi.q·vs − u0 + lo.q·us, with us + vs = pop·(last − a) > 0
+        // (a < last). The crossing q = num / den and the test there are multiplied through by
+        // den, without a division; in f64 they are off by far less than the den (1 before the
+        // multiplication) added to the bound.
         #[allow(clippy::cast_precision_loss)]
         let (num, den) = ((v0 + hi_q * vs - u0 + lo_q * us) as f64, (us + vs) as f64);
         #[allow(clippy::cast_precision_loss)]
         let (q_lo_f, q_hi_f, lo_f, us_f, u0_f) =
             (q_lo as f64, q_hi as f64, lo.q as f64, us as f64, u0 as f64);
-        let q = num / den;
-        if den <= 0.0 || !(q > q_lo_f && q < q_hi_f) {
+        if den <= 0.0 || !(num > q_lo_f * den && num < q_hi_f * den) {
             return false;
         }
-        let t = (u0_f + (q - lo_f) * us_f).max(0.0) + 1.0;
-        t * t >= sigma * (q * (self.pop_f - q)) * MARGIN
+        let t = (u0_f * den + (num - lo_f * den) * us_f).max(0.0) + den;
+        t * t >= sigma * (num * (self.pop_f * den - num)) * MARGIN
     }
 
     /// skimage's `σ` at a prefix state (`0 < q < pop`): [`OtsuScan::add`]'s `f64` operations
