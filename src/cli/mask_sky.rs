@@ -89,10 +89,18 @@ pub fn run(args: &SkyArgs) -> anyhow::Result<ExitCode> {
     };
     let mask = sky_mask(&gray, &settings);
     let png = mask.sky.map(|s| if s { 255u8 } else { 0 });
-    io::write_image(&args.out, &AnyImage::Gray8(png)).context("mask sky")?;
-    if let Some(t) = &args.thresholds_out {
-        io::write_image(t, &AnyImage::Gray8(mask.thresholds.clone())).context("mask sky")?;
-    }
+    // The two PNG encodings are independent and each a few percent of the command: they run
+    // side by side (each file's bytes are those of a lone write).
+    let (written, thresholds_written) = rayon::join(
+        || io::write_image(&args.out, &AnyImage::Gray8(png)),
+        || {
+            args.thresholds_out.as_ref().map_or(Ok(()), |t| {
+                io::write_image(t, &AnyImage::Gray8(mask.thresholds.clone()))
+            })
+        },
+    );
+    written.context("mask sky")?;
+    thresholds_written.context("mask sky")?;
     let total = u64::from(gray.width()) * u64::from(gray.height());
     #[allow(clippy::cast_precision_loss)]
     let report = MaskSkyReport {
