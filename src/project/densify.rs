@@ -311,7 +311,7 @@ struct Scene<'a> {
 /// from the squares where they are clear of the boundary by far more than hypot's error (under
 /// an ulp), so the libm call is made only near it. The offsets are whole pixels, so the squares
 /// are exact.
-fn longer(dx: f64, dy: f64, max: f64) -> bool {
+pub(super) fn longer(dx: f64, dy: f64, max: f64) -> bool {
     let (s, m) = (dx * dx + dy * dy, max * max);
     if s > m * (1.0 + 1e-9) {
         true

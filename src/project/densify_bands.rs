@@ -15,6 +15,8 @@ use rayon::prelude::*;
 use spade::handles::FixedVertexHandle;
 use spade::{DelaunayTriangulation, InsertionError, Point2, Triangulation};
 
+use super::densify::longer;
+
 /// Bands per frame: four tasks balance two to four cores, and the margins add a quarter of
 /// the points at 720 rows with a 32-row margin.
 const BANDS: u32 = 4;
@@ -119,12 +121,12 @@ impl Band {
     }
 }
 
-/// Whether every edge of `abc` is at most `max` pixels.
+/// Whether no edge of `abc` is longer than `max` pixels, by the triangle tests' own edge test.
 fn short(abc: [(u32, u32); 3], max: f64) -> bool {
-    let len = |p: (u32, u32), q: (u32, u32)| {
-        f64::from(p.0.abs_diff(q.0)).hypot(f64::from(p.1.abs_diff(q.1)))
-    };
-    len(abc[0], abc[1]) <= max && len(abc[1], abc[2]) <= max && len(abc[2], abc[0]) <= max
+    let [a, b, c] = abc.map(|(x, y)| (f64::from(x), f64::from(y)));
+    [(a, b), (b, c), (c, a)]
+        .iter()
+        .all(|(p, q)| !longer(p.0 - q.0, p.1 - q.1, max))
 }
 
 /// A circumcircle in exact rationals: centre `(ax + nx / den, ay + ny / den)`, radius
