@@ -1,4 +1,4 @@
-//! A group member's squared distances to the candidates of its grid rows, compiled for the
+//! A query's squared distances to runs of consecutive tree points, compiled for the
 //! instruction set found: the same IEEE operations in every lane (no fused multiply-add), so
 //! the same values as the scalar loop on any CPU.
 
@@ -8,13 +8,13 @@ use super::Dist2;
 /// are at or below `t`.
 pub(super) struct RowDists<'a, D: Dist2> {
     pub(super) p: &'a [f32; 3],
-    /// Candidate index ranges, one per grid row.
+    /// Point ranges (tree positions) to read.
     pub(super) rows: &'a [(usize, usize)],
     pub(super) xs: &'a [f32],
     pub(super) ys: &'a [f32],
     pub(super) zs: &'a [f32],
     pub(super) t: D::Out,
-    /// Cleared, then the distances, row after row.
+    /// Cleared, then the distances, range after range.
     pub(super) out: &'a mut Vec<D::Out>,
 }
 

@@ -149,14 +149,14 @@ fn rings(per_ring: usize) -> Vec<[f32; 3]> {
 }
 
 #[test]
-fn both_searches_equal_brute_force_and_rings_choose_per_point() {
+fn both_searches_equal_brute_force() {
     let mut all = clouds();
     all.push(("rings", rings(360)));
     for (name, pts) in all {
         let subset: Vec<usize> = (0..pts.len()).collect();
         let knn = Knn::new(&pts, &subset).unwrap();
         for k in [1, 2, 7, 51] {
-            for search in [Search::Groups, Search::PerPoint] {
+            for search in [Search::Leaves, Search::PerPoint] {
                 let got = knn.map_neighbours_with::<Dist2F64, _>(search, k, summary::<Dist2F64>);
                 assert_eq!(
                     got,
@@ -172,26 +172,4 @@ fn both_searches_equal_brute_force_and_rings_choose_per_point() {
             }
         }
     }
-    // The shape decides: a scan's rings, points 1–6 cm apart along them and 10–80 cm apart
-    // across, are spread thin for k = 2; a volume is not.
-    let ring_pts = rings(4000);
-    let subset: Vec<usize> = (0..ring_pts.len()).collect();
-    let knn = Knn::new(&ring_pts, &subset).unwrap();
-    let k = NonZero::new(2).unwrap();
-    assert_eq!(
-        knn.search_for(k),
-        Search::PerPoint,
-        "{:?}",
-        knn.group_spread(k)
-    );
-    let mut r = rng(3);
-    let volume: Vec<[f32; 3]> = (0..20_000).map(|_| [r(), r(), r()]).collect();
-    let knn = Knn::new(&volume, &(0..volume.len()).collect::<Vec<_>>()).unwrap();
-    let k = NonZero::new(20).unwrap();
-    assert_eq!(
-        knn.search_for(k),
-        Search::Groups,
-        "{:?}",
-        knn.group_spread(k)
-    );
 }

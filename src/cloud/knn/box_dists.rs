@@ -1,0 +1,54 @@
+//! A query's squared distances to many boxes at once, stored axis by axis, in `f32`.
+
+/// Boxes, each bound of each axis in its own array.
+#[derive(Default)]
+pub(super) struct Boxes {
+    lo: [Vec<f32>; 3],
+    hi: [Vec<f32>; 3],
+}
+
+impl Boxes {
+    pub(super) fn clear(&mut self) {
+        for v in self.lo.iter_mut().chain(&mut self.hi) {
+            v.clear();
+        }
+    }
+    pub(super) fn push(&mut self, lo: [f32; 3], hi: [f32; 3]) {
+        for a in 0..3 {
+            self.lo[a].push(lo[a]);
+            self.hi[a].push(hi[a]);
+        }
+    }
+}
+
+/// One query's box distances as a unit of work for [`pulp::Arch::dispatch`]: `out` (cleared
+/// first) gets `Σ max(lo − p, p − hi, 0)²` per box, in `f32`, within a relative few 1e-7 of
+/// the exact value.
+pub(super) struct BoxDists<'a> {
+    pub(super) p: &'a [f32; 3],
+    pub(super) boxes: &'a Boxes,
+    pub(super) out: &'a mut Vec<f32>,
+}
+
+impl pulp::WithSimd for BoxDists<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let [lx, ly, lz] = &self.boxes.lo;
+        let [hx, hy, hz] = &self.boxes.hi;
+        self.out.clear();
+        self.out.resize(lx.len(), 0.0);
+        let [px, py, pz] = *self.p;
+        let gap = |p: f32, lo: f32, hi: f32| (lo - p).max(p - hi).max(0.0);
+        let bounds = lx
+            .iter()
+            .zip(hx)
+            .zip(ly.iter().zip(hy))
+            .zip(lz.iter().zip(hz));
+        for (o, (((&lx, &hx), (&ly, &hy)), (&lz, &hz))) in self.out.iter_mut().zip(bounds) {
+            let (x, y, z) = (gap(px, lx, hx), gap(py, ly, hy), gap(pz, lz, hz));
+            *o = (x * x + y * y) + z * z;
+        }
+    }
+}

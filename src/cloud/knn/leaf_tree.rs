@@ -1,0 +1,312 @@
+//! A balanced k-d tree whose leaves are runs of consecutive points, stored coordinate by
+//! coordinate, and its exact one-point k-nearest query.
+//!
+//! Each node splits its points at a multiple of the leaf size along the widest axis of its
+//! box, so every leaf but the last is full and a leaf's points are one contiguous range of
+//! the `xs`, `ys`, `zs` arrays: a search reads a leaf with one vector loop and no gather.
+//! Splitting on the widest axis keeps the leaves compact on any shape (a spinning scan's
+//! rings, a volume, a plane), unlike runs of a space-filling curve, which stretch along rings.
+
+use rayon::prelude::*;
+
+use super::Dist2;
+
+/// Subtrees of more points than this are built in parallel.
+const PAR_POINTS: usize = 8192;
+
+/// One node, in pre-order: its left child follows it, its right child is at `right`.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Node {
+    /// The tight bounding box of the node's points.
+    pub(super) lo: [f32; 3],
+    pub(super) hi: [f32; 3],
+    /// The node's points, `first..end` in tree order.
+    pub(super) first: u32,
+    pub(super) end: u32,
+    /// Index of the right child; 0 for a leaf.
+    pub(super) right: u32,
+}
+
+impl Node {
+    pub(super) fn is_leaf(&self) -> bool {
+        self.right == 0
+    }
+    pub(super) fn len(&self) -> usize {
+        (self.end - self.first) as usize
+    }
+    /// Squared distance from `q` to the box, in `f64` (0 inside). The differences of `f32`
+    /// values are exact in `f64`, so it errs only by the rounding of the squares and sums.
+    pub(super) fn dist2_to(&self, q: &[f32; 3]) -> f64 {
+        (0..3).fold(0.0, |acc, a| {
+            let (v, lo, hi) = (
+                f64::from(q[a]),
+                f64::from(self.lo[a]),
+                f64::from(self.hi[a]),
+            );
+            let d = (lo - v).max(v - hi).max(0.0);
+            acc + d * d
+        })
+    }
+    /// Squared distance between two boxes (0 where they overlap), in `f64`.
+    pub(super) fn dist2_to_box(&self, lo: &[f32; 3], hi: &[f32; 3]) -> f64 {
+        (0..3).fold(0.0, |acc, a| {
+            let d = (f64::from(self.lo[a]) - f64::from(hi[a]))
+                .max(f64::from(lo[a]) - f64::from(self.hi[a]))
+                .max(0.0);
+            acc + d * d
+        })
+    }
+    /// The box's diagonal, rounded up.
+    pub(super) fn diagonal(&self) -> f64 {
+        let d2 = (0..3).fold(0.0, |acc, a| {
+            let d = f64::from(self.hi[a]) - f64::from(self.lo[a]);
+            acc + d * d
+        });
+        d2.sqrt() * (1.0 + 1e-12)
+    }
+}
+
+/// The tree over a subset's points.
+pub(super) struct LeafTree {
+    /// The points' coordinates in tree order.
+    pub(super) xs: Vec<f32>,
+    pub(super) ys: Vec<f32>,
+    pub(super) zs: Vec<f32>,
+    /// `order[i]`: the subset position of the `i`-th point in tree order.
+    pub(super) order: Vec<u32>,
+    /// Pre-order nodes; empty for no points.
+    pub(super) nodes: Vec<Node>,
+}
+
+#[derive(Clone, Copy)]
+struct Keyed {
+    p: [f32; 3],
+    i: u32,
+}
+
+fn bounds(pts: &[Keyed]) -> ([f32; 3], [f32; 3]) {
+    pts.iter().fold(
+        ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
+        |(lo, hi), k| {
+            (
+                std::array::from_fn(|a| lo[a].min(k.p[a])),
+                std::array::from_fn(|a| hi[a].max(k.p[a])),
+            )
+        },
+    )
+}
+
+/// Builds the subtree over `pts` (tree positions from `first`) into `nodes` (exactly
+/// `2·leaves − 1` slots), guided by `hint`, a box holding the points (tight or not).
+fn build(
+    pts: &mut [Keyed],
+    first: u32,
+    nodes: &mut [Node],
+    leaf: usize,
+    hint: ([f32; 3], [f32; 3]),
+) {
+    let n = pts.len();
+    let Some((node, below)) = nodes.split_first_mut() else {
+        return;
+    };
+    #[allow(clippy::cast_possible_truncation)]
+    let end = first + n as u32;
+    if n <= leaf || below.is_empty() {
+        let (lo, hi) = bounds(pts);
+        // Along the leaf's widest axis: consecutive members of a search lie close, so each
+        // one's bound from the one before stays tight.
+        let axis = (0..3)
+            .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+            .unwrap_or(0);
+        pts.sort_unstable_by(|a, b| a.p[axis].total_cmp(&b.p[axis]));
+        *node = Node {
+            lo,
+            hi,
+            first,
+            end,
+            right: 0,
+        };
+        return;
+    }
+    let left_leaves = n.div_ceil(leaf) / 2;
+    let m = left_leaves * leaf;
+    let (lo, hi) = hint;
+    let axis = (0..3)
+        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+        .unwrap_or(0);
+    pts.select_nth_unstable_by(m, |a, b| a.p[axis].total_cmp(&b.p[axis]));
+    let split = pts.get(m).map_or(0.0, |k| k.p[axis]);
+    let (lp, rp) = pts.split_at_mut(m);
+    let (ln, rn) = below.split_at_mut((2 * left_leaves - 1).min(below.len()));
+    let (mut lh, mut rh) = (hint, hint);
+    lh.1[axis] = split;
+    rh.0[axis] = split;
+    #[allow(clippy::cast_possible_truncation)]
+    let mid = first + m as u32;
+    if n > PAR_POINTS {
+        rayon::join(
+            || build(lp, first, ln, leaf, lh),
+            || build(rp, mid, rn, leaf, rh),
+        );
+    } else {
+        build(lp, first, ln, leaf, lh);
+        build(rp, mid, rn, leaf, rh);
+    }
+    let (l, r) = (
+        ln.first().copied().unwrap_or_default(),
+        rn.first().copied().unwrap_or_default(),
+    );
+    #[allow(clippy::cast_possible_truncation)]
+    let right = 1 + ln.len() as u32;
+    *node = Node {
+        lo: std::array::from_fn(|a| l.lo[a].min(r.lo[a])),
+        hi: std::array::from_fn(|a| l.hi[a].max(r.hi[a])),
+        first,
+        end,
+        right,
+    };
+}
+
+/// Offsets `right` by `base`: children were built with indices relative to their own slice.
+fn rebase(nodes: &mut [Node]) {
+    // Each node's `right` was written relative to itself; make it absolute.
+    for (i, n) in nodes.iter_mut().enumerate() {
+        if n.right != 0 {
+            #[allow(clippy::cast_possible_truncation)]
+            {
+                n.right += i as u32;
+            }
+        }
+    }
+}
+
+impl LeafTree {
+    /// Builds the tree over `points` (subset order), leaves of `leaf` points (at least 1).
+    pub(super) fn new(points: &[[f32; 3]], leaf: usize) -> Self {
+        let leaf = leaf.max(1);
+        #[allow(clippy::cast_possible_truncation)]
+        let mut keyed: Vec<Keyed> = points
+            .par_iter()
+            .enumerate()
+            .map(|(i, &p)| Keyed { p, i: i as u32 })
+            .collect();
+        let leaves = keyed.len().div_ceil(leaf);
+        let mut nodes = vec![Node::default(); (2 * leaves).saturating_sub(1)];
+        let hint = keyed.par_chunks(4096).map(bounds).reduce(
+            || ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
+            |(a, b), (c, d)| {
+                (
+                    std::array::from_fn(|i| a[i].min(c[i])),
+                    std::array::from_fn(|i| b[i].max(d[i])),
+                )
+            },
+        );
+        build(&mut keyed, 0, &mut nodes, leaf, hint);
+        rebase(&mut nodes);
+        Self {
+            xs: keyed.iter().map(|k| k.p[0]).collect(),
+            ys: keyed.iter().map(|k| k.p[1]).collect(),
+            zs: keyed.iter().map(|k| k.p[2]).collect(),
+            order: keyed.iter().map(|k| k.i).collect(),
+            nodes,
+        }
+    }
+
+    pub(super) fn len(&self) -> usize {
+        self.xs.len()
+    }
+
+    /// The largest nodes of at most `points` points (or leaves), in tree order.
+    pub(super) fn groups(&self, points: usize) -> Vec<u32> {
+        let mut out = Vec::new();
+        let mut stack = vec![0u32];
+        while let Some(id) = stack.pop() {
+            let Some(n) = self.nodes.get(id as usize) else {
+                continue;
+            };
+            if n.is_leaf() || n.len() <= points {
+                out.push(id);
+            } else {
+                stack.push(n.right);
+                stack.push(id + 1);
+            }
+        }
+        out
+    }
+
+    /// The point at tree position `i`.
+    pub(super) fn point(&self, i: usize) -> Option<[f32; 3]> {
+        Some([*self.xs.get(i)?, *self.ys.get(i)?, *self.zs.get(i)?])
+    }
+
+    /// The `k` smallest squared distances (by `D`) from `q` to the tree's points, ascending,
+    /// into `best` (cleared first; fewer when the tree holds fewer). Exact: a node is skipped
+    /// only when its box lies farther than the current k-th distance by far more than the
+    /// rounding of either, so a point it holds could not enter the list (ties at the k-th
+    /// distance leave the same values whichever point is taken).
+    pub(super) fn nearest<D: Dist2>(
+        &self,
+        q: &[f32; 3],
+        bound: f64,
+        k: usize,
+        best: &mut Vec<D::Out>,
+        stack: &mut Vec<(u32, f64)>,
+    ) {
+        best.clear();
+        stack.clear();
+        if self.nodes.is_empty() || k == 0 {
+            return;
+        }
+        // Nodes beyond the bound hold none of the k nearest (margin far above rounding).
+        let far = bound * bound * (1.0 + 1e-5);
+        stack.push((0, 0.0));
+        while let Some((id, d2)) = stack.pop() {
+            if d2 > far {
+                continue;
+            }
+            if best.len() == k
+                && best
+                    .last()
+                    .is_some_and(|&w| d2 > D::to_f64(w) * (1.0 + 1e-5))
+            {
+                continue;
+            }
+            let Some(node) = self.nodes.get(id as usize) else {
+                continue;
+            };
+            if node.is_leaf() {
+                for i in node.first as usize..node.end as usize {
+                    let Some(p) = self.point(i) else { continue };
+                    let v = D::dist2(q, &p);
+                    if best.len() == k {
+                        if best.last().is_some_and(|w| D::cmp(&v, w).is_lt()) {
+                            best.pop();
+                        } else {
+                            continue;
+                        }
+                    }
+                    let at = best.partition_point(|w| D::cmp(w, &v).is_le());
+                    best.insert(at, v);
+                }
+                continue;
+            }
+            let (a, b) = (id + 1, node.right);
+            let (da, db) = (
+                self.nodes
+                    .get(a as usize)
+                    .map_or(f64::INFINITY, |n| n.dist2_to(q)),
+                self.nodes
+                    .get(b as usize)
+                    .map_or(f64::INFINITY, |n| n.dist2_to(q)),
+            );
+            // The nearer child is popped first.
+            if da <= db {
+                stack.push((b, db));
+                stack.push((a, da));
+            } else {
+                stack.push((a, da));
+                stack.push((b, db));
+            }
+        }
+    }
+}
