@@ -38,7 +38,6 @@ impl pulp::WithSimd for BoxDists<'_> {
         let [lx, ly, lz] = &self.boxes.lo;
         let [hx, hy, hz] = &self.boxes.hi;
         self.out.clear();
-        self.out.resize(lx.len(), 0.0);
         let [px, py, pz] = *self.p;
         let gap = |p: f32, lo: f32, hi: f32| (lo - p).max(p - hi).max(0.0);
         let bounds = lx
@@ -46,9 +45,10 @@ impl pulp::WithSimd for BoxDists<'_> {
             .zip(hx)
             .zip(ly.iter().zip(hy))
             .zip(lz.iter().zip(hz));
-        for (o, (((&lx, &hx), (&ly, &hy)), (&lz, &hz))) in self.out.iter_mut().zip(bounds) {
-            let (x, y, z) = (gap(px, lx, hx), gap(py, ly, hy), gap(pz, lz, hz));
-            *o = (x * x + y * y) + z * z;
-        }
+        self.out
+            .extend(bounds.map(|(((&lx, &hx), (&ly, &hy)), (&lz, &hz))| {
+                let (x, y, z) = (gap(px, lx, hx), gap(py, ly, hy), gap(pz, lz, hz));
+                (x * x + y * y) + z * z
+            }));
     }
 }

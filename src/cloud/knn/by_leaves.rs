@@ -200,16 +200,15 @@ impl Knn {
                 }
             }
             let t = D::below(r * r);
-            let len = s.arch.dispatch(RowDists::<D> {
+            s.arch.dispatch(RowDists::<D> {
                 p,
                 rows: &s.ranges,
                 xs: &tree.xs,
                 ys: &tree.ys,
                 zs: &tree.zs,
-                t,
                 out: &mut s.all,
             });
-            if len < k.get() {
+            if s.all.len() < k.get() {
                 continue;
             }
             if s.near.len() < s.all.len() {
@@ -221,6 +220,9 @@ impl Knn {
                     *slot = v;
                 }
                 len += usize::from(v <= t);
+            }
+            if len < k.get() {
+                continue;
             }
             let mut near = s.near.get_mut(..len).unwrap_or_default();
             if len > 2 * k.get() {
