@@ -7,7 +7,8 @@
 //! below 255); distances saturate at 255, so `k = 255` erodes everything. Here each row first
 //! gets every pixel's distance to the nearest background pixel of that row, and a pixel
 //! survives when, on every row of the disk inside the image, that distance exceeds the
-//! disk's half-width there: `O(k)` per pixel instead of a distance transform.
+//! disk's half-width there: `O(k)` per pixel instead of a distance transform. Both passes
+//! run by rows in parallel (the mask's clean-up is otherwise serial after the local Otsu).
 
 use super::ImageBuf;
 use super::otsu_local::disk_half_widths;
@@ -15,55 +16,58 @@ use super::otsu_local::disk_half_widths;
 /// Erosion of the `true` pixels by `disk(k)` (only pixels inside the image count).
 #[must_use]
 pub fn erode_disk(mask: &ImageBuf<bool>, k: u8) -> ImageBuf<bool> {
-    let (w, h) = (mask.width() as usize, mask.height() as usize);
-    if k == u8::MAX || w == 0 {
-        return ImageBuf::filled(mask.width(), mask.height(), false);
-    }
-    // Distance along the row to its nearest `false` pixel (u32::MAX: none).
-    let mut row_dist = vec![u32::MAX; w * h];
-    for (row, dist) in mask.as_slice().chunks(w).zip(row_dist.chunks_mut(w)) {
-        let mut last = None;
-        for (x, (&m, d)) in row.iter().zip(dist.iter_mut()).enumerate() {
-            if !m {
-                last = Some(x);
-            }
-            if let Some(l) = last {
-                *d = u32::try_from(x - l).unwrap_or(u32::MAX);
-            }
-        }
-        let mut next = None;
-        for (x, (&m, d)) in row.iter().zip(dist.iter_mut()).enumerate().rev() {
-            if !m {
-                next = Some(x);
-            }
-            if let Some(n) = next {
-                *d = (*d).min(u32::try_from(n - x).unwrap_or(u32::MAX));
-            }
-        }
-    }
-    let half = disk_half_widths(u32::from(k));
-    let r = usize::from(k);
-    let mut img = ImageBuf::filled(mask.width(), mask.height(), false);
-    for (y, out_row) in img.as_mut_slice().chunks_mut(w).enumerate() {
-        out_row.fill(true);
-        for (i, &hw) in half.iter().enumerate() {
-            let Some(yy) = (y + i).checked_sub(r).filter(|&yy| yy < h) else {
-                continue;
-            };
-            let hw = u32::try_from(hw).unwrap_or(u32::MAX);
-            let dist = row_dist.get(yy * w..(yy + 1) * w).unwrap_or(&[]);
-            for (o, &d) in out_row.iter_mut().zip(dist) {
-                *o &= d > hw;
-            }
-        }
-    }
-    img
+    erode_or_dilate::<false>(mask, k)
 }
 
 /// Dilation of the `true` pixels by `disk(k)`: the complement's erosion, complemented.
 #[must_use]
 pub fn dilate_disk(mask: &ImageBuf<bool>, k: u8) -> ImageBuf<bool> {
-    erode_disk(&mask.map(|m| !m), k).map(|m| !m)
+    erode_or_dilate::<true>(mask, k)
+}
+
+/// The erosion of the pixels that are `!INV`, complemented when `INV` (so `INV` dilates the
+/// `true` pixels) without building either complement. Rows run in parallel, in both passes.
+fn erode_or_dilate<const INV: bool>(mask: &ImageBuf<bool>, k: u8) -> ImageBuf<bool> {
+    let (w, h) = (mask.width() as usize, mask.height() as usize);
+    if k == u8::MAX || w == 0 {
+        return ImageBuf::filled(mask.width(), mask.height(), INV);
+    }
+    // Distance along the row to its nearest background (`INV`) pixel, saturated at
+    // `u8::MAX` (none, or farther than any half-width: those are at most `k` < 255).
+    let row_dist = ImageBuf::from_rows_par(mask.width(), mask.height(), u8::MAX, |y, dist| {
+        let row = mask.row(u32::try_from(y).unwrap_or(u32::MAX));
+        let mut run = u8::MAX;
+        for (&m, d) in row.iter().zip(dist.iter_mut()) {
+            run = if m == INV { 0 } else { run.saturating_add(1) };
+            *d = run;
+        }
+        run = u8::MAX;
+        for (&m, d) in row.iter().zip(dist.iter_mut()).rev() {
+            run = if m == INV { 0 } else { run.saturating_add(1) };
+            *d = (*d).min(run);
+        }
+    });
+    let half = disk_half_widths(u32::from(k));
+    let r = usize::from(k);
+    let dist_rows = row_dist.as_slice();
+    ImageBuf::from_rows_par(mask.width(), mask.height(), false, |y, out_row| {
+        out_row.fill(true);
+        for (i, &hw) in half.iter().enumerate() {
+            let Some(yy) = (y + i).checked_sub(r).filter(|&yy| yy < h) else {
+                continue;
+            };
+            let hw = u8::try_from(hw).unwrap_or(u8::MAX);
+            let dist = dist_rows.get(yy * w..(yy + 1) * w).unwrap_or(&[]);
+            for (o, &d) in out_row.iter_mut().zip(dist) {
+                *o &= d > hw;
+            }
+        }
+        if INV {
+            for o in out_row.iter_mut() {
+                *o = !*o;
+            }
+        }
+    })
 }
 
 #[cfg(test)]

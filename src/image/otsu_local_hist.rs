@@ -184,6 +184,17 @@ impl Window for SlidingHistogram {
             (near_lo, near_hi, false),
             (near_hi, CHUNKS, true),
         ] {
+            let (mut lo, mut hi) = (lo, hi);
+            if whole {
+                // A run's empty end chunks hold no candidate and loosen its bound (they move
+                // its first or last bin away from the occupied ones).
+                while lo < hi && pre.get(lo + 1).is_some_and(|p| p.q == pre[lo].q) {
+                    lo += 1;
+                }
+                while hi > lo && pre.get(hi - 1).is_some_and(|p| p.q == pre[hi].q) {
+                    hi -= 1;
+                }
+            }
             let (Some(&p_lo), Some(&p_hi)) = (pre.get(lo), pre.get(hi)) else {
                 continue;
             };
