@@ -25,12 +25,54 @@ pub fn dilate_disk(mask: &ImageBuf<bool>, k: u8) -> ImageBuf<bool> {
     erode_or_dilate::<true>(mask, k)
 }
 
+/// Radii up to this erode by direct shifted ANDs of the disk's rows (`(2k + 1)²` byte
+/// operations per pixel that vectorise), larger ones through the row distances.
+const DIRECT_MAX_K: u8 = 3;
+
+/// [`erode_or_dilate`] for small `k`: a pixel survives when every pixel of the disk inside
+/// the image is foreground (`!INV`).
+fn erode_direct<const INV: bool>(mask: &ImageBuf<bool>, k: u8) -> ImageBuf<bool> {
+    let (w, h) = (mask.width() as usize, mask.height() as usize);
+    let half = disk_half_widths(u32::from(k));
+    let r = usize::from(k);
+    let src = mask.as_slice();
+    ImageBuf::from_rows_par(mask.width(), mask.height(), false, |y, out_row| {
+        out_row.fill(true);
+        for (i, &hw) in half.iter().enumerate() {
+            let Some(row) = (y + i)
+                .checked_sub(r)
+                .filter(|&yy| yy < h)
+                .and_then(|yy| src.get(yy * w..(yy + 1) * w))
+            else {
+                continue;
+            };
+            // Shift `s` right and left: the pixels past the row's ends do not count.
+            for s in 0..=hw.min(w) {
+                for (o, &m) in out_row.iter_mut().zip(row.iter().skip(s)) {
+                    *o &= m != INV;
+                }
+                for (o, &m) in out_row.iter_mut().skip(s).zip(row) {
+                    *o &= m != INV;
+                }
+            }
+        }
+        if INV {
+            for o in out_row.iter_mut() {
+                *o = !*o;
+            }
+        }
+    })
+}
+
 /// The erosion of the pixels that are `!INV`, complemented when `INV` (so `INV` dilates the
 /// `true` pixels) without building either complement. Rows run in parallel, in both passes.
 fn erode_or_dilate<const INV: bool>(mask: &ImageBuf<bool>, k: u8) -> ImageBuf<bool> {
     let (w, h) = (mask.width() as usize, mask.height() as usize);
     if k == u8::MAX || w == 0 {
         return ImageBuf::filled(mask.width(), mask.height(), INV);
+    }
+    if k <= DIRECT_MAX_K {
+        return erode_direct::<INV>(mask, k);
     }
     // Distance along the row to its nearest background (`INV`) pixel, saturated at
     // `u8::MAX` (none, or farther than any half-width: those are at most `k` < 255).

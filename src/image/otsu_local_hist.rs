@@ -9,7 +9,8 @@
 //! The Otsu scan (skimage's `_kernel_otsu`, see [`crate::stats::otsu_bin`]) starts its
 //! running maximum at the exact `σ` of the previous pixel's threshold (thresholds are
 //! spatially coherent, so this is nearly the maximum) and scans that threshold's chunk first,
-//! then skips every chunk, and inside the others every bin, whose upper bound on the
+//! then skips every chunk (the far ones first as runs, halved while they may hold the
+//! maximum), and inside the others every bin, whose upper bound on the
 //! between-class variance is below the running maximum by a margin far above rounding. Only
 //! the survivors go through [`OtsuScan::add`], whose `f64` arithmetic and tie rule are
 //! skimage's.
@@ -176,51 +177,58 @@ impl Window for SlidingHistogram {
         {
             self.scan_chunk(&ctx, &mut scan, sc, lo);
         }
-        // The chunks beyond the seed's neighbours are first tested as one run each side
-        // (mostly sparse tails, pruned together); in increasing order throughout.
-        let (near_lo, near_hi) = (sc.saturating_sub(1), (sc + 2).min(CHUNKS));
-        for (lo, hi, whole) in [
-            (0, near_lo, true),
-            (near_lo, near_hi, false),
-            (near_hi, CHUNKS, true),
-        ] {
-            let (mut lo, mut hi) = (lo, hi);
-            if whole {
-                // A run's empty end chunks hold no candidate and loosen its bound (they move
-                // its first or last bin away from the occupied ones).
-                while lo < hi && pre.get(lo + 1).is_some_and(|p| p.q == pre[lo].q) {
-                    lo += 1;
-                }
-                while hi > lo && pre.get(hi - 1).is_some_and(|p| p.q == pre[hi].q) {
-                    hi -= 1;
-                }
-            }
-            let (Some(&p_lo), Some(&p_hi)) = (pre.get(lo), pre.get(hi)) else {
-                continue;
-            };
-            if lo >= hi
-                || p_lo.q == p_hi.q
-                || (whole && !ctx.may_reach(p_lo, p_hi, lo * BINS, hi * BINS - 1, scan.max_sigma()))
+        // Then the seed's neighbours one by one, and the chunks beyond them as one run each
+        // side (mostly sparse tails, pruned together), halved while their bound reaches the
+        // maximum. The order of the visits does not matter (see `OtsuScan::add`'s ties).
+        for c in sc.checked_sub(1).into_iter().chain(Some(sc + 1)) {
+            if let (Some(&lo), Some(&hi)) = (pre.get(c), pre.get(c + 1))
+                && hi.q != lo.q
+                && ctx.may_reach(lo, hi, c * BINS, c * BINS + BINS - 1, scan.max_sigma())
             {
-                continue;
-            }
-            for c in lo..hi {
-                let (Some(&lo), Some(&hi)) = (pre.get(c), pre.get(c + 1)) else {
-                    continue;
-                };
-                if c != sc
-                    && hi.q != lo.q
-                    && ctx.may_reach(lo, hi, c * BINS, c * BINS + BINS - 1, scan.max_sigma())
-                {
-                    self.scan_chunk(&ctx, &mut scan, c, lo);
-                }
+                self.scan_chunk(&ctx, &mut scan, c, lo);
             }
         }
+        self.scan_runs(&ctx, &mut scan, &pre, 0, sc.saturating_sub(1));
+        self.scan_runs(&ctx, &mut scan, &pre, (sc + 2).min(CHUNKS), CHUNKS);
         finish::<GAP>(&scan)
     }
 }
 
 impl SlidingHistogram {
+    /// Scores the chunks `lo..hi` (prefixes `pre`) that may hold a bin above the running
+    /// maximum: the run's empty end chunks are dropped (they hold no candidate and loosen the
+    /// bound), and a run whose bound reaches the maximum is halved down to single chunks.
+    fn scan_runs(
+        &self,
+        ctx: &Ctx,
+        scan: &mut OtsuScan,
+        pre: &[Prefix; CHUNKS + 1],
+        lo: usize,
+        hi: usize,
+    ) {
+        let (mut lo, mut hi) = (lo, hi.min(CHUNKS));
+        let q = |c: usize| pre.get(c).map_or(0, |p| p.q);
+        while lo < hi && q(lo + 1) == q(lo) {
+            lo += 1;
+        }
+        while hi > lo && q(hi - 1) == q(hi) {
+            hi -= 1;
+        }
+        let (Some(&p_lo), Some(&p_hi)) = (pre.get(lo), pre.get(hi)) else {
+            return;
+        };
+        if lo >= hi || !ctx.may_reach(p_lo, p_hi, lo * BINS, hi * BINS - 1, scan.max_sigma()) {
+            return;
+        }
+        if hi - lo == 1 {
+            self.scan_chunk(ctx, scan, lo, p_lo);
+        } else {
+            let mid = (lo + hi) / 2;
+            self.scan_runs(ctx, scan, pre, lo, mid);
+            self.scan_runs(ctx, scan, pre, mid, hi);
+        }
+    }
+
     /// The prefix `p` before bin `a` moved past `len` bins.
     #[inline]
     fn advance(&self, p: Prefix, a: usize, len: usize) -> Prefix {
