@@ -1,6 +1,9 @@
 //! Removal of small 8-connected components from a binary mask, by union-find over the
 //! mask's horizontal runs (what imageproc's pixel labelling gives, several times faster: a
-//! sky mask is mostly long runs).
+//! sky mask is mostly long runs). Finding the runs and painting the kept ones go by rows in
+//! parallel; only the union of the runs is serial.
+
+use rayon::prelude::*;
 
 use super::ImageBuf;
 
@@ -32,19 +35,14 @@ pub fn drop_small_components(mask: &ImageBuf<bool>, min_px: u32) -> ImageBuf<boo
     if min_px <= 1 || w == 0 {
         return mask.clone();
     }
-    let mut runs: Vec<Run> = Vec::new();
+    // Each row's runs, rows in parallel.
+    let row_runs: Vec<Vec<Run>> = mask.as_slice().par_chunks(w).map(runs_of_row).collect();
+    let mut runs: Vec<Run> = Vec::with_capacity(row_runs.iter().map(Vec::len).sum());
     // Index of each row's first run; the last entry ends the last row.
-    let mut row_start = vec![0usize];
-    for row in mask.as_slice().chunks(w) {
-        let mut x = 0;
-        while x < w {
-            let Some(x0) = row.iter().skip(x).position(|&m| m).map(|d| x + d) else {
-                break;
-            };
-            let x1 = row.iter().skip(x0).position(|&m| !m).map_or(w, |d| x0 + d);
-            runs.push(Run { x0, x1 });
-            x = x1;
-        }
+    let mut row_start = Vec::with_capacity(row_runs.len() + 1);
+    row_start.push(0usize);
+    for r in row_runs {
+        runs.extend(r);
         row_start.push(runs.len());
     }
     let mut parent: Vec<usize> = (0..runs.len()).collect();
@@ -82,18 +80,45 @@ pub fn drop_small_components(mask: &ImageBuf<bool>, min_px: u32) -> ImageBuf<boo
             *s += len;
         }
     }
-    let mut img = ImageBuf::filled(mask.width(), mask.height(), false);
-    let out = img.as_mut_slice();
-    for (y, rows) in row_start.windows(2).enumerate() {
-        for i in rows[0]..rows[1] {
+    let keep: Vec<bool> = (0..runs.len())
+        .map(|i| {
             let root = find(&mut parent, i);
-            if size.get(root).is_some_and(|&s| s >= u64::from(min_px))
-                && let Some(r) = runs.get(i)
-                && let Some(px) = out.get_mut(y * w + r.x0..y * w + r.x1)
-            {
+            size.get(root).is_some_and(|&s| s >= u64::from(min_px))
+        })
+        .collect();
+    ImageBuf::from_rows_par(mask.width(), mask.height(), false, |y, out| {
+        let (Some(&a), Some(&b)) = (row_start.get(y), row_start.get(y + 1)) else {
+            return;
+        };
+        for (r, _) in runs
+            .get(a..b)
+            .unwrap_or(&[])
+            .iter()
+            .zip(keep.get(a..b).unwrap_or(&[]))
+            .filter(|(_, k)| **k)
+        {
+            if let Some(px) = out.get_mut(r.x0..r.x1) {
                 px.fill(true);
             }
         }
+    })
+}
+
+/// The runs of `true` pixels of one row, left to right.
+fn runs_of_row(row: &[bool]) -> Vec<Run> {
+    let mut runs = Vec::new();
+    let mut x = 0;
+    while let Some(x0) = row
+        .get(x..)
+        .and_then(|r| r.iter().position(|&m| m))
+        .map(|d| x + d)
+    {
+        let x1 = row
+            .get(x0..)
+            .and_then(|r| r.iter().position(|&m| !m))
+            .map_or(row.len(), |d| x0 + d);
+        runs.push(Run { x0, x1 });
+        x = x1;
     }
-    img
+    runs
 }

@@ -250,10 +250,13 @@ impl SlidingHistogram {
             let before = p;
             p.q += u64::from(n);
             p.m += i as u64 * u64::from(n);
-            if n == 0 || i == 0 || p.q >= ctx.pop {
-                continue;
-            }
-            if ctx.t(p).powi(2) >= scan.max_sigma() * ctx.d(p.q) * MARGIN {
+            // One branch per bin, on the rare outcome: the emptiness and end tests would each
+            // be an unpredictable one.
+            let candidate = (n != 0)
+                & (i != 0)
+                & (p.q < ctx.pop)
+                & (ctx.t(p).powi(2) >= scan.max_sigma() * ctx.d(p.q) * MARGIN);
+            if candidate {
                 scan.resume(before.q, before.m);
                 let _ = scan.add(i, u64::from(n));
             }

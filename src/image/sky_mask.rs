@@ -6,6 +6,8 @@ use image::{GrayImage, Luma};
 #[cfg(test)]
 use imageproc::region_labelling::{Connectivity, connected_components};
 
+use rayon::prelude::*;
+
 use super::ImageBuf;
 use super::binary_components::drop_small_components;
 use super::binary_morphology::{dilate_disk, erode_disk};
@@ -110,7 +112,7 @@ fn drop_small_components_imageproc(mask: &ImageBuf<bool>, min_px: u32) -> ImageB
 }
 
 fn count(mask: &ImageBuf<bool>) -> u64 {
-    mask.as_slice().iter().filter(|&&s| s).count() as u64
+    mask.as_slice().par_iter().filter(|&&s| s).count() as u64
 }
 
 /// The sky mask of an 8-bit gray image: sky where `gray ≥ local_otsu(gray, disk(radius))`
@@ -121,13 +123,33 @@ fn count(mask: &ImageBuf<bool>) -> u64 {
 #[must_use]
 pub fn sky_mask(gray: &ImageBuf<u8>, params: &SkyMaskParams) -> SkyMask {
     let split = local_otsu_with_gap(gray, params.radius_px);
-    let thresholds = split.map(|(t, _)| t);
-    let mut hist = vec![0u64; 256];
-    for &g in gray.as_slice() {
-        if let Some(h) = hist.get_mut(usize::from(g)) {
-            *h += 1;
+    // What follows the local Otsu would otherwise run on one core: rows (and blocks for the
+    // histogram, whose integer sums do not depend on the split) run in parallel.
+    let thresholds = ImageBuf::from_rows_par(gray.width(), gray.height(), 0, |y, row| {
+        let y = u32::try_from(y).unwrap_or(u32::MAX);
+        for (o, &(t, _)) in row.iter_mut().zip(split.row(y)) {
+            *o = t;
         }
-    }
+    });
+    let hist = gray
+        .as_slice()
+        .par_chunks(1 << 16)
+        .map(|block| {
+            let mut h = [0u64; 256];
+            for &g in block {
+                h[usize::from(g)] += 1;
+            }
+            h
+        })
+        .reduce(
+            || [0u64; 256],
+            |mut a, b| {
+                for (x, y) in a.iter_mut().zip(b) {
+                    *x += y;
+                }
+                a
+            },
+        );
     let global = crate::stats::otsu_bin(&hist);
     // `split` is computed from `gray`: the same size, row for row.
     debug_assert_eq!(
