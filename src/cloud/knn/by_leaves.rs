@@ -102,7 +102,11 @@ impl Knn {
             return guess;
         };
         let members = node.first as usize..node.end as usize;
-        if node.lo == node.hi && node.len() >= k.get() {
+        let copies = node.lo == node.hi
+            && tree
+                .ancestor_with(group, k.get())
+                .is_some_and(|a| a.len() >= k.get() && a.lo == a.hi);
+        if copies {
             // Exact copies, at least k of them: k zero distances each.
             s.zeros.resize(k.get(), D::ZERO);
             let zeros = s.zeros.get(..k.get()).unwrap_or_default();

@@ -216,6 +216,31 @@ impl LeafTree {
         self.xs.len()
     }
 
+    /// The smallest node holding `id`'s points and at least `k` points (the root when none
+    /// does).
+    pub(super) fn ancestor_with(&self, id: u32, k: usize) -> Option<&Node> {
+        let target = self.nodes.get(id as usize)?;
+        let mut at = 0u32;
+        let mut best = self.nodes.first()?;
+        loop {
+            let n = self.nodes.get(at as usize)?;
+            if n.len() < k {
+                return Some(best);
+            }
+            best = n;
+            if at == id || n.is_leaf() {
+                return Some(best);
+            }
+            // Children split the points at the right child's first point.
+            let right = self.nodes.get(n.right as usize)?;
+            at = if target.first < right.first {
+                at + 1
+            } else {
+                n.right
+            };
+        }
+    }
+
     /// The largest nodes of at most `points` points (or leaves), in tree order.
     pub(super) fn groups(&self, points: usize) -> Vec<u32> {
         let mut out = Vec::new();
@@ -264,12 +289,16 @@ impl LeafTree {
             if d2 > far {
                 continue;
             }
-            if best.len() == k
-                && best
-                    .last()
-                    .is_some_and(|&w| d2 > D::to_f64(w) * (1.0 + 1e-5))
-            {
-                continue;
+            if best.len() == k {
+                let w = best.last().map_or(f64::INFINITY, |&w| D::to_f64(w));
+                // k zeros (exact copies) cannot be bettered: stop, or a point with thousands
+                // of copies (no-returns kept as points) would read them all.
+                if w == 0.0 {
+                    break;
+                }
+                if d2 > w * (1.0 + 1e-5) {
+                    continue;
+                }
             }
             let Some(node) = self.nodes.get(id as usize) else {
                 continue;

@@ -173,3 +173,37 @@ fn both_searches_equal_brute_force() {
         }
     }
 }
+
+#[test]
+fn many_exact_copies_are_answered_without_reading_them_all() {
+    // 60k no-returns kept as points at the origin among scattered returns: a search reading
+    // every copy for every copy would take minutes; the answers are k zeros for each copy.
+    let mut r = rng(5);
+    let mut pts: Vec<[f32; 3]> = vec![[0.0; 3]; 60_000];
+    pts.extend((0..3000).map(|_| [r() * 10.0 + 1.0, r() * 10.0, r()]));
+    let subset: Vec<usize> = (0..pts.len()).collect();
+    let knn = Knn::new(&pts, &subset).unwrap();
+    for k in [7, 51] {
+        for search in [Search::Leaves, Search::PerPoint] {
+            let got = knn.map_neighbours_with::<Dist2F64, _>(search, k, summary::<Dist2F64>);
+            assert!(
+                got.iter()
+                    .take(60_000)
+                    .all(|&(sum, last, n)| sum == 0.0 && last == 0.0 && n == k),
+                "k={k} {search:?}"
+            );
+            let scattered: Vec<[f32; 3]> = pts.get(60_000..).unwrap().to_vec();
+            // The scattered points' neighbours: brute force over all points.
+            for (i, p) in scattered.iter().enumerate().step_by(97) {
+                let mut d: Vec<f64> = pts.iter().map(|q| Dist2F64::dist2(p, q)).collect();
+                d.sort_unstable_by(f64::total_cmp);
+                d.truncate(k);
+                assert_eq!(
+                    got[60_000 + i],
+                    summary::<Dist2F64>(&d),
+                    "k={k} {search:?} {i}"
+                );
+            }
+        }
+    }
+}
