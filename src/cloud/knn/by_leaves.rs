@@ -119,8 +119,7 @@ impl Knn {
                 // Proved for every member: its k-th distance ≤ the first member's + the
                 // distance between them ≤ the first member's + the box diagonal.
                 let p = tree.point(node.first as usize).unwrap_or_default();
-                let (r, d2) = self.one_point::<D, R>(&p, f64::INFINITY, k, f, s);
-                drop(r);
+                let (_, d2) = self.one_point::<D, R>(&p, f64::INFINITY, k, f, s);
                 (d2.sqrt() * (1.0 + 1e-5) + node.diagonal()) * (1.0 + 1e-9)
             }
         };
