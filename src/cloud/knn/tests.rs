@@ -207,3 +207,47 @@ fn many_exact_copies_are_answered_without_reading_them_all() {
         }
     }
 }
+
+mod props {
+    use proptest::prelude::*;
+
+    use super::*;
+
+    /// A cloud from a coarse lattice (ties and exact copies are common) stretched per axis
+    /// (rings, planes, lines), optionally far from the origin (f32 rounding).
+    fn cloud() -> impl Strategy<Value = Vec<[f32; 3]>> {
+        (
+            prop::collection::vec((0u8..12, 0u8..12, 0u8..4), 1..300),
+            (0.001f32..5.0, 0.001f32..5.0, 0.0f32..2.0),
+            prop::bool::ANY,
+        )
+            .prop_map(|(cells, (sx, sy, sz), far)| {
+                let base = if far { 500.0 } else { 0.0 };
+                cells
+                    .into_iter()
+                    .map(|(x, y, z)| {
+                        [
+                            base + f32::from(x) * sx,
+                            -base + f32::from(y) * sy,
+                            f32::from(z) * sz,
+                        ]
+                    })
+                    .collect()
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(96))]
+        #[test]
+        fn leaves_and_per_point_equal_brute_force(pts in cloud(), k in 1usize..60) {
+            let subset: Vec<usize> = (0..pts.len()).collect();
+            let knn = Knn::new(&pts, &subset).unwrap();
+            for search in [Search::Leaves, Search::PerPoint] {
+                let got = knn.map_neighbours_with::<Dist2F64, _>(search, k, summary::<Dist2F64>);
+                prop_assert_eq!(got, brute::<Dist2F64>(&pts, k), "{:?} f64", search);
+                let got = knn.map_neighbours_with::<Dist2F32, _>(search, k, summary::<Dist2F32>);
+                prop_assert_eq!(got, brute::<Dist2F32>(&pts, k), "{:?} f32", search);
+            }
+        }
+    }
+}
