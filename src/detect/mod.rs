@@ -21,6 +21,7 @@ mod pick_order;
 mod region_grow;
 mod threshold;
 
+pub use crate::stats::histogram;
 pub use calyx::{Calyx, find_calyx, refine_calyx};
 pub use colour_feature::{ColourFeature, colour_feature};
 pub use colour_input::colour_input;
@@ -39,6 +40,4 @@ pub use mask_cleanup::{clean_mask, fill_holes};
 pub use ncc_track::{TrackConfig, TrackInput, patch_ncc, track_fruits};
 pub use pick_order::{PickOrder, pick_ranks};
 pub use region_grow::region_grow;
-pub use threshold::{
-    ThresholdMethod, histogram, iterative_threshold, otsu_threshold, select_threshold,
-};
+pub use threshold::{ThresholdMethod, iterative_threshold, otsu_threshold, select_threshold};

@@ -13,18 +13,6 @@ pub enum ThresholdMethod {
     Iterative,
 }
 
-/// The 256-bin histogram of an 8-bit image's pixels.
-#[must_use]
-pub fn histogram(pixels: &[u8]) -> [u64; 256] {
-    let mut h = [0u64; 256];
-    for &p in pixels {
-        if let Some(b) = h.get_mut(usize::from(p)) {
-            *b += 1;
-        }
-    }
-    h
-}
-
 /// Otsu's threshold of the levels `lo..=255` of `hist`: pixels `> t` are the upper class.
 /// `None` when fewer than two levels there hold pixels.
 #[must_use]

@@ -134,13 +134,7 @@ pub fn sky_mask(gray: &ImageBuf<u8>, params: &SkyMaskParams) -> SkyMask {
     let hist = gray
         .as_slice()
         .par_chunks(1 << 16)
-        .map(|block| {
-            let mut h = [0u64; 256];
-            for &g in block {
-                h[usize::from(g)] += 1;
-            }
-            h
-        })
+        .map(crate::stats::histogram)
         .reduce(
             || [0u64; 256],
             |mut a, b| {

@@ -135,7 +135,6 @@ impl Knn {
             }
             return upper_quartile(&mut s.dks);
         }
-        s.dks.clear();
         let safe = reach * (1.0 - 1e-9);
         s.done.clear();
         for i in members {
@@ -158,9 +157,10 @@ impl Knn {
                 out.push(r);
                 d2.sqrt()
             };
-            s.dks.push(dk);
             s.done.push((q, dk));
         }
+        s.dks.clear();
+        s.dks.extend(s.done.iter().map(|&(_, dk)| dk));
         upper_quartile(&mut s.dks)
     }
 
@@ -240,8 +240,8 @@ impl Knn {
         None
     }
 
-    /// Fills `s.list` with the leaves whose box lies within `reach` of `node`'s box, in tree
-    /// order; false (list unusable) as soon as they hold more than `cap` points.
+    /// Fills `s.boxes` and `s.spans` with the leaves whose box lies within `reach` of `node`'s
+    /// box, in tree order; false (list unusable) as soon as they hold more than `cap` points.
     fn list_leaves(
         &self,
         node: &super::leaf_tree::Node,

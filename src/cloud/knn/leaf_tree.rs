@@ -84,27 +84,34 @@ struct Keyed {
     i: u32,
 }
 
-fn bounds(pts: &[Keyed]) -> ([f32; 3], [f32; 3]) {
-    pts.iter().fold(
-        ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
-        |(lo, hi), k| {
-            (
-                std::array::from_fn(|a| lo[a].min(k.p[a])),
-                std::array::from_fn(|a| hi[a].max(k.p[a])),
-            )
-        },
+/// An axis-aligned box, `(lo, hi)`.
+type Aabb = ([f32; 3], [f32; 3]);
+
+/// The box holding no point.
+const EMPTY: Aabb = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+
+fn union((alo, ahi): Aabb, (blo, bhi): Aabb) -> Aabb {
+    (
+        std::array::from_fn(|a| alo[a].min(blo[a])),
+        std::array::from_fn(|a| ahi[a].max(bhi[a])),
     )
 }
 
+fn bounds(pts: &[Keyed]) -> Aabb {
+    pts.iter().fold(EMPTY, |b, k| union(b, (k.p, k.p)))
+}
+
+/// The axis along which `b` is widest.
+fn widest_axis((lo, hi): Aabb) -> usize {
+    (0..3)
+        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+        .unwrap_or(0)
+}
+
 /// Builds the subtree over `pts` (tree positions from `first`) into `nodes` (exactly
-/// `2·leaves − 1` slots), guided by `hint`, a box holding the points (tight or not).
-fn build(
-    pts: &mut [Keyed],
-    first: u32,
-    nodes: &mut [Node],
-    leaf: usize,
-    hint: ([f32; 3], [f32; 3]),
-) {
+/// `2·leaves − 1` slots, the first of them node `at` of the whole tree), guided by `hint`, a
+/// box holding the points (tight or not).
+fn build(pts: &mut [Keyed], first: u32, nodes: &mut [Node], at: u32, leaf: usize, hint: Aabb) {
     let n = pts.len();
     let Some((node, below)) = nodes.split_first_mut() else {
         return;
@@ -115,9 +122,7 @@ fn build(
         let (lo, hi) = bounds(pts);
         // Along the leaf's widest axis: consecutive members of a search lie close, so each
         // one's bound from the one before stays tight.
-        let axis = (0..3)
-            .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
-            .unwrap_or(0);
+        let axis = widest_axis((lo, hi));
         pts.sort_unstable_by(|a, b| a.p[axis].total_cmp(&b.p[axis]));
         *node = Node {
             lo,
@@ -130,10 +135,7 @@ fn build(
     }
     let left_leaves = n.div_ceil(leaf) / 2;
     let m = left_leaves * leaf;
-    let (lo, hi) = hint;
-    let axis = (0..3)
-        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
-        .unwrap_or(0);
+    let axis = widest_axis(hint);
     pts.select_nth_unstable_by(m, |a, b| a.p[axis].total_cmp(&b.p[axis]));
     let split = pts.get(m).map_or(0.0, |k| k.p[axis]);
     let (lp, rp) = pts.split_at_mut(m);
@@ -142,42 +144,28 @@ fn build(
     lh.1[axis] = split;
     rh.0[axis] = split;
     #[allow(clippy::cast_possible_truncation)]
-    let mid = first + m as u32;
+    let (mid, right) = (first + m as u32, at + 1 + ln.len() as u32);
     if n > PAR_POINTS {
         rayon::join(
-            || build(lp, first, ln, leaf, lh),
-            || build(rp, mid, rn, leaf, rh),
+            || build(lp, first, ln, at + 1, leaf, lh),
+            || build(rp, mid, rn, right, leaf, rh),
         );
     } else {
-        build(lp, first, ln, leaf, lh);
-        build(rp, mid, rn, leaf, rh);
+        build(lp, first, ln, at + 1, leaf, lh);
+        build(rp, mid, rn, right, leaf, rh);
     }
     let (l, r) = (
         ln.first().copied().unwrap_or_default(),
         rn.first().copied().unwrap_or_default(),
     );
-    #[allow(clippy::cast_possible_truncation)]
-    let right = 1 + ln.len() as u32;
+    let (lo, hi) = union((l.lo, l.hi), (r.lo, r.hi));
     *node = Node {
-        lo: std::array::from_fn(|a| l.lo[a].min(r.lo[a])),
-        hi: std::array::from_fn(|a| l.hi[a].max(r.hi[a])),
+        lo,
+        hi,
         first,
         end,
         right,
     };
-}
-
-/// Offsets `right` by `base`: children were built with indices relative to their own slice.
-fn rebase(nodes: &mut [Node]) {
-    // Each node's `right` was written relative to itself; make it absolute.
-    for (i, n) in nodes.iter_mut().enumerate() {
-        if n.right != 0 {
-            #[allow(clippy::cast_possible_truncation)]
-            {
-                n.right += i as u32;
-            }
-        }
-    }
 }
 
 impl LeafTree {
@@ -192,17 +180,8 @@ impl LeafTree {
             .collect();
         let leaves = keyed.len().div_ceil(leaf);
         let mut nodes = vec![Node::default(); (2 * leaves).saturating_sub(1)];
-        let hint = keyed.par_chunks(4096).map(bounds).reduce(
-            || ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
-            |(a, b), (c, d)| {
-                (
-                    std::array::from_fn(|i| a[i].min(c[i])),
-                    std::array::from_fn(|i| b[i].max(d[i])),
-                )
-            },
-        );
-        build(&mut keyed, 0, &mut nodes, leaf, hint);
-        rebase(&mut nodes);
+        let hint = keyed.par_chunks(4096).map(bounds).reduce(|| EMPTY, union);
+        build(&mut keyed, 0, &mut nodes, 0, leaf, hint);
         Self {
             xs: keyed.iter().map(|k| k.p[0]).collect(),
             ys: keyed.iter().map(|k| k.p[1]).collect(),

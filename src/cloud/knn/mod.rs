@@ -35,7 +35,7 @@ pub(crate) use morton::{copy_runs, morton_order};
 pub struct KnnError {
     /// Points in the tree.
     pub points: usize,
-    /// kiddo's message.
+    /// Why: too many points for the tree's indices, or kiddo's message (the `f64` path).
     pub reason: String,
 }
 
@@ -58,7 +58,7 @@ const LEAF_POINTS: usize = 16;
 /// Which search [`Knn::map_neighbours_with`] runs (both are exact: the results are the same).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Search {
-    /// The members of each leaf share one list of the leaves near it.
+    /// The points of each small subtree share one list of the leaves near it.
     Leaves,
     /// One tree query per point (the tests' second opinion).
     #[cfg(test)]
@@ -158,9 +158,9 @@ struct Scratch<O> {
     spans: Vec<(u32, u32)>,
     /// Squared distances from a member to the listed boxes.
     box_d2: Vec<f32>,
-
     /// A member's point ranges to read.
     ranges: Vec<(usize, usize)>,
+    /// The k-th distances of a group's members, for its upper quartile.
     dks: Vec<f64>,
     /// The members answered so far: position and k-th distance.
     done: Vec<([f64; 3], f64)>,
@@ -177,7 +177,6 @@ impl<O> Default for Scratch<O> {
             boxes: box_dists::Boxes::default(),
             spans: Vec::new(),
             box_d2: Vec::new(),
-
             ranges: Vec::new(),
             dks: Vec::new(),
             done: Vec::new(),
