@@ -34,7 +34,12 @@ fn main() {
         passes: 1,
         semantics: SorSemantics::Open3d,
     };
-    let (sor_s, out) = best_of(3, || {
+    // More repeats (`SOR_REPEATS`) make the best time steadier on a shared machine.
+    let repeats = std::env::var("SOR_REPEATS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
+    let (sor_s, out) = best_of(repeats, || {
         statistical_outlier_removal(cloud.xyz_m(), &params).unwrap()
     });
     let AnyImage::Gray8(gray) = lidarstereo::io::read_image(Path::new(&a[4])).unwrap() else {

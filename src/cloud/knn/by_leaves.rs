@@ -34,19 +34,22 @@ const GUESS_MARGIN: f64 = 1.6;
 /// are answered by their own tree queries (a group of scattered outliers spans metres).
 const LIST_OVER_NEED: usize = 200;
 
+/// A member's radius starts from the nearest of this many members answered just before it.
+const NEAREST_OF: usize = 4;
+
 impl Knn {
-    /// The grouped search, results in tree order.
+    /// The grouped search, results in tree order (run after run).
     pub(super) fn by_leaves<D, R>(
         &self,
         k: NonZero<usize>,
         f: &(impl Fn(&[D::Out]) -> R + Sync),
-    ) -> Vec<R>
+    ) -> Vec<Vec<R>>
     where
         D: Dist2,
         R: Send + Sync + Copy,
     {
         let groups = self.tree.groups(GROUP);
-        let runs: Vec<Vec<R>> = groups
+        groups
             .par_chunks(RUN)
             .map_init(Scratch::<D::Out>::default, |s, run| {
                 let mut out = Vec::new();
@@ -58,8 +61,7 @@ impl Knn {
                 }
                 out
             })
-            .collect();
-        runs.into_iter().flatten().collect()
+            .collect()
     }
 
     /// One point's neighbours by its own tree query, and its k-th squared distance; `bound`
@@ -141,7 +143,8 @@ impl Knn {
             let p = tree.point(i).unwrap_or_default();
             let q = p.map(f64::from);
             // The nearest member answered so far bounds this one's k-th distance.
-            let (tight, first_r) = nearest_done(&s.done, &q)
+            let recent = s.done.len().saturating_sub(NEAREST_OF);
+            let (tight, first_r) = nearest_done(s.done.get(recent..).unwrap_or_default(), &q)
                 .map_or((f64::INFINITY, reach / GUESS_MARGIN), |(d2, dk)| {
                     ((dk + d2.sqrt()) * (1.0 + 1e-5), dk)
                 });
@@ -152,8 +155,14 @@ impl Knn {
                 dk
             } else {
                 // Far from the others (an isolated return): its own tree query, pruned from
-                // the start by its proved bound.
-                let (r, d2) = self.one_point::<D, R>(&p, tight, k, f, s);
+                // the start by its proved bound, or by the k-th nearest of the points its last
+                // try read when they were at least k.
+                let read = (s.all.len() >= k.get()).then(|| {
+                    let (_, kth, _) = s.all.select_nth_unstable_by(k.get() - 1, D::cmp);
+                    D::to_f64(*kth).sqrt() * (1.0 + 1e-9)
+                });
+                let bound = read.map_or(tight, |b| b.min(tight));
+                let (r, d2) = self.one_point::<D, R>(&p, bound, k, f, s);
                 out.push(r);
                 d2.sqrt()
             };
@@ -192,11 +201,19 @@ impl Knn {
             // A box within r of p passes whatever the f32 rounding (a few 1e-7 relative).
             #[allow(clippy::cast_possible_truncation)]
             let r2 = (r * r * (1.0 + 2e-5)) as f32;
-            s.ranges.clear();
-            for (&d2, &(a, b)) in s.box_d2.iter().zip(&s.spans) {
-                if d2 > r2 {
-                    continue;
+            // The leaves hit, gathered without a branch per listed leaf (which of them a
+            // member's radius reaches is not predictable), then runs of them merged.
+            s.hits.clear();
+            s.hits.resize(s.spans.len(), (0, 0));
+            let mut hit = 0usize;
+            for (&d2, &span) in s.box_d2.iter().zip(&s.spans) {
+                if let Some(slot) = s.hits.get_mut(hit) {
+                    *slot = span;
                 }
+                hit += usize::from(d2 <= r2);
+            }
+            s.ranges.clear();
+            for &(a, b) in s.hits.get(..hit).unwrap_or_default() {
                 match s.ranges.last_mut() {
                     Some(last) if last.1 == a as usize => last.1 = b as usize,
                     _ => s.ranges.push((a as usize, b as usize)),
@@ -241,7 +258,8 @@ impl Knn {
     }
 
     /// Fills `s.boxes` and `s.spans` with the leaves whose box lies within `reach` of `node`'s
-    /// box, in tree order; false (list unusable) as soon as they hold more than `cap` points.
+    /// box (and perhaps a few just beyond it), in tree order; false (list unusable) as soon as
+    /// they hold more than `cap` points.
     fn list_leaves(
         &self,
         node: &super::leaf_tree::Node,
@@ -252,20 +270,24 @@ impl Knn {
         let nodes = &self.tree.nodes;
         s.boxes.clear();
         s.spans.clear();
-        s.stack.clear();
-        if nodes.is_empty() {
-            return true;
+        s.ids.clear();
+        // Box gaps in `f32` err by a few 1e-7 relative: the margin keeps every leaf within
+        // `reach`, whatever the rounding.
+        #[allow(clippy::cast_possible_truncation)]
+        let r2 = (reach * reach * (1.0 + 1e-5)) as f32;
+        let near = |id: u32| {
+            nodes
+                .get(id as usize)
+                .is_some_and(|n| n.gap2_f32(&node.lo, &node.hi) <= r2)
+        };
+        if near(0) {
+            s.ids.push(0);
         }
-        let r2 = reach * reach * (1.0 + 1e-9);
-        s.stack.push((0, 0.0));
         let mut total = 0usize;
-        while let Some((id, _)) = s.stack.pop() {
+        while let Some(id) = s.ids.pop() {
             let Some(n) = nodes.get(id as usize) else {
                 continue;
             };
-            if n.dist2_to_box(&node.lo, &node.hi) > r2 {
-                continue;
-            }
             if n.is_leaf() {
                 total += n.len();
                 if total > cap {
@@ -275,8 +297,12 @@ impl Knn {
                 s.spans.push((n.first, n.end));
             } else {
                 // Left popped first: the list comes out in tree order.
-                s.stack.push((n.right, 0.0));
-                s.stack.push((id + 1, 0.0));
+                if near(n.right) {
+                    s.ids.push(n.right);
+                }
+                if near(id + 1) {
+                    s.ids.push(id + 1);
+                }
             }
         }
         true

@@ -47,14 +47,12 @@ impl Node {
             acc + d * d
         })
     }
-    /// Squared distance between two boxes (0 where they overlap), in `f64`.
-    pub(super) fn dist2_to_box(&self, lo: &[f32; 3], hi: &[f32; 3]) -> f64 {
-        (0..3).fold(0.0, |acc, a| {
-            let d = (f64::from(self.lo[a]) - f64::from(hi[a]))
-                .max(f64::from(lo[a]) - f64::from(self.hi[a]))
-                .max(0.0);
-            acc + d * d
-        })
+    /// Squared distance between two boxes (0 where they overlap), in `f32`: within a few
+    /// 1e-7 relative of the exact value.
+    pub(super) fn gap2_f32(&self, lo: &[f32; 3], hi: &[f32; 3]) -> f32 {
+        let gap = |a: usize| (self.lo[a] - hi[a]).max(lo[a] - self.hi[a]).max(0.0);
+        let (x, y, z) = (gap(0), gap(1), gap(2));
+        (x * x + y * y) + z * z
     }
     /// The box's diagonal, rounded up.
     pub(super) fn diagonal(&self) -> f64 {
@@ -108,6 +106,45 @@ fn widest_axis((lo, hi): Aabb) -> usize {
         .unwrap_or(0)
 }
 
+/// `v`'s position in `f32::total_cmp`'s order, as an integer.
+fn total_key(v: f32) -> i32 {
+    #[allow(clippy::cast_possible_wrap)]
+    let b = v.to_bits() as i32;
+    #[allow(clippy::cast_sign_loss, clippy::cast_possible_wrap)]
+    let flip = (((b >> 31) as u32) >> 1) as i32;
+    b ^ flip
+}
+
+/// Sorts `pts` along `axis` (ties in their given order). A leaf's few points are ranked by
+/// counting, free of the branches an insertion sort mispredicts: a third of the build's
+/// time went to sorting leaves before.
+fn sort_along(pts: &mut [Keyed], axis: usize) {
+    const SMALL: usize = 16;
+    if pts.len() > SMALL {
+        pts.sort_by(|a, b| a.p[axis].total_cmp(&b.p[axis]));
+        return;
+    }
+    let mut keys = [i32::MAX; SMALL];
+    for (key, k) in keys.iter_mut().zip(pts.iter()) {
+        *key = total_key(k.p[axis]);
+    }
+    let mut sorted = [Keyed { p: [0.0; 3], i: 0 }; SMALL];
+    for (i, k) in pts.iter().enumerate() {
+        let key = keys.get(i).copied().unwrap_or(i32::MAX);
+        // Smaller keys, and equal keys given earlier, go first.
+        let rank: usize = keys
+            .iter()
+            .enumerate()
+            .map(|(j, &o)| usize::from((o < key) | ((o == key) & (j < i))))
+            .sum();
+        if let Some(slot) = sorted.get_mut(rank) {
+            *slot = *k;
+        }
+    }
+    let n = pts.len();
+    pts.copy_from_slice(sorted.get(..n).unwrap_or_default());
+}
+
 /// Builds the subtree over `pts` (tree positions from `first`) into `nodes` (exactly
 /// `2·leaves − 1` slots, the first of them node `at` of the whole tree), guided by `hint`, a
 /// box holding the points (tight or not).
@@ -123,7 +160,7 @@ fn build(pts: &mut [Keyed], first: u32, nodes: &mut [Node], at: u32, leaf: usize
         // Along the leaf's widest axis: consecutive members of a search lie close, so each
         // one's bound from the one before stays tight.
         let axis = widest_axis((lo, hi));
-        pts.sort_unstable_by(|a, b| a.p[axis].total_cmp(&b.p[axis]));
+        sort_along(pts, axis);
         *node = Node {
             lo,
             hi,
@@ -169,24 +206,29 @@ fn build(pts: &mut [Keyed], first: u32, nodes: &mut [Node], at: u32, leaf: usize
 }
 
 impl LeafTree {
-    /// Builds the tree over `points` (subset order), leaves of `leaf` points (at least 1).
-    pub(super) fn new(points: &[[f32; 3]], leaf: usize) -> Self {
+    /// Builds the tree over the points `xyz_m[subset[..]]` (every index in range), leaves of
+    /// `leaf` points (at least 1); `order` refers to positions in `subset`.
+    pub(super) fn new(xyz_m: &[[f32; 3]], subset: &[usize], leaf: usize) -> Self {
         let leaf = leaf.max(1);
         #[allow(clippy::cast_possible_truncation)]
-        let mut keyed: Vec<Keyed> = points
+        let mut keyed: Vec<Keyed> = subset
             .par_iter()
             .enumerate()
-            .map(|(i, &p)| Keyed { p, i: i as u32 })
+            .map(|(i, &at)| Keyed {
+                p: xyz_m.get(at).copied().unwrap_or_default(),
+                i: i as u32,
+            })
             .collect();
         let leaves = keyed.len().div_ceil(leaf);
         let mut nodes = vec![Node::default(); (2 * leaves).saturating_sub(1)];
         let hint = keyed.par_chunks(4096).map(bounds).reduce(|| EMPTY, union);
         build(&mut keyed, 0, &mut nodes, 0, leaf, hint);
+        let axis = |a: usize| keyed.par_iter().map(|k| k.p[a]).collect();
         Self {
-            xs: keyed.iter().map(|k| k.p[0]).collect(),
-            ys: keyed.iter().map(|k| k.p[1]).collect(),
-            zs: keyed.iter().map(|k| k.p[2]).collect(),
-            order: keyed.iter().map(|k| k.i).collect(),
+            xs: axis(0),
+            ys: axis(1),
+            zs: axis(2),
+            order: keyed.par_iter().map(|k| k.i).collect(),
             nodes,
         }
     }
@@ -314,6 +356,40 @@ impl LeafTree {
             } else {
                 stack.push((a, da));
                 stack.push((b, db));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn leaf_sort_matches_a_stable_comparison_sort() {
+        let mut seed = 11u64;
+        for n in 0..=20 {
+            for axis in 0..3 {
+                #[allow(clippy::cast_possible_truncation)]
+                let pts: Vec<Keyed> = (0..n)
+                    .map(|i| {
+                        seed = seed
+                            .wrapping_mul(6_364_136_223_846_793_005)
+                            .wrapping_add(1_442_695_040_888_963_407);
+                        // Few distinct values, signed zeros among them: ties everywhere.
+                        let v = [-1.5, -0.0, 0.0, 0.0, 2.25, 1e30][(seed >> 61) as usize % 6];
+                        Keyed {
+                            p: [v, -v, v * 0.5],
+                            i,
+                        }
+                    })
+                    .collect();
+                let mut got = pts.clone();
+                sort_along(&mut got, axis);
+                let mut want = pts;
+                want.sort_by(|a, b| a.p[axis].total_cmp(&b.p[axis]));
+                let ids = |v: &[Keyed]| v.iter().map(|k| k.i).collect::<Vec<_>>();
+                assert_eq!(ids(&got), ids(&want), "n = {n}, axis {axis}");
             }
         }
     }

@@ -69,18 +69,25 @@ impl Knn {
     /// Builds the tree. Every index in `subset` must be in range (the callers pass indices
     /// produced from `xyz_m` itself); an index out of range is left out of the tree.
     pub(crate) fn new(xyz_m: &[[f32; 3]], subset: &[usize]) -> Result<Self, KnnError> {
-        let points: Vec<[f32; 3]> = subset
-            .iter()
-            .filter_map(|&i| xyz_m.get(i).copied())
-            .collect();
-        if u32::try_from(points.len()).is_err() {
+        let in_range: Vec<usize>;
+        let subset = if subset.par_iter().all(|&i| i < xyz_m.len()) {
+            subset
+        } else {
+            in_range = subset
+                .iter()
+                .copied()
+                .filter(|&i| i < xyz_m.len())
+                .collect();
+            &in_range
+        };
+        if u32::try_from(subset.len()).is_err() {
             return Err(KnnError {
-                points: points.len(),
+                points: subset.len(),
                 reason: "more than 2^32 − 1 points".to_owned(),
             });
         }
         Ok(Self {
-            tree: LeafTree::new(&points, LEAF_POINTS),
+            tree: LeafTree::new(xyz_m, subset, LEAF_POINTS),
         })
     }
 
@@ -115,21 +122,23 @@ impl Knn {
         let Some(k) = NonZero::new(k.min(self.len())) else {
             return Vec::new();
         };
-        let sorted = match search {
+        let runs = match search {
             Search::Leaves => self.by_leaves::<D, R>(k, &f),
             #[cfg(test)]
-            Search::PerPoint => self.per_point::<D, R>(k, &f),
+            Search::PerPoint => vec![self.per_point::<D, R>(k, &f)],
         };
-        // Back to subset order.
-        let mut rank = vec![0usize; sorted.len()];
-        for (i, &pos) in self.tree.order.iter().enumerate() {
-            if let Some(r) = rank.get_mut(pos as usize) {
-                *r = i;
+        // Back to subset order: one pass of scattered writes.
+        let mut sorted = runs.iter().flatten();
+        let Some(&first) = sorted.next() else {
+            return Vec::new();
+        };
+        let mut out = vec![first; self.len()];
+        for (&pos, &r) in self.tree.order.iter().zip(runs.iter().flatten()) {
+            if let Some(slot) = out.get_mut(pos as usize) {
+                *slot = r;
             }
         }
-        rank.par_iter()
-            .filter_map(|&i| sorted.get(i).copied())
-            .collect()
+        out
     }
 
     /// One tree query per point, in tree order.
@@ -153,11 +162,15 @@ impl Knn {
 struct Scratch<O> {
     /// Tree nodes to visit, with their squared distance.
     stack: Vec<(u32, f64)>,
+    /// Tree nodes to visit.
+    ids: Vec<u32>,
     /// The leaves near the current group: their boxes and point ranges.
     boxes: box_dists::Boxes,
     spans: Vec<(u32, u32)>,
     /// Squared distances from a member to the listed boxes.
     box_d2: Vec<f32>,
+    /// The listed leaves within a member's radius.
+    hits: Vec<(u32, u32)>,
     /// A member's point ranges to read.
     ranges: Vec<(usize, usize)>,
     /// The k-th distances of a group's members, for its upper quartile.
@@ -174,9 +187,11 @@ impl<O> Default for Scratch<O> {
     fn default() -> Self {
         Self {
             stack: Vec::new(),
+            ids: Vec::new(),
             boxes: box_dists::Boxes::default(),
             spans: Vec::new(),
             box_d2: Vec::new(),
+            hits: Vec::new(),
             ranges: Vec::new(),
             dks: Vec::new(),
             done: Vec::new(),
