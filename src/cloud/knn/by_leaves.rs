@@ -202,7 +202,7 @@ impl Knn {
             #[allow(clippy::cast_possible_truncation)]
             let r2 = (r * r * (1.0 + 2e-5)) as f32;
             // The leaves hit, gathered without a branch per listed leaf (which of them a
-            // member's radius reaches is not predictable), then runs of them merged.
+            // member's radius reaches is not predictable).
             s.hits.clear();
             s.hits.resize(s.spans.len(), (0, 0));
             let mut hit = 0usize;
@@ -212,17 +212,10 @@ impl Knn {
                 }
                 hit += usize::from(d2 <= r2);
             }
-            s.ranges.clear();
-            for &(a, b) in s.hits.get(..hit).unwrap_or_default() {
-                match s.ranges.last_mut() {
-                    Some(last) if last.1 == a as usize => last.1 = b as usize,
-                    _ => s.ranges.push((a as usize, b as usize)),
-                }
-            }
             let t = D::below(r * r);
             s.arch.dispatch(RowDists::<D> {
                 p,
-                rows: &s.ranges,
+                leaves: s.hits.get(..hit).unwrap_or_default(),
                 xs: &tree.xs,
                 ys: &tree.ys,
                 zs: &tree.zs,

@@ -66,7 +66,7 @@ impl Node {
 
 /// The tree over a subset's points.
 pub(super) struct LeafTree {
-    /// The points' coordinates in tree order.
+    /// The points' coordinates in tree order, then a leaf's worth of infinities.
     pub(super) xs: Vec<f32>,
     pub(super) ys: Vec<f32>,
     pub(super) zs: Vec<f32>,
@@ -223,7 +223,12 @@ impl LeafTree {
         let mut nodes = vec![Node::default(); (2 * leaves).saturating_sub(1)];
         let hint = keyed.par_chunks(4096).map(bounds).reduce(|| EMPTY, union);
         build(&mut keyed, 0, &mut nodes, 0, leaf, hint);
-        let axis = |a: usize| keyed.par_iter().map(|k| k.p[a]).collect();
+        // A leaf of `leaf` points can be read whole from its first point, even the last one.
+        let axis = |a: usize| {
+            let mut v: Vec<f32> = keyed.par_iter().map(|k| k.p[a]).collect();
+            v.resize(v.len() + leaf, f32::INFINITY);
+            v
+        };
         Self {
             xs: axis(0),
             ys: axis(1),
@@ -234,7 +239,7 @@ impl LeafTree {
     }
 
     pub(super) fn len(&self) -> usize {
-        self.xs.len()
+        self.order.len()
     }
 
     /// The smallest node holding `id`'s points and at least `k` points (the root when none
@@ -280,7 +285,7 @@ impl LeafTree {
         out
     }
 
-    /// The point at tree position `i`.
+    /// The point at tree position `i` (an infinite one past the last).
     pub(super) fn point(&self, i: usize) -> Option<[f32; 3]> {
         Some([*self.xs.get(i)?, *self.ys.get(i)?, *self.zs.get(i)?])
     }

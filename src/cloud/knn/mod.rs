@@ -53,7 +53,7 @@ const LEAF: usize = 64;
 /// Points per leaf of the search tree: against 32, 16 measured alike at k = 20, 10–20 %
 /// faster at k = 2 and 50; 8 was slower (more boxes to test per query). KITTI HDL-64 scan of
 /// 120k points, one thread.
-const LEAF_POINTS: usize = 16;
+pub(super) const LEAF_POINTS: usize = 16;
 
 /// Which search [`Knn::map_neighbours_with`] runs (both are exact: the results are the same).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -171,8 +171,6 @@ struct Scratch<O> {
     box_d2: Vec<f32>,
     /// The listed leaves within a member's radius.
     hits: Vec<(u32, u32)>,
-    /// A member's point ranges to read.
-    ranges: Vec<(usize, usize)>,
     /// The k-th distances of a group's members, for its upper quartile.
     dks: Vec<f64>,
     /// The members answered so far: position and k-th distance.
@@ -192,7 +190,6 @@ impl<O> Default for Scratch<O> {
             spans: Vec::new(),
             box_d2: Vec::new(),
             hits: Vec::new(),
-            ranges: Vec::new(),
             dks: Vec::new(),
             done: Vec::new(),
             all: Vec::new(),
