@@ -34,6 +34,10 @@ const GUESS_MARGIN: f64 = 1.6;
 /// are answered by their own tree queries (a group of scattered outliers spans metres).
 const LIST_OVER_NEED: usize = 200;
 
+/// A member's in-radius distances, from `PAD_FROM` up to `PAD_TO`, are sorted as `PAD_TO`.
+const PAD_FROM: usize = 13;
+const PAD_TO: usize = 26;
+
 /// A member's radius starts from the nearest of this many members answered just before it.
 const NEAREST_OF: usize = 4;
 
@@ -237,6 +241,21 @@ impl Knn {
             if len < k.get() {
                 continue;
             }
+            // Rust's sort takes 21 to 32 values in two halves, each by a sorting network
+            // plus insertions, none at 26 (two halves of 13), and fewer than 21 by
+            // insertions alone, whose branches the values decide. Padded with infinities
+            // to 26, the same values come first, 3 % sooner at k = 20 (KITTI scan).
+            let len = if (PAD_FROM..PAD_TO).contains(&len) {
+                if s.near.len() < PAD_TO {
+                    s.near.resize(PAD_TO, D::ZERO);
+                }
+                for v in s.near.get_mut(len..PAD_TO).unwrap_or_default() {
+                    *v = D::INFINITY;
+                }
+                PAD_TO
+            } else {
+                len
+            };
             let mut near = s.near.get_mut(..len).unwrap_or_default();
             if len > 2 * k.get() {
                 near.select_nth_unstable_by(k.get() - 1, D::cmp);

@@ -7,6 +7,8 @@ pub(crate) trait Dist2: Sync {
     type Out: Copy + Send + PartialOrd;
     /// Zero, to fill buffers.
     const ZERO: Self::Out;
+    /// Above every distance.
+    const INFINITY: Self::Out;
     /// The squared distance between two points.
     fn dist2(a: &[f32; 3], b: &[f32; 3]) -> Self::Out;
     /// A threshold at or below the squared distance `v` (f64) whatever this type's rounding:
@@ -27,6 +29,7 @@ pub(crate) struct Dist2F64;
 impl Dist2 for Dist2F64 {
     type Out = f64;
     const ZERO: f64 = 0.0;
+    const INFINITY: f64 = f64::INFINITY;
     #[inline]
     fn dist2(a: &[f32; 3], b: &[f32; 3]) -> f64 {
         let d = |k: usize| f64::from(a[k]) - f64::from(b[k]);
@@ -53,6 +56,7 @@ pub(crate) struct Dist2F32;
 impl Dist2 for Dist2F32 {
     type Out = f32;
     const ZERO: f32 = 0.0;
+    const INFINITY: f32 = f32::INFINITY;
     #[inline]
     fn dist2(a: &[f32; 3], b: &[f32; 3]) -> f32 {
         let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
