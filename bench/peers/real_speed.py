@@ -24,7 +24,7 @@ Rerun (from the repository root, with the three repositories cloned anywhere):
 
 Our figures are the whole command (`cloud filter`, `mask sky`: process start, reading, writing)
 and the in-process call (`examples/tspfa_speed`); the peers' are in-process, excluding reading.
-All times are the best of 3 runs.
+All times are the best of `--repeats` runs (3 by default).
 """
 import argparse
 import json
@@ -43,6 +43,9 @@ ap.add_argument("--threads", type=int, default=2)
 ap.add_argument("--bin", default="target/release/lidarstereo")
 ap.add_argument("--example", default="target/release/examples/tspfa_speed")
 ap.add_argument("--std-mul", type=float, default=2.0)
+ap.add_argument("--repeats", type=int, default=3,
+                help="best of this many runs, ours and the peers' alike (more are steadier on a "
+                     "shared machine)")
 ap.add_argument("--skip-sor", action="store_true")
 ap.add_argument("--skip-otsu", action="store_true")
 ap.add_argument("--orchard", default="bench/peers/data/orchard_cherry_1280x720.png",
@@ -133,10 +136,12 @@ if not args.skip_sor:
             cmd = [args.bin, "cloud", "filter", "--in", str(pcd), "--out", str(tmp / "o.pcd"),
                    "--method", "sor", "--semantics", "open3d", "--k", str(k),
                    "--std-mul", str(args.std_mul), "-j", str(args.threads), "--force"]
-            whole, _ = best(3, lambda: run(cmd))
-            ours = json.loads(run([args.example, str(pcd), str(k), str(args.std_mul),
-                                   str(images[0][1]), "15"]).stdout)
-            o3d_s, (_, idx) = best(3, lambda: cloud.remove_statistical_outlier(
+            whole, _ = best(args.repeats, lambda: run(cmd))
+            ours = json.loads(subprocess.run(
+                [args.example, str(pcd), str(k), str(args.std_mul), str(images[0][1]), "15"],
+                check=True, capture_output=True, cwd=root,
+                env={**os.environ, "SOR_REPEATS": str(args.repeats)}).stdout)
+            o3d_s, (_, idx) = best(args.repeats, lambda: cloud.remove_statistical_outlier(
                 nb_neighbors=k, std_ratio=args.std_mul))
             same = "same" if ours["sor_kept"] == len(idx) else "DIFFERENT"
             print(f"SOR k={k:2} {name} ({len(xyz)} pts): command {whole:.3f} s, in-process "
@@ -147,10 +152,10 @@ if not args.skip_otsu:
         out = tmp / "sky.png"
         cmd = [args.bin, "mask", "sky", "--image", str(p), "--out", str(out), "-j", str(args.threads),
                "--force"]
-        whole, _ = best(3, lambda: run(cmd))
+        whole, _ = best(args.repeats, lambda: run(cmd))
         t_out = tmp / "t.png"
-        whole_t, _ = best(3, lambda: run(cmd + ["--thresholds-out", str(t_out)]))
-        sk_s, th = best(3, lambda: rank.otsu(g, disk(15)))
+        whole_t, _ = best(args.repeats, lambda: run(cmd + ["--thresholds-out", str(t_out)]))
+        sk_s, th = best(args.repeats, lambda: rank.otsu(g, disk(15)))
         ours_t = np.asarray(Image.open(t_out))
         same = "identical" if np.array_equal(ours_t, th) else "DIFFERENT"
         print(f"mask sky {name} {g.shape[1]}x{g.shape[0]}: command {whole * 1e3:.0f} ms "
