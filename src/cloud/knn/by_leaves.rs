@@ -6,9 +6,8 @@
 //! listed leaves whose box is within r of it (each as one block of 16 points), and
 //! when at least k of them lie within r its k nearest are among them, exactly. Each member
 //! tries radii 5 % and 30 % above the k-th distance of the nearest of the 4 members answered
-//! just before it,
-//! then the largest it can prove (the reach, tightened by the triangle inequality from that
-//! member); one that fails them all (an isolated return) is answered by its own tree query.
+//! just before it, then the largest it can prove (the reach, tightened by the triangle
+//! inequality from that member); one that fails them all (an isolated return) is answered by its own tree query.
 //! The reach is the previous group's upper-quartile k-th distance times a margin (groups in
 //! tree order are neighbours), or for a task's first group a proved bound. The result never
 //! depends on the reach.
