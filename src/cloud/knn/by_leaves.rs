@@ -3,14 +3,14 @@
 //!
 //! The list holds every leaf whose box lies within `reach` of the group's box, so every point
 //! within `reach` of a member is in it. A member searching radius r ≤ reach reads only the
-//! listed leaves whose box is within r of it (each as one block of 16 points), and
-//! when at least k of them lie within r its k nearest are among them, exactly. Each member
-//! tries radii 5 % and 30 % above the k-th distance of the nearest of the 4 members answered
-//! just before it, then the largest it can prove (the reach, tightened by the triangle
-//! inequality from that member); one that fails them all (an isolated return) is answered by its own tree query.
-//! The reach is the previous group's upper-quartile k-th distance times a margin (groups in
-//! tree order are neighbours), or for a task's first group a proved bound. The result never
-//! depends on the reach.
+//! listed leaves whose box is within r of it (each as one block of 16 points), and when at
+//! least k of them lie within r its k nearest are among them, exactly. Each member tries
+//! radii 5 % and 30 % above the k-th distance of the nearest of the 4 members answered just
+//! before it, then the largest it can prove (the reach, tightened by the triangle inequality
+//! from that member); one that fails them all (an isolated return) is answered by its own
+//! tree query. The reach is the previous group's upper-quartile k-th distance times a margin
+//! (groups in tree order are neighbours), or for a task's first group a proved bound. The
+//! result never depends on the reach.
 
 use std::num::NonZero;
 
