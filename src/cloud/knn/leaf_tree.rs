@@ -11,6 +11,9 @@ use rayon::prelude::*;
 
 use super::Dist2;
 
+/// Points a leaf query reads at once: the search's leaf size.
+const BLOCK: usize = super::LEAF_POINTS;
+
 /// Subtrees of more points than this are built in parallel.
 const PAR_POINTS: usize = 8192;
 
@@ -223,10 +226,10 @@ impl LeafTree {
         let mut nodes = vec![Node::default(); (2 * leaves).saturating_sub(1)];
         let hint = keyed.par_chunks(4096).map(bounds).reduce(|| EMPTY, union);
         build(&mut keyed, 0, &mut nodes, 0, leaf, hint);
-        // A leaf of `leaf` points can be read whole from its first point, even the last one.
+        // A leaf can be read as a whole block from its first point, even the last one.
         let axis = |a: usize| {
             let mut v: Vec<f32> = keyed.par_iter().map(|k| k.p[a]).collect();
-            v.resize(v.len() + leaf, f32::INFINITY);
+            v.resize(v.len() + leaf.max(BLOCK), f32::INFINITY);
             v
         };
         Self {
@@ -285,6 +288,27 @@ impl LeafTree {
         out
     }
 
+    /// The squared distances from `q` to the [`BLOCK`] points from tree position `first`
+    /// (infinite past the end), in one fixed-length loop that compiles to vector code.
+    fn block<D: Dist2>(&self, q: &[f32; 3], first: usize) -> [D::Out; BLOCK] {
+        let mut out = [D::INFINITY; BLOCK];
+        let end = first + BLOCK;
+        if let (Some(xs), Some(ys), Some(zs)) = (
+            self.xs.get(first..end),
+            self.ys.get(first..end),
+            self.zs.get(first..end),
+        ) && let (Ok(xs), Ok(ys), Ok(zs)) = (
+            <&[f32; BLOCK]>::try_from(xs),
+            <&[f32; BLOCK]>::try_from(ys),
+            <&[f32; BLOCK]>::try_from(zs),
+        ) {
+            for (o, ((&x, &y), &z)) in out.iter_mut().zip(xs.iter().zip(ys).zip(zs)) {
+                *o = D::dist2(q, &[x, y, z]);
+            }
+        }
+        out
+    }
+
     /// The point at tree position `i` (an infinite one past the last).
     pub(super) fn point(&self, i: usize) -> Option<[f32; 3]> {
         Some([*self.xs.get(i)?, *self.ys.get(i)?, *self.zs.get(i)?])
@@ -330,9 +354,12 @@ impl LeafTree {
                 continue;
             };
             if node.is_leaf() {
-                for i in node.first as usize..node.end as usize {
-                    let Some(p) = self.point(i) else { continue };
-                    let v = D::dist2(q, &p);
+                let (a, b) = (node.first as usize, node.end as usize);
+                let block = self.block::<D>(q, a);
+                let n = (b - a).min(BLOCK);
+                // A leaf longer than a block (never with the search's leaf size) reads on.
+                let rest = (a + n..b).filter_map(|i| Some(D::dist2(q, &self.point(i)?)));
+                for v in block.into_iter().take(n).chain(rest) {
                     if best.len() == k {
                         if best.last().is_some_and(|w| D::cmp(&v, w).is_lt()) {
                             best.pop();
