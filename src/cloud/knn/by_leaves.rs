@@ -34,7 +34,10 @@ const GUESS_MARGIN: f64 = 1.6;
 /// are answered by their own tree queries (a group of scattered outliers spans metres).
 const LIST_OVER_NEED: usize = 200;
 
-/// A member's in-radius distances, from `PAD_FROM` up to `PAD_TO`, are sorted as `PAD_TO`.
+/// A member's in-radius distances, from `PAD_FROM` up to `PAD_TO`, are padded with infinities
+/// to `PAD_TO` before sorting. Rust's sort takes 21 to 32 values in two halves, each by a
+/// sorting network plus insertions, none at 26 (two halves of 13), and fewer than 21 by
+/// insertions alone, whose branches the values decide: 3 % sooner at k = 20 (KITTI scan).
 const PAD_FROM: usize = 13;
 const PAD_TO: usize = 26;
 
@@ -88,8 +91,7 @@ impl Knn {
     }
 
     /// The neighbours of one group's points (node `group`), pushed to `out`; returns the next
-    /// group's guess of
-    /// the k-th neighbour distance.
+    /// group's guess of the k-th neighbour distance.
     #[allow(clippy::too_many_lines)]
     fn group<D, R>(
         &self,
@@ -146,7 +148,7 @@ impl Knn {
         for i in members {
             let p = tree.point(i).unwrap_or_default();
             let q = p.map(f64::from);
-            // The nearest member answered so far bounds this one's k-th distance.
+            // The nearest of the last members answered bounds this one's k-th distance.
             let recent = s.done.len().saturating_sub(NEAREST_OF);
             let (tight, first_r) = nearest_done(s.done.get(recent..).unwrap_or_default(), &q)
                 .map_or((f64::INFINITY, reach / GUESS_MARGIN), |(d2, dk)| {
@@ -220,16 +222,15 @@ impl Knn {
             s.arch.dispatch(RowDists::<D> {
                 p,
                 leaves: s.hits.get(..hit).unwrap_or_default(),
-                xs: &tree.xs,
-                ys: &tree.ys,
-                zs: &tree.zs,
+                tree,
                 out: &mut s.all,
             });
             if s.all.len() < k.get() {
                 continue;
             }
-            if s.near.len() < s.all.len() {
-                s.near.resize(s.all.len(), D::ZERO);
+            let room = s.all.len().max(PAD_TO);
+            if s.near.len() < room {
+                s.near.resize(room, D::ZERO);
             }
             let mut len = 0usize;
             for &v in &s.all {
@@ -241,14 +242,8 @@ impl Knn {
             if len < k.get() {
                 continue;
             }
-            // Rust's sort takes 21 to 32 values in two halves, each by a sorting network
-            // plus insertions, none at 26 (two halves of 13), and fewer than 21 by
-            // insertions alone, whose branches the values decide. Padded with infinities
-            // to 26, the same values come first, 3 % sooner at k = 20 (KITTI scan).
+            // Padded: the same values come first, sorted without data-dependent branches.
             let len = if (PAD_FROM..PAD_TO).contains(&len) {
-                if s.near.len() < PAD_TO {
-                    s.near.resize(PAD_TO, D::ZERO);
-                }
                 for v in s.near.get_mut(len..PAD_TO).unwrap_or_default() {
                     *v = D::INFINITY;
                 }

@@ -11,8 +11,8 @@ use rayon::prelude::*;
 
 use super::Dist2;
 
-/// Points a leaf query reads at once: the search's leaf size.
-const BLOCK: usize = super::LEAF_POINTS;
+/// Points a leaf is read by at once: the search's leaf size.
+pub(super) const BLOCK: usize = super::LEAF_POINTS;
 
 /// Subtrees of more points than this are built in parallel.
 const PAR_POINTS: usize = 8192;
@@ -70,9 +70,9 @@ impl Node {
 /// The tree over a subset's points.
 pub(super) struct LeafTree {
     /// The points' coordinates in tree order, then a leaf's worth of infinities.
-    pub(super) xs: Vec<f32>,
-    pub(super) ys: Vec<f32>,
-    pub(super) zs: Vec<f32>,
+    xs: Vec<f32>,
+    ys: Vec<f32>,
+    zs: Vec<f32>,
     /// `order[i]`: the subset position of the `i`-th point in tree order.
     pub(super) order: Vec<u32>,
     /// Pre-order nodes; empty for no points.
@@ -119,8 +119,8 @@ fn total_key(v: f32) -> i32 {
 }
 
 /// Sorts `pts` along `axis` (ties in their given order). A leaf's few points are ranked by
-/// counting, free of the branches an insertion sort mispredicts: a third of the build's
-/// time went to sorting leaves before.
+/// counting, free of the branches an insertion sort mispredicts: the insertion sort took
+/// 3.5 ms of the build's 8.2 ms (KITTI scan of 120k points, one thread).
 fn sort_along(pts: &mut [Keyed], axis: usize) {
     const SMALL: usize = 16;
     if pts.len() > SMALL {
@@ -289,8 +289,10 @@ impl LeafTree {
     }
 
     /// The squared distances from `q` to the [`BLOCK`] points from tree position `first`
-    /// (infinite past the end), in one fixed-length loop that compiles to vector code.
-    fn block<D: Dist2>(&self, q: &[f32; 3], first: usize) -> [D::Out; BLOCK] {
+    /// (infinite past the tree's last), in one fixed-length loop that compiles to vector code
+    /// (inlined into the caller's instruction-set dispatch).
+    #[inline(always)]
+    pub(super) fn block<D: Dist2>(&self, q: &[f32; 3], first: usize) -> [D::Out; BLOCK] {
         let mut out = [D::INFINITY; BLOCK];
         let end = first + BLOCK;
         if let (Some(xs), Some(ys), Some(zs)) = (
