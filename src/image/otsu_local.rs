@@ -234,7 +234,7 @@ mod tests {
     }
 
     #[test]
-    fn wide_histogram_path_matches_the_packed_one() {
+    fn wide_histogram_path_matches_the_sliding_one() {
         let mut rng = Lcg(5);
         let img = ImageBuf::from_fn(29, 17, |x, y| {
             u8::try_from((x * 9 + y * 4 + rng.below(50)) % 256).unwrap()

@@ -1,11 +1,11 @@
 //! The sliding 256-bin histogram of the local Otsu filter and its pruned, exact Otsu scan.
 //!
-//! Bins are grouped in 16 chunks of 16 bins ([`BINS`]: fewer, larger chunks lengthen the
-//! store-to-load chains of the updates, more of them multiply the bound tests); each chunk keeps its count and the sum of its
-//! values (relative to the chunk's first bin) packed in one `u64`, so an update is two
-//! read-modify-writes and no branch. The chunk totals are kept in [`LANES`] partial copies
-//! (removals and additions, by disk row parity) that the scan sums: in smooth regions (sky)
-//! most updates hit one chunk, and with one copy each would wait on the previous one's store.
+//! Bins are grouped in 16 chunks of 16 bins ([`BINS`]; 8 or 32 bins per chunk ran 26–32 %
+//! slower on a real street photo). The counts are stored by bin within chunk (see
+//! [`SlidingHistogram`]): an update is one increment, and each pixel's chunk counts and sums are
+//! 16 row additions in vector lanes (AVX2 where the CPU has it), which costs less than keeping
+//! packed chunk totals up to date at every update (two more read-modify-writes each).
+//!
 //! The Otsu scan (skimage's `_kernel_otsu`, see [`crate::stats::otsu_bin`]) starts its
 //! running maximum at the exact `σ` of the previous pixel's threshold (thresholds are
 //! spatially coherent, so this is nearly the maximum) and scans that threshold's chunk first,
@@ -15,7 +15,7 @@
 //! the survivors go through [`OtsuScan::add`], whose `f64` arithmetic and tie rule are
 //! skimage's.
 
-use crate::stats::OtsuScan;
+use crate::stats::{OtsuScan, count_f64};
 
 /// log2 of the bins per chunk.
 const CHUNK_BITS: u32 = 4;
@@ -23,23 +23,19 @@ const CHUNK_BITS: u32 = 4;
 const BINS: usize = 1 << CHUNK_BITS;
 /// Chunks of [`BINS`] bins.
 const CHUNKS: usize = 256 / BINS;
-/// Partial copies of the chunk totals: removals and additions, each for even and odd disk rows.
-const LANES: usize = 4;
-/// A chunk's count sits above this bit, the sum of its values' offsets in the chunk below.
-const COUNT_SHIFT: u32 = 32;
-/// Windows must hold fewer values than this: counts then fit the packing, and every `t` of
-/// the scan and of its bounds (at most 2·255·2^44) is an exact integer in an `f64`.
+/// Windows must hold fewer values than this: the chunk sums (at most 15·2^22) fit a `u32`, and
+/// every `t` of the scan and of its bounds (at most 2·255·2^44) is an exact integer in an `f64`.
 pub(super) const MAX_POP: u64 = 1 << 22;
 /// Relative margin of every pruning test: a skipped bin's exact `σ` is below the running
 /// maximum by far more than the few ulps of rounding in the bounds and in skimage's `σ`.
 const MARGIN: f64 = 1.0 - 1e-9;
 
-/// A 256-bin histogram with per-chunk counts and sums, for windows of < [`MAX_POP`] values.
+/// A 256-bin histogram for windows of < [`MAX_POP`] values, stored by bin within chunk: bin
+/// `v = 16·c + b` at `16·b + c` (`v` rotated right by 4 bits), so that the chunk totals are
+/// sums of 16 rows of 16 lanes, one lane per chunk.
 pub(super) struct SlidingHistogram {
     counts: [u32; 256],
-    /// `count << 32 | Σ (v − first bin)` of each chunk, in [`LANES`] parts whose wrapping sum
-    /// is the total (a removal lane alone wraps below 0).
-    chunks: [[u64; CHUNKS]; LANES],
+    arch: pulp::Arch,
 }
 
 /// A window histogram that slides and gives skimage's threshold and class gap.
@@ -83,57 +79,66 @@ impl SlidingHistogram {
     pub(super) fn new() -> Self {
         Self {
             counts: [0; 256],
-            chunks: [[0; CHUNKS]; LANES],
+            arch: pulp::Arch::new(),
         }
     }
 
+    /// Where bin `v` is stored.
     #[inline]
-    fn packed(v: u8) -> u64 {
-        (1 << COUNT_SHIFT) | u64::from(v & (BINS as u8 - 1))
+    fn slot(v: u8) -> usize {
+        usize::from(v.rotate_right(CHUNK_BITS))
+    }
+
+    /// The count of bin `b` of chunk `c`.
+    #[inline]
+    fn count(&self, c: usize, b: usize) -> u32 {
+        self.counts.get(b * CHUNKS + c).copied().unwrap_or(0)
+    }
+
+    /// Each chunk's count and the sum of its values' offsets in the chunk. Not inlined: inlined
+    /// into the row loop, the filter ran about 20 % slower.
+    #[inline(never)]
+    fn chunk_totals(&self) -> ([u32; CHUNKS], [u32; CHUNKS]) {
+        self.arch.dispatch(ChunkTotals(&self.counts))
     }
 }
 
-impl SlidingHistogram {
-    /// Adds `v`, its chunk total in lane `L`.
-    #[inline]
-    fn add_in<const L: usize>(&mut self, v: u8) {
-        let c = &mut self.counts[usize::from(v)];
-        *c = c.wrapping_add(1);
-        let k = &mut self.chunks[L][usize::from(v >> CHUNK_BITS)];
-        *k = k.wrapping_add(Self::packed(v));
-    }
+/// [`SlidingHistogram::chunk_totals`] as a unit of work for [`pulp::Arch::dispatch`] (vector
+/// code: AVX2 where the CPU has it).
+struct ChunkTotals<'a>(&'a [u32; 256]);
 
-    /// Removes `v` (added before, so no bin count wraps), its chunk total in lane `L`.
-    #[inline]
-    fn remove_in<const L: usize>(&mut self, v: u8) {
-        let c = &mut self.counts[usize::from(v)];
-        *c = c.wrapping_sub(1);
-        let k = &mut self.chunks[L][usize::from(v >> CHUNK_BITS)];
-        *k = k.wrapping_sub(Self::packed(v));
+impl pulp::WithSimd for ChunkTotals<'_> {
+    type Output = ([u32; CHUNKS], [u32; CHUNKS]);
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        // Σ_b b·n_b = Σ_{b ≥ 1} (values in bins b..BINS): running sums from the top row down.
+        let (mut above, mut rel) = ([0u32; CHUNKS], [0u32; CHUNKS]);
+        for row in self.0.chunks_exact(CHUNKS).skip(1).rev() {
+            for ((a, r), &n) in above.iter_mut().zip(&mut rel).zip(row) {
+                *a = a.wrapping_add(n);
+                *r = r.wrapping_add(*a);
+            }
+        }
+        for (a, &n) in above.iter_mut().zip(self.0) {
+            *a = a.wrapping_add(n);
+        }
+        (above, rel)
     }
 }
 
 impl Window for SlidingHistogram {
     #[inline]
     fn add(&mut self, v: u8) {
-        self.add_in::<1>(v);
+        let c = &mut self.counts[Self::slot(v)];
+        *c = c.wrapping_add(1);
     }
 
     /// Removes a value added before (so nothing wraps).
     #[inline]
     fn remove(&mut self, v: u8) {
-        self.remove_in::<0>(v);
-    }
-
-    #[inline]
-    fn replace<const ODD: bool>(&mut self, out: u8, inn: u8) {
-        if ODD {
-            self.remove_in::<2>(out);
-            self.add_in::<3>(inn);
-        } else {
-            self.remove_in::<0>(out);
-            self.add_in::<1>(inn);
-        }
+        let c = &mut self.counts[Self::slot(v)];
+        *c = c.wrapping_sub(1);
     }
 
     /// skimage's `_kernel_otsu` threshold of the window and the gap between its two class
@@ -141,17 +146,10 @@ impl Window for SlidingHistogram {
     /// gives the first running maximum: the `σ` of the last occupied bin at or below it.
     #[inline]
     fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8) {
-        let mut total = [0u64; CHUNKS];
-        let [l0, l1, l2, l3] = &self.chunks;
-        for (c, t) in total.iter_mut().enumerate() {
-            *t = l0[c]
-                .wrapping_add(l1[c])
-                .wrapping_add(l2[c].wrapping_add(l3[c]));
-        }
+        let (count, rel) = self.chunk_totals();
         let mut pre = [Prefix { q: 0, m: 0 }; CHUNKS + 1];
-        for (c, &k) in total.iter().enumerate() {
-            let n = k >> COUNT_SHIFT;
-            let rel = k & ((1 << COUNT_SHIFT) - 1);
+        for (c, (&n, &rel)) in count.iter().zip(&rel).enumerate() {
+            let (n, rel) = (u64::from(n), u64::from(rel));
             pre[c + 1] = Prefix {
                 q: pre[c].q + n,
                 m: pre[c].m + rel + (c * BINS) as u64 * n,
@@ -233,9 +231,11 @@ impl SlidingHistogram {
     #[inline]
     fn advance(&self, p: Prefix, a: usize, len: usize) -> Prefix {
         let mut p = p;
-        for (i, &n) in self.counts.iter().enumerate().skip(a).take(len) {
-            p.q += u64::from(n);
-            p.m += i as u64 * u64::from(n);
+        let c = a / BINS;
+        for b in 0..len.min(BINS) {
+            let n = u64::from(self.count(c, b));
+            p.q += n;
+            p.m += (a + b) as u64 * n;
         }
         p
     }
@@ -246,7 +246,8 @@ impl SlidingHistogram {
     #[inline]
     fn scan_chunk(&self, ctx: &Ctx, scan: &mut OtsuScan, c: usize, p: Prefix) {
         let mut p = p;
-        for (i, &n) in self.counts.iter().enumerate().skip(c * BINS).take(BINS) {
+        for b in 0..BINS {
+            let (i, n) = (c * BINS + b, self.count(c, b));
             let before = p;
             p.q += u64::from(n);
             p.m += i as u64 * u64::from(n);
@@ -279,7 +280,7 @@ impl Ctx {
             pop,
             pop_i: pop as i64,
             mu_i: mu as i64,
-            pop_f: pop as f64,
+            pop_f: count_f64(pop),
         }
     }
 
@@ -300,8 +301,7 @@ impl Ctx {
 
     #[inline]
     fn d(&self, q: u64) -> f64 {
-        #[allow(clippy::cast_precision_loss)]
-        let q = q as f64;
+        let q = count_f64(q);
         q * (self.pop_f - q)
     }
 
@@ -344,8 +344,13 @@ impl Ctx {
         #[allow(clippy::cast_precision_loss)]
         let (num, den) = ((v0 + hi_q * vs - u0 + lo_q * us) as f64, (us + vs) as f64);
         #[allow(clippy::cast_precision_loss)]
-        let (q_lo_f, q_hi_f, lo_f, us_f, u0_f) =
-            (q_lo as f64, q_hi as f64, lo.q as f64, us as f64, u0 as f64);
+        let (q_lo_f, q_hi_f, lo_f, us_f, u0_f) = (
+            count_f64(q_lo),
+            count_f64(q_hi),
+            count_f64(lo.q),
+            us as f64,
+            u0 as f64,
+        );
         if den <= 0.0 || !(num > q_lo_f * den && num < q_hi_f * den) {
             return false;
         }
@@ -370,7 +375,9 @@ mod tests {
 
     /// The pruned scan from every seed equals the full scan of the same histogram.
     fn check(hist: &SlidingHistogram, what: &str) {
-        let full: Vec<u64> = hist.counts.iter().map(|&c| u64::from(c)).collect();
+        let full: Vec<u64> = (0..=255u8)
+            .map(|v| u64::from(hist.counts[SlidingHistogram::slot(v)]))
+            .collect();
         let scan = otsu_scan(&full);
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let want = (

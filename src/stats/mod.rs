@@ -8,6 +8,6 @@ mod percentile;
 mod summary;
 
 pub use histogram::histogram;
-pub use otsu::{OtsuScan, otsu_bin, otsu_scan};
+pub use otsu::{OtsuScan, count_f64, otsu_bin, otsu_scan};
 pub use percentile::{mad, median, percentile};
 pub use summary::{Summary, mean, rms, sample_std};

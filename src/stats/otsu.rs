@@ -33,6 +33,16 @@ pub fn otsu_scan(hist: &[u64]) -> OtsuScan {
     state
 }
 
+/// `v as f64` through `i64`: one instruction on x86-64, where `u64 → f64` takes several (the
+/// scans convert counts at every bin). Equal to `v as f64` for every count below 2^63.
+#[inline]
+#[must_use]
+pub fn count_f64(v: u64) -> f64 {
+    #[allow(clippy::cast_possible_wrap, clippy::cast_precision_loss)]
+    let f = v as i64 as f64;
+    f
+}
+
 /// The running state of the Otsu scan over bins in increasing order (shared with the sliding
 /// local Otsu, which visits only the occupied bins).
 #[derive(Clone, Copy, Debug)]
@@ -82,7 +92,7 @@ impl OtsuScan {
         let mu2 = self.mu - self.mu1;
         #[allow(clippy::cast_precision_loss, clippy::cast_possible_wrap)]
         let (q1_f, mu1_f, mu2q1) = (
-            self.q1 as f64,
+            count_f64(self.q1),
             self.mu1 as f64,
             (mu2 * self.q1 as i64) as f64,
         );
