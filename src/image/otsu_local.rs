@@ -107,17 +107,10 @@ fn otsu_row<H: Window, const GAP: bool>(
     let mut seed = 0u8;
     for (x, o) in out.iter_mut().enumerate() {
         if x > r && x + r < w {
-            // Interior: both column ends of every disk row are inside the image. Rows go in
-            // pairs so that the histogram can spread their updates (`Window::replace`).
-            let mut pairs = rows.chunks_exact(2);
-            for pair in &mut pairs {
-                if let [(r0, h0), (r1, h1)] = *pair {
-                    hist.replace::<false>(r0[x - 1 - h0], r0[x + h0]);
-                    hist.replace::<true>(r1[x - 1 - h1], r1[x + h1]);
-                }
-            }
-            for &(row, hw) in pairs.remainder() {
-                hist.replace::<false>(row[x - 1 - hw], row[x + hw]);
+            // Interior: both column ends of every disk row are inside the image.
+            for &(row, hw) in &rows {
+                hist.remove(row[x - 1 - hw]);
+                hist.add(row[x + hw]);
             }
         } else if x > 0 {
             for &(row, hw) in &rows {

@@ -43,13 +43,6 @@ pub(super) trait Window {
     fn add(&mut self, v: u8);
     /// Removes a value added before.
     fn remove(&mut self, v: u8);
-    /// Removes `out` (added before) and adds `inn`, for a disk row of parity `ODD` (lets an
-    /// implementation spread consecutive updates over independent storage).
-    #[inline]
-    fn replace<const ODD: bool>(&mut self, out: u8, inn: u8) {
-        self.remove(out);
-        self.add(inn);
-    }
     /// Threshold and class gap (0 unless `GAP`); `seed`, the previous pixel's threshold,
     /// only guides the search.
     fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8);

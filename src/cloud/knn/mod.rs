@@ -127,9 +127,9 @@ impl Knn {
             #[cfg(test)]
             Search::PerPoint => vec![self.per_point::<D, R>(k, &f)],
         };
-        // Back to subset order: one pass of scattered writes.
-        let mut sorted = runs.iter().flatten();
-        let Some(&first) = sorted.next() else {
+        // Back to subset order: one pass of scattered writes (every slot is written; the
+        // first result only fills the buffer).
+        let Some(&first) = runs.iter().flatten().next() else {
             return Vec::new();
         };
         let mut out = vec![first; self.len()];
