@@ -34,20 +34,29 @@ fn main() {
         passes: 1,
         semantics: SorSemantics::Open3d,
     };
-    // More repeats (`SOR_REPEATS`) make the best time steadier on a shared machine.
-    let repeats = std::env::var("SOR_REPEATS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(3);
-    let (sor_s, out) = best_of(repeats, || {
+    // More repeats (`SOR_REPEATS`, `OTSU_REPEATS`) make the best time steadier on a shared
+    // machine; `OTSU_REPEATS=0` skips local Otsu (its figures are then `null`).
+    let repeats = |var: &str, default: usize| {
+        std::env::var(var)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
+    };
+    let (sor_repeats, otsu_repeats) = (repeats("SOR_REPEATS", 3), repeats("OTSU_REPEATS", 5));
+    let (sor_s, out) = best_of(sor_repeats, || {
         statistical_outlier_removal(cloud.xyz_m(), &params).unwrap()
     });
-    let AnyImage::Gray8(gray) = lidarstereo::io::read_image(Path::new(&a[4])).unwrap() else {
-        panic!("8-bit gray expected")
+    let (otsu_s, sum) = if otsu_repeats == 0 {
+        ("null".to_string(), "null".to_string())
+    } else {
+        let AnyImage::Gray8(gray) = lidarstereo::io::read_image(Path::new(&a[4])).unwrap() else {
+            panic!("8-bit gray expected")
+        };
+        let radius: u32 = a[5].parse().unwrap();
+        let (s, t) = best_of(otsu_repeats, || local_otsu(&gray, radius));
+        let sum: u64 = t.as_slice().iter().map(|&v| u64::from(v)).sum();
+        (s.to_string(), sum.to_string())
     };
-    let radius: u32 = a[5].parse().unwrap();
-    let (otsu_s, t) = best_of(5, || local_otsu(&gray, radius));
-    let sum: u64 = t.as_slice().iter().map(|&v| u64::from(v)).sum();
     println!(
         "{{\"sor_s\": {sor_s}, \"sor_kept\": {}, \"otsu_s\": {otsu_s}, \"otsu_sum\": {sum}, \"threads\": {}}}",
         out.report.kept,

@@ -24,7 +24,8 @@ Rerun (from the repository root, with the three repositories cloned anywhere):
 
 Our figures are the whole command (`cloud filter`, `mask sky`: process start, reading, writing)
 and the in-process call (`examples/tspfa_speed`); the peers' are in-process, excluding reading.
-All times are the best of `--repeats` runs (3 by default).
+All times are the best of `--repeats` rounds (3 by default); each round runs ours and the peer's
+call in turn, so that a slow minute on a shared machine slows both alike.
 """
 import argparse
 import json
@@ -93,12 +94,16 @@ def gray(rgb):
     return ((a[..., 0] * 299 + a[..., 1] * 587 + a[..., 2] * 114 + 500) // 1000).astype(np.uint8)
 
 
-def best(n, f):
-    b, v = float("inf"), None
+def best(n, *fs):
+    """The best time of each of `fs` over `n` rounds, and each one's last value. The rounds
+    alternate the calls (ours, then the peer's, then again), so that a slow minute on a shared
+    machine slows both sides alike instead of one block of runs."""
+    b, v = [float("inf")] * len(fs), [None] * len(fs)
     for _ in range(n):
-        t0 = time.perf_counter()
-        v = f()
-        b = min(b, time.perf_counter() - t0)
+        for i, f in enumerate(fs):
+            t0 = time.perf_counter()
+            v[i] = f()
+            b[i] = min(b[i], time.perf_counter() - t0)
     return b, v
 
 
@@ -136,13 +141,21 @@ if not args.skip_sor:
             cmd = [args.bin, "cloud", "filter", "--in", str(pcd), "--out", str(tmp / "o.pcd"),
                    "--method", "sor", "--semantics", "open3d", "--k", str(k),
                    "--std-mul", str(args.std_mul), "-j", str(args.threads), "--force"]
-            whole, _ = best(args.repeats, lambda: run(cmd))
-            ours = json.loads(subprocess.run(
-                [args.example, str(pcd), str(k), str(args.std_mul), str(images[0][1]), "15"],
-                check=True, capture_output=True, cwd=root,
-                env={**os.environ, "SOR_REPEATS": str(args.repeats)}).stdout)
-            o3d_s, (_, idx) = best(args.repeats, lambda: cloud.remove_statistical_outlier(
-                nb_neighbors=k, std_ratio=args.std_mul))
+            # The in-process figure is the best of the example's own best-of-3 in each round.
+            example = [args.example, str(pcd), str(k), str(args.std_mul), str(images[0][1]), "15"]
+            env = {**os.environ, "SOR_REPEATS": "3", "OTSU_REPEATS": "0"}
+            inproc = []
+
+            def in_process():
+                r = json.loads(subprocess.run(example, check=True, capture_output=True,
+                                              cwd=root, env=env).stdout)
+                inproc.append(r["sor_s"])
+                return r
+
+            (whole, _, o3d_s), (_, ours, (_, idx)) = best(
+                args.repeats, lambda: run(cmd), in_process,
+                lambda: cloud.remove_statistical_outlier(nb_neighbors=k, std_ratio=args.std_mul))
+            ours["sor_s"] = min(inproc)
             same = "same" if ours["sor_kept"] == len(idx) else "DIFFERENT"
             print(f"SOR k={k:2} {name} ({len(xyz)} pts): command {whole:.3f} s, in-process "
                   f"{ours['sor_s']:.3f} s, Open3D {o3d_s:.3f} s -> {o3d_s / whole:.2f}x / "
@@ -152,10 +165,10 @@ if not args.skip_otsu:
         out = tmp / "sky.png"
         cmd = [args.bin, "mask", "sky", "--image", str(p), "--out", str(out), "-j", str(args.threads),
                "--force"]
-        whole, _ = best(args.repeats, lambda: run(cmd))
         t_out = tmp / "t.png"
-        whole_t, _ = best(args.repeats, lambda: run(cmd + ["--thresholds-out", str(t_out)]))
-        sk_s, th = best(args.repeats, lambda: rank.otsu(g, disk(15)))
+        (whole, whole_t, sk_s), (_, _, th) = best(
+            args.repeats, lambda: run(cmd), lambda: run(cmd + ["--thresholds-out", str(t_out)]),
+            lambda: rank.otsu(g, disk(15)))
         ours_t = np.asarray(Image.open(t_out))
         same = "identical" if np.array_equal(ours_t, th) else "DIFFERENT"
         print(f"mask sky {name} {g.shape[1]}x{g.shape[0]}: command {whole * 1e3:.0f} ms "

@@ -20,6 +20,6 @@ pub(crate) use binary_morphology::{dilate_disk, erode_disk};
 pub use buffer::{AnyImage, ImageBuf};
 pub use gray::{LumaWeights, U16_PER_U8_LEVEL, gray_f32, gray8};
 pub use gray_f32::GrayF32;
-pub use otsu_local::{local_otsu, local_otsu_with_gap};
+pub use otsu_local::{local_otsu, local_otsu_bimodal};
 pub use remap::{MapSizeMismatch, RemapPixel, remap_bilinear};
 pub use sky_mask::{SkyMask, SkyMaskParams, sky_mask};

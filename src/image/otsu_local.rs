@@ -34,6 +34,9 @@ pub(super) fn disk_half_widths(radius: u32) -> Vec<usize> {
 struct WideHistogram([u64; 256]);
 
 impl Window for WideHistogram {
+    fn key(v: u8) -> u8 {
+        v
+    }
     fn add(&mut self, v: u8) {
         self.0[usize::from(v)] += 1;
     }
@@ -41,8 +44,8 @@ impl Window for WideHistogram {
         let c = &mut self.0[usize::from(v)];
         *c = c.saturating_sub(1);
     }
-    fn otsu<const GAP: bool>(&self, _seed: u8) -> (u8, u8) {
-        finish::<GAP>(&crate::stats::otsu_scan(&self.0))
+    fn otsu(&self, _seed: u8, min_gap: u8) -> (u8, bool) {
+        finish(&crate::stats::otsu_scan(&self.0), min_gap)
     }
 }
 
@@ -50,57 +53,83 @@ impl Window for WideHistogram {
 /// `filters.rank.otsu(gray, disk(radius_px))`.
 #[must_use]
 pub fn local_otsu(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<u8> {
-    otsu_image::<false>(gray, radius_px).map(|(t, _)| t)
+    otsu_image(gray, radius_px, 0).map(|(t, _)| t)
 }
 
-/// [`local_otsu`]'s thresholds, each with the gap between its window's two class means (gray
-/// levels, rounded down; 0 for a uniform window): a small gap means a unimodal window, which
-/// Otsu splits through its noise.
+/// [`local_otsu`]'s thresholds, each with whether its window is bimodal: its two classes'
+/// means differ by at least `min_gap` gray levels (tested exactly, in integers). A smaller gap
+/// means a unimodal window, which Otsu splits through its noise; a uniform window has a gap
+/// of 0.
 #[must_use]
-pub fn local_otsu_with_gap(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<(u8, u8)> {
-    otsu_image::<true>(gray, radius_px)
+pub fn local_otsu_bimodal(
+    gray: &ImageBuf<u8>,
+    radius_px: u32,
+    min_gap: u8,
+) -> ImageBuf<(u8, bool)> {
+    otsu_image(gray, radius_px, min_gap)
 }
 
-/// Thresholds, with class gaps when `GAP`.
-fn otsu_image<const GAP: bool>(gray: &ImageBuf<u8>, radius_px: u32) -> ImageBuf<(u8, u8)> {
+/// Thresholds and the bimodal test.
+fn otsu_image(gray: &ImageBuf<u8>, radius_px: u32, min_gap: u8) -> ImageBuf<(u8, bool)> {
     let (w, h) = (gray.width() as usize, gray.height() as usize);
     if w == 0 || h == 0 {
-        return ImageBuf::filled(gray.width(), gray.height(), (0, 0));
+        return ImageBuf::filled(gray.width(), gray.height(), (0, false));
     }
     let half = disk_half_widths(radius_px);
     // The largest window: the disk, or the whole image if smaller.
     let disk_px: u64 = half.iter().map(|&hw| 2 * hw as u64 + 1).sum();
-    let wide = disk_px.min(w as u64 * h as u64) >= MAX_POP;
-    ImageBuf::from_rows_par(gray.width(), gray.height(), (0, 0), |y, row_out| {
-        if wide {
-            otsu_row::<_, GAP>(&mut WideHistogram([0; 256]), gray, y, &half, row_out);
-        } else {
-            otsu_row::<_, GAP>(&mut SlidingHistogram::new(), gray, y, &half, row_out);
-        }
+    if disk_px.min(w as u64 * h as u64) >= MAX_POP {
+        otsu_rows(gray, &half, min_gap, || WideHistogram([0; 256]))
+    } else {
+        otsu_rows(gray, &half, min_gap, SlidingHistogram::new)
+    }
+}
+
+/// Every row's thresholds, in parallel, from the image's keys ([`Window::key`], once per
+/// pixel rather than once per update).
+fn otsu_rows<H: Window>(
+    gray: &ImageBuf<u8>,
+    half: &[usize],
+    min_gap: u8,
+    new: impl Fn() -> H + Sync,
+) -> ImageBuf<(u8, bool)> {
+    let keys = gray.map(H::key);
+    ImageBuf::from_rows_par(gray.width(), gray.height(), (0, false), |y, row_out| {
+        otsu_row(&mut new(), &keys, y, half, min_gap, row_out);
     })
 }
 
-/// Row `y` of the thresholds: the histogram starts at `x = 0` and slides right.
-fn otsu_row<H: Window, const GAP: bool>(
+/// Row `y` of the thresholds from the keys `keys`: the histogram starts at `x = 0` and slides
+/// right.
+fn otsu_row<H: Window>(
     hist: &mut H,
-    gray: &ImageBuf<u8>,
+    keys: &ImageBuf<u8>,
     y: usize,
     half: &[usize],
-    out: &mut [(u8, u8)],
+    min_gap: u8,
+    out: &mut [(u8, bool)],
 ) {
-    let (w, src) = (gray.width() as usize, gray.as_slice());
+    let (w, src) = (keys.width() as usize, keys.as_slice());
     let r = half.len() / 2;
-    // The disk's rows that fall inside the image: (source row, half-width).
-    let rows: Vec<(&[u8], usize)> = half
+    // The disk's rows that fall inside the image: (start of the source row in `src`,
+    // half-width).
+    let rows: Vec<(usize, usize)> = half
         .iter()
         .enumerate()
         .filter_map(|(i, &hw)| {
-            let yy = (y + i).checked_sub(r)?;
-            Some((src.get(yy * w..(yy + 1) * w)?, hw))
+            let start = (y + i).checked_sub(r)? * w;
+            (start + w <= src.len()).then_some((start, hw))
         })
         .collect();
-    for &(row, hw) in &rows {
-        for &v in row.iter().take(hw + 1) {
+    // In the interior, each disk row's removed and added values lie at these flat indices
+    // plus `x`: one index pair per disk row and update (the `get`s below never fail there).
+    let ends: Vec<(usize, usize)> = rows
+        .iter()
+        .map(|&(start, hw)| (start.wrapping_sub(1 + hw), start + hw))
+        .collect();
+    let row_of = |start: usize| src.get(start..start + w).unwrap_or_default();
+    for &(start, hw) in &rows {
+        for &v in row_of(start).iter().take(hw + 1) {
             hist.add(v);
         }
     }
@@ -108,12 +137,15 @@ fn otsu_row<H: Window, const GAP: bool>(
     for (x, o) in out.iter_mut().enumerate() {
         if x > r && x + r < w {
             // Interior: both column ends of every disk row are inside the image.
-            for &(row, hw) in &rows {
-                hist.remove(row[x - 1 - hw]);
-                hist.add(row[x + hw]);
+            for &(lo, hi) in &ends {
+                if let (Some(&gone), Some(&new)) = (src.get(lo.wrapping_add(x)), src.get(hi + x)) {
+                    hist.remove(gone);
+                    hist.add(new);
+                }
             }
         } else if x > 0 {
-            for &(row, hw) in &rows {
+            for &(start, hw) in &rows {
+                let row = row_of(start);
                 if let Some(&v) = (x - 1).checked_sub(hw).and_then(|i| row.get(i)) {
                     hist.remove(v);
                 }
@@ -122,7 +154,7 @@ fn otsu_row<H: Window, const GAP: bool>(
                 }
             }
         }
-        *o = hist.otsu::<GAP>(seed);
+        *o = hist.otsu(seed, min_gap);
         seed = o.0;
     }
 }
@@ -235,11 +267,15 @@ mod tests {
         for r in [0, 2, 6, 20] {
             let half = disk_half_widths(r);
             let (w, h) = (img.width() as usize, img.height() as usize);
-            let mut wide = vec![(0u8, 0u8); w * h];
+            let mut wide = vec![(0u8, false); w * h];
             for (y, row) in wide.chunks_mut(w).enumerate() {
-                otsu_row::<_, true>(&mut WideHistogram([0; 256]), &img, y, &half, row);
+                otsu_row(&mut WideHistogram([0; 256]), &img, y, &half, 20, row);
             }
-            assert_eq!(wide, local_otsu_with_gap(&img, r).as_slice(), "radius {r}");
+            assert_eq!(
+                wide,
+                local_otsu_bimodal(&img, r, 20).as_slice(),
+                "radius {r}"
+            );
         }
     }
 }

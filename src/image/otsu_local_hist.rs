@@ -38,27 +38,27 @@ pub(super) struct SlidingHistogram {
     arch: pulp::Arch,
 }
 
-/// A window histogram that slides and gives skimage's threshold and class gap.
+/// A window histogram that slides and gives skimage's threshold and the bimodal test.
 pub(super) trait Window {
-    fn add(&mut self, v: u8);
-    /// Removes a value added before.
-    fn remove(&mut self, v: u8);
-    /// Threshold and class gap (0 unless `GAP`); `seed`, the previous pixel's threshold,
-    /// only guides the search.
-    fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8);
+    /// The key under which value `v` is added and removed (its storage slot).
+    fn key(v: u8) -> u8;
+    /// Adds the value of key `k`.
+    fn add(&mut self, k: u8);
+    /// Removes the value of key `k`, added before.
+    fn remove(&mut self, k: u8);
+    /// Threshold, and whether the window's two classes' means differ by at least `min_gap`
+    /// gray levels (a bimodal window); `seed`, the previous pixel's threshold, only guides the
+    /// search.
+    fn otsu(&self, seed: u8, min_gap: u8) -> (u8, bool);
 }
 
-/// A finished scan's threshold and, when `GAP`, its class gap in gray levels (rounded down;
-/// else 0: its two divisions are a few percent of the filter).
+/// A finished scan's threshold, and whether its class gap reaches `min_gap`.
 #[inline]
-pub(super) fn finish<const GAP: bool>(scan: &OtsuScan) -> (u8, u8) {
-    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    let gap = if GAP {
-        scan.class_gap().clamp(0.0, 255.0) as u8
-    } else {
-        0
-    };
-    (u8::try_from(scan.max_i).unwrap_or(u8::MAX), gap)
+pub(super) fn finish(scan: &OtsuScan, min_gap: u8) -> (u8, bool) {
+    (
+        u8::try_from(scan.max_i).unwrap_or(u8::MAX),
+        scan.gap_at_least(min_gap),
+    )
 }
 
 /// Prefix state before a run of bins: how many values lie below it and their sum.
@@ -74,12 +74,6 @@ impl SlidingHistogram {
             counts: [0; 256],
             arch: pulp::Arch::new(),
         }
-    }
-
-    /// Where bin `v` is stored.
-    #[inline]
-    fn slot(v: u8) -> usize {
-        usize::from(v.rotate_right(CHUNK_BITS))
     }
 
     /// The count of bin `b` of chunk `c`.
@@ -122,23 +116,28 @@ impl pulp::WithSimd for ChunkTotals<'_> {
 
 impl Window for SlidingHistogram {
     #[inline]
-    fn add(&mut self, v: u8) {
-        let c = &mut self.counts[Self::slot(v)];
+    fn key(v: u8) -> u8 {
+        v.rotate_right(CHUNK_BITS)
+    }
+
+    #[inline]
+    fn add(&mut self, k: u8) {
+        let c = &mut self.counts[usize::from(k)];
         *c = c.wrapping_add(1);
     }
 
     /// Removes a value added before (so nothing wraps).
     #[inline]
-    fn remove(&mut self, v: u8) {
-        let c = &mut self.counts[Self::slot(v)];
+    fn remove(&mut self, k: u8) {
+        let c = &mut self.counts[usize::from(k)];
         *c = c.wrapping_sub(1);
     }
 
-    /// skimage's `_kernel_otsu` threshold of the window and the gap between its two class
-    /// means (gray levels, rounded down). `seed` (any bin; the previous pixel's threshold)
+    /// skimage's `_kernel_otsu` threshold of the window, and whether its two class means
+    /// differ by at least `min_gap` gray levels. `seed` (any bin; the previous pixel's threshold)
     /// gives the first running maximum: the `σ` of the last occupied bin at or below it.
     #[inline]
-    fn otsu<const GAP: bool>(&self, seed: u8) -> (u8, u8) {
+    fn otsu(&self, seed: u8, min_gap: u8) -> (u8, bool) {
         let (count, rel) = self.chunk_totals();
         let mut pre = [Prefix { q: 0, m: 0 }; CHUNKS + 1];
         for (c, (&n, &rel)) in count.iter().zip(&rel).enumerate() {
@@ -150,7 +149,7 @@ impl Window for SlidingHistogram {
         }
         let Prefix { q: pop, m: mu } = pre[CHUNKS];
         if pop == 0 {
-            return (0, 0);
+            return (0, min_gap == 0);
         }
         let ctx = Ctx::new(pop, mu);
         let mut scan = OtsuScan::new(pop, mu, u64::from(self.counts[0]));
@@ -181,7 +180,7 @@ impl Window for SlidingHistogram {
         }
         self.scan_runs(&ctx, &mut scan, &pre, 0, sc.saturating_sub(1));
         self.scan_runs(&ctx, &mut scan, &pre, (sc + 2).min(CHUNKS), CHUNKS);
-        finish::<GAP>(&scan)
+        finish(&scan, min_gap)
     }
 }
 
@@ -369,23 +368,23 @@ mod tests {
     /// The pruned scan from every seed equals the full scan of the same histogram.
     fn check(hist: &SlidingHistogram, what: &str) {
         let full: Vec<u64> = (0..=255u8)
-            .map(|v| u64::from(hist.counts[SlidingHistogram::slot(v)]))
+            .map(|v| u64::from(hist.counts[usize::from(SlidingHistogram::key(v))]))
             .collect();
         let scan = otsu_scan(&full);
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let want = (
-            u8::try_from(scan.max_i).unwrap(),
-            scan.class_gap().clamp(0.0, 255.0) as u8,
-        );
+        let threshold = u8::try_from(scan.max_i).unwrap();
+        // The gap test at a few sizes, one per seed in turn.
+        let gaps = [0, 1, 7, 32, 100, 255];
         for seed in 0..=255u8 {
-            assert_eq!(hist.otsu::<true>(seed), want, "{what}, seed {seed}");
+            let g = gaps[usize::from(seed) % gaps.len()];
+            let want = (threshold, scan.gap_at_least(g));
+            assert_eq!(hist.otsu(seed, g), want, "{what}, seed {seed}, gap {g}");
         }
     }
 
     fn of(values: &[u8]) -> SlidingHistogram {
         let mut h = SlidingHistogram::new();
         for &v in values {
-            h.add(v);
+            h.add(SlidingHistogram::key(v));
         }
         h
     }
@@ -415,21 +414,18 @@ mod tests {
             for k in 0..n {
                 let c = centres[k as usize % centres.len()];
                 let v = (c + next(spread)).saturating_sub(spread / 2).min(255);
-                h.add(u8::try_from(v).unwrap());
+                h.add(SlidingHistogram::key(u8::try_from(v).unwrap()));
             }
             check(&h, &format!("random {case}"));
         }
         // Removal undoes addition exactly.
         let mut h = of(&[3, 3, 200, 17, 17, 17, 90]);
-        h.add(250);
-        h.add(3);
-        h.remove(250);
-        h.remove(3);
-        h.remove(200);
+        h.add(SlidingHistogram::key(250));
+        h.add(SlidingHistogram::key(3));
+        h.remove(SlidingHistogram::key(250));
+        h.remove(SlidingHistogram::key(3));
+        h.remove(SlidingHistogram::key(200));
         check(&h, "after removals");
-        assert_eq!(
-            h.otsu::<true>(0),
-            of(&[3, 3, 17, 17, 17, 90]).otsu::<true>(0)
-        );
+        assert_eq!(h.otsu(0, 32), of(&[3, 3, 17, 17, 17, 90]).otsu(0, 32));
     }
 }

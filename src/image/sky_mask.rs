@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use super::ImageBuf;
 use super::binary_components::drop_small_components;
 use super::binary_morphology::{dilate_disk, erode_disk};
-use super::otsu_local::local_otsu_with_gap;
+use super::otsu_local::local_otsu_bimodal;
 
 /// Sky mask settings.
 #[derive(
@@ -122,7 +122,7 @@ fn count(mask: &ImageBuf<bool>) -> u64 {
 /// components, in that order.
 #[must_use]
 pub fn sky_mask(gray: &ImageBuf<u8>, params: &SkyMaskParams) -> SkyMask {
-    let split = local_otsu_with_gap(gray, params.radius_px);
+    let split = local_otsu_bimodal(gray, params.radius_px, params.min_class_gap);
     // What follows the local Otsu would otherwise run on one core: rows (and blocks for the
     // histogram, whose integer sums do not depend on the split) run in parallel.
     let thresholds = ImageBuf::from_rows_par(gray.width(), gray.height(), 0, |y, row| {
@@ -152,11 +152,11 @@ pub fn sky_mask(gray: &ImageBuf<u8>, params: &SkyMaskParams) -> SkyMask {
     );
     let raw = ImageBuf::from_rows_par(gray.width(), gray.height(), false, |y, row| {
         let y = y as u32;
-        for ((o, &g), &(t, gap)) in row.iter_mut().zip(gray.row(y)).zip(split.row(y)) {
-            *o = if gap < params.min_class_gap {
-                usize::from(g) > global
-            } else {
+        for ((o, &g), &(t, bimodal)) in row.iter_mut().zip(gray.row(y)).zip(split.row(y)) {
+            *o = if bimodal {
                 g >= t
+            } else {
+                usize::from(g) > global
             };
         }
     });

@@ -132,20 +132,23 @@ impl OtsuScan {
         self.max_sigma
     }
 
-    /// The difference of the two classes' means at the best split, in bins (0 when no split
-    /// was scored: a uniform histogram).
+    /// Whether the two classes' means at the best split differ by at least `gap` bins,
+    /// exactly: `mu2/q2 − mu1/q1 ≥ gap` multiplied through by `q1·q2 > 0`, in integers, so no
+    /// division and no rounding. No split scored (a uniform histogram) counts as a gap of 0.
     #[must_use]
-    pub fn class_gap(&self) -> f64 {
-        let upper = self.pop.saturating_sub(self.best_q1);
-        if self.best_q1 == 0 || upper == 0 {
-            return 0.0;
+    pub fn gap_at_least(&self, gap: u8) -> bool {
+        let q1 = i128::from(self.best_q1);
+        let q2 = i128::from(self.pop) - q1;
+        // Every value of the upper class is above every value of the lower one.
+        if gap == 0 {
+            return true;
         }
-        #[allow(clippy::cast_precision_loss)]
-        let (m1, m2) = (
-            self.best_mu1 as f64 / self.best_q1 as f64,
-            (self.mu - self.best_mu1) as f64 / upper as f64,
-        );
-        m2 - m1
+        if q1 == 0 || q2 <= 0 {
+            return false;
+        }
+        let mu1 = i128::from(self.best_mu1);
+        let mu2 = i128::from(self.mu) - mu1;
+        mu2 * q1 - mu1 * q2 >= i128::from(gap) * q1 * q2
     }
 }
 
@@ -162,7 +165,8 @@ mod tests {
         let mut scan = OtsuScan::new(40, 10 * 40 + 30 * 200, 0);
         scan.add(40, 10);
         scan.add(200, 30);
-        assert!((scan.class_gap() - 160.0).abs() < 1e-12);
+        // Class means 40 and 200: a gap of exactly 160.
+        assert!(scan.gap_at_least(160) && !scan.gap_at_least(161));
         let mut u = vec![0u64; 256];
         u[77] = 5;
         assert_eq!(otsu_bin(&u), 0);
