@@ -167,6 +167,13 @@ mod tests {
         scan.add(200, 30);
         // Class means 40 and 200: a gap of exactly 160.
         assert!(scan.gap_at_least(160) && !scan.gap_at_least(161));
+        // Class means 5/3 and 101/3: a gap of exactly 32, which the two `f64` means put at
+        // 31.999999999999996.
+        let mut e = vec![0u64; 256];
+        (e[1], e[2], e[33], e[34]) = (1, 2, 1, 2);
+        let exact = otsu_scan(&e);
+        assert_eq!(exact.max_i, 2);
+        assert!(exact.gap_at_least(32) && !exact.gap_at_least(33));
         let mut u = vec![0u64; 256];
         u[77] = 5;
         assert_eq!(otsu_bin(&u), 0);
