@@ -243,8 +243,8 @@ impl SlidingHistogram {
             let before = p;
             p.q += u64::from(n);
             p.m += i as u64 * u64::from(n);
-            // One branch per bin, on the rare outcome: the emptiness and end tests would each
-            // be an unpredictable one.
+            // The compiler branches on each condition. This CPU predicts them well: a
+            // branch-free form (the bound forced to +∞ by bit operations) was no faster.
             let candidate = (n != 0)
                 & (i != 0)
                 & (p.q < ctx.pop)
