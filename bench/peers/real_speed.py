@@ -25,7 +25,8 @@ Rerun (from the repository root, with the three repositories cloned anywhere):
 Our figures are the whole command (`cloud filter`, `mask sky`: process start, reading, writing)
 and the in-process call (`examples/tspfa_speed`); the peers' are in-process, excluding reading.
 All times are the best of `--repeats` rounds (3 by default); each round runs ours and the peer's
-call in turn, so that a slow minute on a shared machine slows both alike.
+call in turn, so that a slow minute on a shared machine slows both alike. The "round median" is
+the median over the rounds of the peer's time over our whole command's in the same round.
 """
 import argparse
 import json
@@ -97,14 +98,21 @@ def gray(rgb):
 def best(n, *fs):
     """The best time of each of `fs` over `n` rounds, and each one's last value. The rounds
     alternate the calls (ours, then the peer's, then again), so that a slow minute on a shared
-    machine slows both sides alike instead of one block of runs."""
-    b, v = [float("inf")] * len(fs), [None] * len(fs)
+    machine slows both sides alike instead of one block of runs. The median of the rounds'
+    ratios of the last call's time over the first's lands in `medians[-1]`, to show the
+    spread."""
+    times, v = [[] for _ in fs], [None] * len(fs)
     for _ in range(n):
         for i, f in enumerate(fs):
             t0 = time.perf_counter()
             v[i] = f()
-            b[i] = min(b[i], time.perf_counter() - t0)
-    return b, v
+            times[i].append(time.perf_counter() - t0)
+    ratios = sorted(p / o for o, p in zip(times[0], times[-1]))
+    medians.append(ratios[len(ratios) // 2])
+    return [min(t) for t in times], v
+
+
+medians = []
 
 
 def run(cmd):
@@ -159,7 +167,8 @@ if not args.skip_sor:
             same = "same" if ours["sor_kept"] == len(idx) else "DIFFERENT"
             print(f"SOR k={k:2} {name} ({len(xyz)} pts): command {whole:.3f} s, in-process "
                   f"{ours['sor_s']:.3f} s, Open3D {o3d_s:.3f} s -> {o3d_s / whole:.2f}x / "
-                  f"{o3d_s / ours['sor_s']:.2f}x; kept {ours['sor_kept']} vs {len(idx)} ({same})")
+                  f"{o3d_s / ours['sor_s']:.2f}x (round median {medians[-1]:.2f}x); "
+                  f"kept {ours['sor_kept']} vs {len(idx)} ({same})")
 if not args.skip_otsu:
     for name, p, g in images:
         out = tmp / "sky.png"
@@ -173,5 +182,6 @@ if not args.skip_otsu:
         same = "identical" if np.array_equal(ours_t, th) else "DIFFERENT"
         print(f"mask sky {name} {g.shape[1]}x{g.shape[0]}: command {whole * 1e3:.0f} ms "
               f"({whole_t * 1e3:.0f} ms with --thresholds-out), scikit-image rank.otsu "
-              f"{sk_s * 1e3:.0f} ms -> {sk_s / whole:.1f}x ({sk_s / whole_t:.1f}x); thresholds {same}")
+              f"{sk_s * 1e3:.0f} ms -> {sk_s / whole:.1f}x ({sk_s / whole_t:.1f}x; round median "
+              f"{medians[-1]:.1f}x); thresholds {same}")
 print(f"load after the run: {os.getloadavg()[0]:.2f}")
