@@ -96,23 +96,18 @@ def gray(rgb):
 
 
 def best(n, *fs):
-    """The best time of each of `fs` over `n` rounds, and each one's last value. The rounds
-    alternate the calls (ours, then the peer's, then again), so that a slow minute on a shared
-    machine slows both sides alike instead of one block of runs. The median of the rounds'
-    ratios of the last call's time over the first's lands in `medians[-1]`, to show the
-    spread."""
-    times, v = [[] for _ in fs], [None] * len(fs)
+    """Each of `fs` called once per round for `n` rounds, in turn (ours, then the peer's, then
+    again), so that a slow minute on a shared machine slows both sides alike instead of one
+    block of runs. Returns each call's best time, each call's values over the rounds, and the
+    median over the rounds of the last call's time over the first's (the spread)."""
+    times, values = [[] for _ in fs], [[] for _ in fs]
     for _ in range(n):
-        for i, f in enumerate(fs):
+        for t, v, f in zip(times, values, fs):
             t0 = time.perf_counter()
-            v[i] = f()
-            times[i].append(time.perf_counter() - t0)
+            v.append(f())
+            t.append(time.perf_counter() - t0)
     ratios = sorted(p / o for o, p in zip(times[0], times[-1]))
-    medians.append(ratios[len(ratios) // 2])
-    return [min(t) for t in times], v
-
-
-medians = []
+    return [min(t) for t in times], values, ratios[len(ratios) // 2]
 
 
 def run(cmd):
@@ -152,22 +147,17 @@ if not args.skip_sor:
             # The in-process figure is the best of the example's own best-of-3 in each round.
             example = [args.example, str(pcd), str(k), str(args.std_mul), str(images[0][1]), "15"]
             env = {**os.environ, "SOR_REPEATS": "3", "OTSU_REPEATS": "0"}
-            inproc = []
-
-            def in_process():
-                r = json.loads(subprocess.run(example, check=True, capture_output=True,
-                                              cwd=root, env=env).stdout)
-                inproc.append(r["sor_s"])
-                return r
-
-            (whole, _, o3d_s), (_, ours, (_, idx)) = best(
-                args.repeats, lambda: run(cmd), in_process,
+            (whole, _, o3d_s), (_, rounds, peer), median = best(
+                args.repeats, lambda: run(cmd),
+                lambda: json.loads(subprocess.run(example, check=True, capture_output=True,
+                                                  cwd=root, env=env).stdout),
                 lambda: cloud.remove_statistical_outlier(nb_neighbors=k, std_ratio=args.std_mul))
-            ours["sor_s"] = min(inproc)
+            ours = {"sor_s": min(r["sor_s"] for r in rounds), "sor_kept": rounds[-1]["sor_kept"]}
+            idx = peer[-1][1]
             same = "same" if ours["sor_kept"] == len(idx) else "DIFFERENT"
             print(f"SOR k={k:2} {name} ({len(xyz)} pts): command {whole:.3f} s, in-process "
                   f"{ours['sor_s']:.3f} s, Open3D {o3d_s:.3f} s -> {o3d_s / whole:.2f}x / "
-                  f"{o3d_s / ours['sor_s']:.2f}x (round median {medians[-1]:.2f}x); "
+                  f"{o3d_s / ours['sor_s']:.2f}x (round median {median:.2f}x); "
                   f"kept {ours['sor_kept']} vs {len(idx)} ({same})")
 if not args.skip_otsu:
     for name, p, g in images:
@@ -175,13 +165,14 @@ if not args.skip_otsu:
         cmd = [args.bin, "mask", "sky", "--image", str(p), "--out", str(out), "-j", str(args.threads),
                "--force"]
         t_out = tmp / "t.png"
-        (whole, whole_t, sk_s), (_, _, th) = best(
+        (whole, whole_t, sk_s), (_, _, sk), median = best(
             args.repeats, lambda: run(cmd), lambda: run(cmd + ["--thresholds-out", str(t_out)]),
             lambda: rank.otsu(g, disk(15)))
+        th = sk[-1]
         ours_t = np.asarray(Image.open(t_out))
         same = "identical" if np.array_equal(ours_t, th) else "DIFFERENT"
         print(f"mask sky {name} {g.shape[1]}x{g.shape[0]}: command {whole * 1e3:.0f} ms "
               f"({whole_t * 1e3:.0f} ms with --thresholds-out), scikit-image rank.otsu "
               f"{sk_s * 1e3:.0f} ms -> {sk_s / whole:.1f}x ({sk_s / whole_t:.1f}x; round median "
-              f"{medians[-1]:.1f}x); thresholds {same}")
+              f"{median:.1f}x); thresholds {same}")
 print(f"load after the run: {os.getloadavg()[0]:.2f}")

@@ -37,11 +37,11 @@ impl Window for WideHistogram {
     fn key(v: u8) -> u8 {
         v
     }
-    fn add(&mut self, v: u8) {
-        self.0[usize::from(v)] += 1;
+    fn add(&mut self, k: u8) {
+        self.0[usize::from(k)] += 1;
     }
-    fn remove(&mut self, v: u8) {
-        let c = &mut self.0[usize::from(v)];
+    fn remove(&mut self, k: u8) {
+        let c = &mut self.0[usize::from(k)];
         *c = c.saturating_sub(1);
     }
     fn otsu(&self, _seed: u8, min_gap: u8) -> (u8, bool) {

@@ -152,7 +152,7 @@ impl Window for SlidingHistogram {
             return (0, min_gap == 0);
         }
         let ctx = Ctx::new(pop, mu);
-        let mut scan = OtsuScan::new(pop, mu, u64::from(self.counts[0]));
+        let mut scan = OtsuScan::new(pop, mu, u64::from(self.count(0, 0)));
         let sc = usize::from(seed >> CHUNK_BITS);
         let at_seed = self.advance(pre[sc], sc * BINS, usize::from(seed) % BINS + 1);
         // Its state is that of the last occupied bin ≤ seed, a scored bin when that bin is

@@ -137,12 +137,12 @@ impl OtsuScan {
     /// division and no rounding. No split scored (a uniform histogram) counts as a gap of 0.
     #[must_use]
     pub fn gap_at_least(&self, gap: u8) -> bool {
-        let q1 = i128::from(self.best_q1);
-        let q2 = i128::from(self.pop) - q1;
         // Every value of the upper class is above every value of the lower one.
         if gap == 0 {
             return true;
         }
+        let q1 = i128::from(self.best_q1);
+        let q2 = i128::from(self.pop) - q1;
         if q1 == 0 || q2 <= 0 {
             return false;
         }
