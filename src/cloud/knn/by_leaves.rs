@@ -17,6 +17,7 @@ use std::num::NonZero;
 use rayon::prelude::*;
 
 use super::box_dists::BoxDists;
+use super::keep_below::keep_spans_within;
 use super::row_dists::RowDists;
 use super::{Dist2, Knn, Scratch};
 
@@ -208,16 +209,11 @@ impl Knn {
             #[allow(clippy::cast_possible_truncation)]
             let r2 = (r * r * (1.0 + 2e-5)) as f32;
             // The leaves hit, gathered without a branch per listed leaf (which of them a
-            // member's radius reaches is not predictable).
-            s.hits.clear();
-            s.hits.resize(s.spans.len(), (0, 0));
-            let mut hit = 0usize;
-            for (&d2, &span) in s.box_d2.iter().zip(&s.spans) {
-                if let Some(slot) = s.hits.get_mut(hit) {
-                    *slot = span;
-                }
-                hit += usize::from(d2 <= r2);
+            // member's radius reaches is not predictable), into room for every listed leaf.
+            if s.hits.len() < s.spans.len() + 4 {
+                s.hits.resize(s.spans.len() + 4, (0, 0));
             }
+            let hit = keep_spans_within(s.arch, &s.box_d2, r2, &s.spans, &mut s.hits);
             let t = D::below(r * r);
             s.arch.dispatch(RowDists::<D> {
                 p,
@@ -228,17 +224,12 @@ impl Knn {
             if s.all.len() < k.get() {
                 continue;
             }
-            let room = s.all.len().max(PAD_TO);
+            // Room for the packed groups of four (`Dist2::keep_below`) and for the padding.
+            let room = (s.all.len() + 4).max(PAD_TO);
             if s.near.len() < room {
                 s.near.resize(room, D::ZERO);
             }
-            let mut len = 0usize;
-            for &v in &s.all {
-                if let Some(slot) = s.near.get_mut(len) {
-                    *slot = v;
-                }
-                len += usize::from(v <= t);
-            }
+            let len = D::keep_below(s.arch, &s.all, t, &mut s.near);
             if len < k.get() {
                 continue;
             }

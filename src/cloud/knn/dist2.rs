@@ -21,6 +21,18 @@ pub(crate) trait Dist2: Sync {
     /// Sorts squared distances (non-negative, not NaN) ascending: by their bits, whose
     /// integer order is the values' order there and sorts faster than a float comparison.
     fn sort(v: &mut [Self::Out]);
+    /// The values of `all` at or below `t`, in order, to the front of `near` (room for
+    /// `all.len() + 4`); returns how many.
+    #[inline]
+    fn keep_below(
+        arch: pulp::Arch,
+        all: &[Self::Out],
+        t: Self::Out,
+        near: &mut [Self::Out],
+    ) -> usize {
+        let _ = arch;
+        super::keep_below::keep_below_scalar(all, t, near)
+    }
 }
 
 /// Squared distances in `f64` (Open3D converts points to doubles).
@@ -47,6 +59,10 @@ impl Dist2 for Dist2F64 {
     }
     fn cmp(a: &f64, b: &f64) -> std::cmp::Ordering {
         a.total_cmp(b)
+    }
+    #[inline]
+    fn keep_below(arch: pulp::Arch, all: &[f64], t: f64, near: &mut [f64]) -> usize {
+        super::keep_below::keep_below_f64(arch, all, t, near)
     }
 }
 

@@ -14,6 +14,7 @@ mod box_dists;
 mod by_leaves;
 mod dist2;
 pub(crate) mod doubles;
+mod keep_below;
 mod leaf_tree;
 mod morton;
 mod row_dists;
