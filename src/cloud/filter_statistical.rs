@@ -320,7 +320,18 @@ fn pcl_pass(knn: &Knn, params: &SorParams) -> (Vec<bool>, f64, f64) {
 /// Open3D: `d` over the k nearest including the point; `0 < d < μ + α·σ` kept.
 fn open3d_pass(knn: &Knn, params: &SorParams) -> (Vec<bool>, f64, f64) {
     let d: Vec<f64> = knn.map_neighbours::<Dist2F64, f64>(params.k, |s| {
-        let sum = s.iter().fold(0.0_f64, |acc, &v| acc + v.sqrt());
+        // The roots four at a time (vector square roots; a scalar one per neighbour bounded
+        // the search), then summed in Open3D's order.
+        let mut sum = 0.0_f64;
+        for four in s.chunks(4) {
+            let mut roots = [0.0_f64; 4];
+            for (r, &v) in roots.iter_mut().zip(four) {
+                *r = v.sqrt();
+            }
+            for &r in roots.iter().take(four.len()) {
+                sum += r;
+            }
+        }
         #[allow(clippy::cast_precision_loss)]
         let found = s.len() as f64;
         sum / found
