@@ -39,7 +39,7 @@ impl pulp::WithSimd for BoxDists<'_> {
         let [hx, hy, hz] = &self.boxes.hi;
         self.out.clear();
         let [px, py, pz] = *self.p;
-        let gap = |p: f32, lo: f32, hi: f32| (lo - p).max(p - hi).max(0.0);
+        let gap = |p: f32, lo: f32, hi: f32| gap_f32(lo - p, p - hi);
         let bounds = lx
             .iter()
             .zip(hx)
@@ -51,4 +51,12 @@ impl pulp::WithSimd for BoxDists<'_> {
                 (x * x + y * y) + z * z
             }));
     }
+}
+
+/// `max(a, b, 0)` for a box gap's two sides, never NaN here: a compare and select, one vector
+/// `max` instruction (`f32::max`'s NaN rule takes two more per lane).
+#[inline(always)]
+pub(super) fn gap_f32(a: f32, b: f32) -> f32 {
+    let m = if a > b { a } else { b };
+    if m > 0.0 { m } else { 0.0 }
 }

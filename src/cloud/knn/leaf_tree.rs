@@ -53,7 +53,7 @@ impl Node {
     /// Squared distance between two boxes (0 where they overlap), in `f32`: within a few
     /// 1e-7 relative of the exact value.
     pub(super) fn gap2_f32(&self, lo: &[f32; 3], hi: &[f32; 3]) -> f32 {
-        let gap = |a: usize| (self.lo[a] - hi[a]).max(lo[a] - self.hi[a]).max(0.0);
+        let gap = |a: usize| super::box_dists::gap_f32(self.lo[a] - hi[a], lo[a] - self.hi[a]);
         let (x, y, z) = (gap(0), gap(1), gap(2));
         (x * x + y * y) + z * z
     }
