@@ -90,6 +90,23 @@ const PACK: [[i32; 8]; 16] = {
     table
 };
 
+/// Stores a packed group of four at `at` (whole, as the room allows) and returns how many of
+/// them passed (mask `m`'s population).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn store_packed<T: Copy>(out: &mut [T], at: usize, packed: &[T; 4], m: usize) -> usize {
+    let kept = m.count_ones() as usize;
+    if let Some(slot) = out.get_mut(at..at + 4) {
+        slot.copy_from_slice(packed);
+    } else {
+        // Less room than promised: the kept values one by one, as far as they fit.
+        for (slot, &v) in out.iter_mut().skip(at).zip(&packed[..kept.min(4)]) {
+            *slot = v;
+        }
+    }
+    kept
+}
+
 #[cfg(target_arch = "x86_64")]
 struct KeepBelowF64<'a> {
     v3: pulp::x86::V3,
@@ -125,16 +142,7 @@ impl pulp::WithSimd for KeepBelowF64<'_> {
             let idx: __m256i = pulp::bytemuck::cast(pack);
             let packed = avx2._mm256_permutevar8x32_ps(avx._mm256_castpd_ps(v), idx);
             let packed: [f64; 4] = pulp::bytemuck::cast(avx._mm256_castps_pd(packed));
-            let kept = m.count_ones() as usize;
-            if let Some(slot) = near.get_mut(len..len + 4) {
-                slot.copy_from_slice(&packed);
-            } else {
-                // Less room than promised: the kept values one by one, as far as they fit.
-                for (slot, &v) in near.iter_mut().skip(len).zip(&packed[..kept]) {
-                    *slot = v;
-                }
-            }
-            len += kept;
+            len += store_packed(near, len, &packed, m);
         }
         len + keep_below_scalar(tail, t, near.get_mut(len..).unwrap_or_default())
     }
@@ -188,15 +196,7 @@ impl pulp::WithSimd for KeepSpans<'_> {
                 (pulp::bytemuck::cast(words), pulp::bytemuck::cast(pack));
             let w: [u32; 8] = pulp::bytemuck::cast(avx2._mm256_permutevar8x32_epi32(words, idx));
             let packed = [(w[0], w[1]), (w[2], w[3]), (w[4], w[5]), (w[6], w[7])];
-            let kept = m.count_ones() as usize;
-            if let Some(slot) = hits.get_mut(hit..hit + 4) {
-                slot.copy_from_slice(&packed);
-            } else {
-                for (slot, &span) in hits.iter_mut().skip(hit).zip(&packed[..kept]) {
-                    *slot = span;
-                }
-            }
-            hit += kept;
+            hit += store_packed(hits, hit, &packed, m);
         }
         hit + keep_spans_scalar(d_tail, r2, s_tail, hits.get_mut(hit..).unwrap_or_default())
     }
