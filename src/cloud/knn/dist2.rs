@@ -93,4 +93,8 @@ impl Dist2 for Dist2F32 {
     fn cmp(a: &f32, b: &f32) -> std::cmp::Ordering {
         a.total_cmp(b)
     }
+    #[inline]
+    fn keep_below(arch: pulp::Arch, all: &[f32], t: f32, near: &mut [f32]) -> usize {
+        super::keep_below::keep_below_f32(arch, all, t, near)
+    }
 }

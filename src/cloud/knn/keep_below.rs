@@ -1,5 +1,5 @@
 //! Stream compaction for the grouped search: a member's in-radius distances (the values at or
-//! below a threshold) and the listed leaves within its radius, moved to the front of a buffer
+//! below a threshold, `f64` for Open3D's rules and `f32` for PCL's) and the listed leaves within its radius, moved to the front of a buffer
 //! in their order. With AVX2 they go four at a time: the lanes that pass are packed by one
 //! permutation picked by their mask, and the count moves on by the mask's population (a
 //! scalar loop takes a load, a compare, a store and an add per value).
@@ -25,6 +25,18 @@ pub(super) fn keep_below_f64(arch: pulp::Arch, all: &[f64], t: f64, near: &mut [
     #[cfg(target_arch = "x86_64")]
     if let pulp::Arch::V3(v3) = arch {
         return pulp::Simd::vectorize(v3, KeepBelowF64 { v3, all, t, near });
+    }
+    let _ = arch;
+    keep_below_scalar(all, t, near)
+}
+
+/// [`keep_below_scalar`] for `f32` (PCL's distances), with AVX2 where `arch` has it; `near`
+/// needs room for `all.len() + 4` values.
+#[inline]
+pub(super) fn keep_below_f32(arch: pulp::Arch, all: &[f32], t: f32, near: &mut [f32]) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if let pulp::Arch::V3(v3) = arch {
+        return pulp::Simd::vectorize(v3, KeepBelowF32 { v3, all, t, near });
     }
     let _ = arch;
     keep_below_scalar(all, t, near)
@@ -90,6 +102,25 @@ const PACK: [[i32; 8]; 16] = {
     table
 };
 
+/// The lane indices that move the passing 32-bit lanes of mask `m` to the front, in order.
+#[cfg(target_arch = "x86_64")]
+const PACK4: [[i32; 4]; 16] = {
+    let mut table = [[0i32; 4]; 16];
+    let mut m = 0;
+    while m < 16 {
+        let (mut out, mut lane): (usize, i32) = (0, 0);
+        while lane < 4 {
+            if (m >> lane) & 1 == 1 {
+                table[m][out] = lane;
+                out += 1;
+            }
+            lane += 1;
+        }
+        m += 1;
+    }
+    table
+};
+
 /// Stores a packed group of four at `at` (whole, as the room allows) and returns how many of
 /// them passed (mask `m`'s population).
 #[cfg(target_arch = "x86_64")]
@@ -142,6 +173,46 @@ impl pulp::WithSimd for KeepBelowF64<'_> {
             let idx: __m256i = pulp::bytemuck::cast(pack);
             let packed = avx2._mm256_permutevar8x32_ps(avx._mm256_castpd_ps(v), idx);
             let packed: [f64; 4] = pulp::bytemuck::cast(avx._mm256_castps_pd(packed));
+            len += store_packed(near, len, &packed, m);
+        }
+        len + keep_below_scalar(tail, t, near.get_mut(len..).unwrap_or_default())
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+struct KeepBelowF32<'a> {
+    v3: pulp::x86::V3,
+    all: &'a [f32],
+    t: f32,
+    near: &'a mut [f32],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::WithSimd for KeepBelowF32<'_> {
+    type Output = usize;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> usize {
+        use core::arch::x86_64::{__m128, __m128i};
+        let Self { v3, all, t, near } = self;
+        let (sse, avx) = (v3.sse, v3.avx);
+        let tv = sse._mm_set1_ps(t);
+        let mut len = 0usize;
+        let fours = all.chunks_exact(4);
+        let tail = fours.remainder();
+        for four in fours {
+            let Ok(&four) = <&[f32; 4]>::try_from(four) else {
+                continue;
+            };
+            let v: __m128 = pulp::bytemuck::cast(four);
+            // _CMP_LE_OQ: false on NaN, as `<=`.
+            #[allow(clippy::cast_sign_loss)]
+            let m = (sse._mm_movemask_ps(avx._mm_cmp_ps::<0x12>(v, tv)) & 15) as usize;
+            let Some(&pack) = PACK4.get(m) else {
+                continue;
+            };
+            let idx: __m128i = pulp::bytemuck::cast(pack);
+            let packed: [f32; 4] = pulp::bytemuck::cast(avx._mm_permutevar_ps(v, idx));
             len += store_packed(near, len, &packed, m);
         }
         len + keep_below_scalar(tail, t, near.get_mut(len..).unwrap_or_default())
@@ -238,6 +309,11 @@ mod tests {
                 assert_eq!(tight[..k], want[..k], "n {n} t {t}, no room");
                 #[allow(clippy::cast_possible_truncation)]
                 let (d2, r2): (Vec<f32>, f32) = (all.iter().map(|&v| v as f32).collect(), t as f32);
+                let mut want = vec![0.0f32; n + 4];
+                let k = keep_below_scalar(&d2, r2, &mut want);
+                let mut got = vec![0.0f32; n + 4];
+                let j = keep_below_f32(pulp::Arch::new(), &d2, r2, &mut got);
+                assert_eq!((j, &got[..j]), (k, &want[..k]), "f32: n {n} t {t}");
                 let spans: Vec<(u32, u32)> = (0..n as u32).map(|i| (i, 3 * i + 1)).collect();
                 let mut want = vec![(0, 0); n + 4];
                 let k = keep_spans_scalar(&d2, r2, &spans, &mut want);
