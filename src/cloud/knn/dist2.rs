@@ -62,7 +62,7 @@ impl Dist2 for Dist2F64 {
     }
     #[inline]
     fn keep_below(arch: pulp::Arch, all: &[f64], t: f64, near: &mut [f64]) -> usize {
-        super::keep_below::keep_below_f64(arch, all, t, near)
+        super::keep_below::keep_below_packed(arch, all, t, near)
     }
 }
 
@@ -95,6 +95,6 @@ impl Dist2 for Dist2F32 {
     }
     #[inline]
     fn keep_below(arch: pulp::Arch, all: &[f32], t: f32, near: &mut [f32]) -> usize {
-        super::keep_below::keep_below_f32(arch, all, t, near)
+        super::keep_below::keep_below_packed(arch, all, t, near)
     }
 }

@@ -18,25 +18,18 @@ pub(super) fn keep_below_scalar<T: Copy + PartialOrd>(all: &[T], t: T, near: &mu
     len
 }
 
-/// [`keep_below_scalar`] for `f64`, with AVX2 where `arch` has it; `near` needs room for
-/// `all.len() + 4` values (each group of four is stored whole).
+/// [`keep_below_scalar`] with AVX2 where `arch` has it; `near` needs room for `all.len() + 4`
+/// values (each group of four is stored whole).
 #[inline]
-pub(super) fn keep_below_f64(arch: pulp::Arch, all: &[f64], t: f64, near: &mut [f64]) -> usize {
+pub(super) fn keep_below_packed<T: Pack4>(
+    arch: pulp::Arch,
+    all: &[T],
+    t: T,
+    near: &mut [T],
+) -> usize {
     #[cfg(target_arch = "x86_64")]
     if let pulp::Arch::V3(v3) = arch {
-        return pulp::Simd::vectorize(v3, KeepBelowF64 { v3, all, t, near });
-    }
-    let _ = arch;
-    keep_below_scalar(all, t, near)
-}
-
-/// [`keep_below_scalar`] for `f32` (PCL's distances), with AVX2 where `arch` has it; `near`
-/// needs room for `all.len() + 4` values.
-#[inline]
-pub(super) fn keep_below_f32(arch: pulp::Arch, all: &[f32], t: f32, near: &mut [f32]) -> usize {
-    #[cfg(target_arch = "x86_64")]
-    if let pulp::Arch::V3(v3) = arch {
-        return pulp::Simd::vectorize(v3, KeepBelowF32 { v3, all, t, near });
+        return pulp::Simd::vectorize(v3, KeepBelow { v3, all, t, near });
     }
     let _ = arch;
     keep_below_scalar(all, t, near)
@@ -81,27 +74,6 @@ fn keep_spans_scalar(d2: &[f32], r2: f32, spans: &[(u32, u32)], hits: &mut [(u32
     hit
 }
 
-/// The `f32` lane indices that move the passing `f64` lanes of mask `m` to the front, in
-/// order (the other lanes' values do not matter).
-#[cfg(target_arch = "x86_64")]
-const PACK: [[i32; 8]; 16] = {
-    let mut table = [[0i32; 8]; 16];
-    let mut m = 0;
-    while m < 16 {
-        let (mut out, mut lane): (usize, i32) = (0, 0);
-        while lane < 4 {
-            if (m >> lane) & 1 == 1 {
-                table[m][2 * out] = 2 * lane;
-                table[m][2 * out + 1] = 2 * lane + 1;
-                out += 1;
-            }
-            lane += 1;
-        }
-        m += 1;
-    }
-    table
-};
-
 /// The lane indices that move the passing 32-bit lanes of mask `m` to the front, in order.
 #[cfg(target_arch = "x86_64")]
 const PACK4: [[i32; 4]; 16] = {
@@ -115,6 +87,23 @@ const PACK4: [[i32; 4]; 16] = {
                 out += 1;
             }
             lane += 1;
+        }
+        m += 1;
+    }
+    table
+};
+
+/// [`PACK4`] for `f64` lanes, as the `f32` lane pairs that hold them.
+#[cfg(target_arch = "x86_64")]
+const PACK: [[i32; 8]; 16] = {
+    let mut table = [[0i32; 8]; 16];
+    let mut m = 0;
+    while m < 16 {
+        let mut out = 0;
+        while out < 4 {
+            table[m][2 * out] = 2 * PACK4[m][out];
+            table[m][2 * out + 1] = 2 * PACK4[m][out] + 1;
+            out += 1;
         }
         m += 1;
     }
@@ -138,82 +127,71 @@ fn store_packed<T: Copy>(out: &mut [T], at: usize, packed: &[T; 4], m: usize) ->
     kept
 }
 
-#[cfg(target_arch = "x86_64")]
-struct KeepBelowF64<'a> {
-    v3: pulp::x86::V3,
-    all: &'a [f64],
-    t: f64,
-    near: &'a mut [f64],
+/// A lane type whose groups of four AVX2 compacts (`f64` and `f32` distances).
+pub(super) trait Pack4: Copy + PartialOrd {
+    /// The values of `four` at or below `t` moved to the front (the rest do not matter), and
+    /// the lanes' 4-bit pass mask.
+    #[cfg(target_arch = "x86_64")]
+    fn pack4(v3: pulp::x86::V3, four: [Self; 4], t: Self) -> ([Self; 4], usize);
 }
 
-#[cfg(target_arch = "x86_64")]
-impl pulp::WithSimd for KeepBelowF64<'_> {
-    type Output = usize;
-
+impl Pack4 for f64 {
+    #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) -> usize {
+    fn pack4(v3: pulp::x86::V3, four: [f64; 4], t: f64) -> ([f64; 4], usize) {
         use core::arch::x86_64::{__m256d, __m256i};
-        let Self { v3, all, t, near } = self;
         let (avx, avx2) = (v3.avx, v3.avx2);
-        let tv = avx._mm256_set1_pd(t);
-        let mut len = 0usize;
-        let fours = all.chunks_exact(4);
-        let tail = fours.remainder();
-        for four in fours {
-            let Ok(&four) = <&[f64; 4]>::try_from(four) else {
-                continue;
-            };
-            let v: __m256d = pulp::bytemuck::cast(four);
-            // _CMP_LE_OQ: false on NaN, as `<=`.
-            #[allow(clippy::cast_sign_loss)]
-            let m = (avx._mm256_movemask_pd(avx._mm256_cmp_pd::<0x12>(v, tv)) & 15) as usize;
-            let Some(&pack) = PACK.get(m) else {
-                continue;
-            };
-            let idx: __m256i = pulp::bytemuck::cast(pack);
-            let packed = avx2._mm256_permutevar8x32_ps(avx._mm256_castpd_ps(v), idx);
-            let packed: [f64; 4] = pulp::bytemuck::cast(avx._mm256_castps_pd(packed));
-            len += store_packed(near, len, &packed, m);
-        }
-        len + keep_below_scalar(tail, t, near.get_mut(len..).unwrap_or_default())
+        let v: __m256d = pulp::bytemuck::cast(four);
+        // _CMP_LE_OQ: false on NaN, as `<=`.
+        #[allow(clippy::cast_sign_loss)]
+        let m = (avx._mm256_movemask_pd(avx._mm256_cmp_pd::<0x12>(v, avx._mm256_set1_pd(t))) & 15)
+            as usize;
+        let idx: __m256i = pulp::bytemuck::cast(PACK.get(m).copied().unwrap_or_default());
+        let packed = avx2._mm256_permutevar8x32_ps(avx._mm256_castpd_ps(v), idx);
+        (pulp::bytemuck::cast(avx._mm256_castps_pd(packed)), m)
     }
 }
 
+impl Pack4 for f32 {
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn pack4(v3: pulp::x86::V3, four: [f32; 4], t: f32) -> ([f32; 4], usize) {
+        use core::arch::x86_64::{__m128, __m128i};
+        let (sse, avx) = (v3.sse, v3.avx);
+        let v: __m128 = pulp::bytemuck::cast(four);
+        // _CMP_LE_OQ: false on NaN, as `<=`.
+        #[allow(clippy::cast_sign_loss)]
+        let m = (sse._mm_movemask_ps(avx._mm_cmp_ps::<0x12>(v, sse._mm_set1_ps(t))) & 15) as usize;
+        let idx: __m128i = pulp::bytemuck::cast(PACK4.get(m).copied().unwrap_or_default());
+        (pulp::bytemuck::cast(avx._mm_permutevar_ps(v, idx)), m)
+    }
+}
+
+/// [`keep_below_scalar`] as AVX2 work: whole groups of four by [`Pack4`], the tail by the
+/// scalar loop.
 #[cfg(target_arch = "x86_64")]
-struct KeepBelowF32<'a> {
+struct KeepBelow<'a, T> {
     v3: pulp::x86::V3,
-    all: &'a [f32],
-    t: f32,
-    near: &'a mut [f32],
+    all: &'a [T],
+    t: T,
+    near: &'a mut [T],
 }
 
 #[cfg(target_arch = "x86_64")]
-impl pulp::WithSimd for KeepBelowF32<'_> {
+impl<T: Pack4> pulp::WithSimd for KeepBelow<'_, T> {
     type Output = usize;
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> usize {
-        use core::arch::x86_64::{__m128, __m128i};
         let Self { v3, all, t, near } = self;
-        let (sse, avx) = (v3.sse, v3.avx);
-        let tv = sse._mm_set1_ps(t);
         let mut len = 0usize;
         let fours = all.chunks_exact(4);
         let tail = fours.remainder();
         for four in fours {
-            let Ok(&four) = <&[f32; 4]>::try_from(four) else {
-                continue;
-            };
-            let v: __m128 = pulp::bytemuck::cast(four);
-            // _CMP_LE_OQ: false on NaN, as `<=`.
-            #[allow(clippy::cast_sign_loss)]
-            let m = (sse._mm_movemask_ps(avx._mm_cmp_ps::<0x12>(v, tv)) & 15) as usize;
-            let Some(&pack) = PACK4.get(m) else {
-                continue;
-            };
-            let idx: __m128i = pulp::bytemuck::cast(pack);
-            let packed: [f32; 4] = pulp::bytemuck::cast(avx._mm_permutevar_ps(v, idx));
-            len += store_packed(near, len, &packed, m);
+            if let Ok(&four) = <&[T; 4]>::try_from(four) {
+                let (packed, m) = T::pack4(v3, four, t);
+                len += store_packed(near, len, &packed, m);
+            }
         }
         len + keep_below_scalar(tail, t, near.get_mut(len..).unwrap_or_default())
     }
@@ -300,19 +278,19 @@ mod tests {
                 let mut want = vec![0.0; n + 4];
                 let k = keep_below_scalar(&all, t, &mut want);
                 let mut got = vec![0.0; n + 4];
-                let j = keep_below_f64(pulp::Arch::new(), &all, t, &mut got);
+                let j = keep_below_packed(pulp::Arch::new(), &all, t, &mut got);
                 assert_eq!(j, k, "n {n} t {t}");
                 assert_eq!(got[..j], want[..k], "n {n} t {t}");
                 // Without the promised room the same values still come out.
                 let mut tight = vec![0.0; n];
-                assert_eq!(keep_below_f64(pulp::Arch::new(), &all, t, &mut tight), k);
+                assert_eq!(keep_below_packed(pulp::Arch::new(), &all, t, &mut tight), k);
                 assert_eq!(tight[..k], want[..k], "n {n} t {t}, no room");
                 #[allow(clippy::cast_possible_truncation)]
                 let (d2, r2): (Vec<f32>, f32) = (all.iter().map(|&v| v as f32).collect(), t as f32);
                 let mut want = vec![0.0f32; n + 4];
                 let k = keep_below_scalar(&d2, r2, &mut want);
                 let mut got = vec![0.0f32; n + 4];
-                let j = keep_below_f32(pulp::Arch::new(), &d2, r2, &mut got);
+                let j = keep_below_packed(pulp::Arch::new(), &d2, r2, &mut got);
                 assert_eq!((j, &got[..j]), (k, &want[..k]), "f32: n {n} t {t}");
                 let spans: Vec<(u32, u32)> = (0..n as u32).map(|i| (i, 3 * i + 1)).collect();
                 let mut want = vec![(0, 0); n + 4];
