@@ -17,7 +17,7 @@ use std::num::NonZero;
 use rayon::prelude::*;
 
 use super::box_dists::BoxDists;
-use super::keep_below::keep_spans_within;
+use super::keep_below::keep_where;
 use super::row_dists::RowDists;
 use super::{Dist2, Knn, Scratch};
 
@@ -213,7 +213,7 @@ impl Knn {
             if s.hits.len() < s.spans.len() + 4 {
                 s.hits.resize(s.spans.len() + 4, (0, 0));
             }
-            let hit = keep_spans_within(s.arch, &s.box_d2, r2, &s.spans, &mut s.hits);
+            let hit = keep_where(s.arch, &s.box_d2, r2, &s.spans, &mut s.hits);
             let t = D::below(r * r);
             s.arch.dispatch(RowDists::<D> {
                 p,
@@ -224,12 +224,12 @@ impl Knn {
             if s.all.len() < k.get() {
                 continue;
             }
-            // Room for the packed groups of four (`Dist2::keep_below`) and for the padding.
+            // Room for the packed groups of four and for the padding.
             let room = (s.all.len() + 4).max(PAD_TO);
             if s.near.len() < room {
                 s.near.resize(room, D::ZERO);
             }
-            let len = D::keep_below(s.arch, &s.all, t, &mut s.near);
+            let len = keep_where(s.arch, &s.all, t, &s.all, &mut s.near);
             if len < k.get() {
                 continue;
             }

@@ -3,8 +3,8 @@
 /// How squared distances are computed: in `f64` (Open3D's doubles) or `f32` (PCL's floats),
 /// always as `((dx² + dy²) + dz²)`, the order of nanoflann's and FLANN's loops.
 pub(crate) trait Dist2: Sync {
-    /// The distance type.
-    type Out: Copy + Send + PartialOrd;
+    /// The distance type (its in-radius lists are compacted in vector lanes).
+    type Out: Copy + Send + PartialOrd + super::keep_below::Key4 + super::keep_below::Lane4;
     /// Zero, to fill buffers.
     const ZERO: Self::Out;
     /// Above every distance.
@@ -21,18 +21,6 @@ pub(crate) trait Dist2: Sync {
     /// Sorts squared distances (non-negative, not NaN) ascending: by their bits, whose
     /// integer order is the values' order there and sorts faster than a float comparison.
     fn sort(v: &mut [Self::Out]);
-    /// The values of `all` at or below `t`, in order, to the front of `near` (room for
-    /// `all.len() + 4`); returns how many.
-    #[inline]
-    fn keep_below(
-        arch: pulp::Arch,
-        all: &[Self::Out],
-        t: Self::Out,
-        near: &mut [Self::Out],
-    ) -> usize {
-        let _ = arch;
-        super::keep_below::keep_below_scalar(all, t, near)
-    }
 }
 
 /// Squared distances in `f64` (Open3D converts points to doubles).
@@ -59,10 +47,6 @@ impl Dist2 for Dist2F64 {
     }
     fn cmp(a: &f64, b: &f64) -> std::cmp::Ordering {
         a.total_cmp(b)
-    }
-    #[inline]
-    fn keep_below(arch: pulp::Arch, all: &[f64], t: f64, near: &mut [f64]) -> usize {
-        super::keep_below::keep_below_packed(arch, all, t, near)
     }
 }
 
@@ -92,9 +76,5 @@ impl Dist2 for Dist2F32 {
     }
     fn cmp(a: &f32, b: &f32) -> std::cmp::Ordering {
         a.total_cmp(b)
-    }
-    #[inline]
-    fn keep_below(arch: pulp::Arch, all: &[f32], t: f32, near: &mut [f32]) -> usize {
-        super::keep_below::keep_below_packed(arch, all, t, near)
     }
 }
