@@ -134,15 +134,27 @@ fn otsu_row<H: Window>(
         }
     }
     let mut seed = 0u8;
-    for (x, o) in out.iter_mut().enumerate() {
+    // The interior is `r < x < w − r`; in it the window moves a block of pixels at a time.
+    let interior_end = w.saturating_sub(r);
+    let mut edges = vec![[[0u8; BLOCK]; 2]; ends.len()];
+    let mut x = 0;
+    while x < w {
+        if x > r
+            && x + BLOCK <= interior_end
+            && let Some(block) = out.get_mut(x..x + BLOCK)
+        {
+            load_edges(&mut edges, src, &ends, x);
+            for (k, o) in block.iter_mut().enumerate() {
+                slide_block(hist, &edges, k);
+                *o = hist.otsu(seed, min_gap);
+                seed = o.0;
+            }
+            x += BLOCK;
+            continue;
+        }
         if x > r && x + r < w {
             // Interior: both column ends of every disk row are inside the image.
-            for &(lo, hi) in &ends {
-                if let (Some(&gone), Some(&new)) = (src.get(lo.wrapping_add(x)), src.get(hi + x)) {
-                    hist.remove(gone);
-                    hist.add(new);
-                }
-            }
+            slide(hist, src, &ends, x);
         } else if x > 0 {
             for &(start, hw) in &rows {
                 let row = row_of(start);
@@ -154,8 +166,55 @@ fn otsu_row<H: Window>(
                 }
             }
         }
-        *o = hist.otsu(seed, min_gap);
-        seed = o.0;
+        if let Some(o) = out.get_mut(x) {
+            *o = hist.otsu(seed, min_gap);
+            seed = o.0;
+        }
+        x += 1;
+    }
+}
+
+/// Pixels per block of interior moves: each disk row's leaving and entering values for the
+/// block are copied out once (16 bytes each), so the moves themselves index a small buffer
+/// without bounds checks.
+const BLOCK: usize = 16;
+
+/// Disk row `j`'s values leaving (`edges[j][0]`) and entering (`edges[j][1]`) the window as it
+/// moves to `x, x + 1, …, x + BLOCK − 1` in the interior.
+#[inline(never)]
+fn load_edges(edges: &mut [[[u8; BLOCK]; 2]], src: &[u8], ends: &[(usize, usize)], x: usize) {
+    let block = |at: usize| src.get(at..).and_then(<[u8]>::first_chunk::<BLOCK>);
+    for (e, &(lo, hi)) in edges.iter_mut().zip(ends) {
+        // Never `None` in the interior; zeros would remove and re-add key 0, a no-op.
+        *e = match (block(lo.wrapping_add(x)), block(hi + x)) {
+            (Some(&gone), Some(&new)) => [gone, new],
+            _ => [[0; BLOCK]; 2],
+        };
+    }
+}
+
+/// The `k`-th move of a block loaded by [`load_edges`]. Not inlined, as [`slide`].
+#[inline(never)]
+fn slide_block<H: Window>(hist: &mut H, edges: &[[[u8; BLOCK]; 2]], k: usize) {
+    let k = k % BLOCK;
+    for [gone, new] in edges {
+        if let (Some(&g), Some(&n)) = (gone.get(k), new.get(k)) {
+            hist.remove(g);
+            hist.add(n);
+        }
+    }
+}
+
+/// Moves the window to `x` in the interior: disk row `j`'s value at flat index `ends[j].0 + x`
+/// leaves, the one at `ends[j].1 + x` enters. Not inlined: in the row loop, with the Otsu
+/// scan's state live around it, the loop reloaded its bounds and indices from the stack.
+#[inline(never)]
+fn slide<H: Window>(hist: &mut H, src: &[u8], ends: &[(usize, usize)], x: usize) {
+    for &(lo, hi) in ends {
+        if let (Some(&gone), Some(&new)) = (src.get(lo.wrapping_add(x)), src.get(hi + x)) {
+            hist.remove(gone);
+            hist.add(new);
+        }
     }
 }
 
@@ -233,9 +292,18 @@ mod tests {
     }
     #[test]
     fn edge_shapes_and_two_level_images_match_brute_force() {
-        // One row, one column, a single pixel, images narrower than the disk.
+        // One row, one column, a single pixel, images narrower than the disk; at radius 5,
+        // an interior of exactly two blocks of moves (43 wide) and one pixel more.
         let mut rng = Lcg(99);
-        for (w, h) in [(50, 1), (1, 40), (1, 1), (3, 60), (70, 2)] {
+        for (w, h) in [
+            (50, 1),
+            (1, 40),
+            (1, 1),
+            (3, 60),
+            (70, 2),
+            (43, 12),
+            (44, 12),
+        ] {
             let img = ImageBuf::from_fn(w, h, |_, _| u8::try_from(rng.below(256)).unwrap());
             for r in [0, 1, 2, 5, 40] {
                 assert_eq!(local_otsu(&img, r), brute(&img, r), "{w}x{h} radius {r}");

@@ -4,7 +4,9 @@
 //! slower on a real street photo). The counts are stored by bin within chunk (see
 //! [`SlidingHistogram`]): an update is one increment, and each pixel's chunk counts and sums are
 //! 16 row additions in vector lanes (AVX2 where the CPU has it), which costs less than keeping
-//! packed chunk totals up to date at every update (two more read-modify-writes each).
+//! packed chunk totals up to date at every update (two more read-modify-writes each). Their
+//! prefixes over the chunks and the mask of occupied chunks (which lets a run skip its empty
+//! end chunks in one step) come from the same vector registers.
 //!
 //! The Otsu scan (skimage's `_kernel_otsu`, see [`crate::stats::otsu_bin`]) starts its
 //! running maximum at the exact `σ` of the previous pixel's threshold (thresholds are
@@ -82,36 +84,161 @@ impl SlidingHistogram {
         self.counts.get(b * CHUNKS + c).copied().unwrap_or(0)
     }
 
-    /// Each chunk's count and the sum of its values' offsets in the chunk. Not inlined: inlined
-    /// into the row loop, the filter ran about 20 % slower.
+    /// The chunks' prefixes and which chunks hold values. Not inlined: inlined into the row
+    /// loop, the filter ran about 20 % slower.
     #[inline(never)]
-    fn chunk_totals(&self) -> ([u32; CHUNKS], [u32; CHUNKS]) {
-        self.arch.dispatch(ChunkTotals(&self.counts))
+    fn chunks(&self) -> Chunks {
+        #[cfg(target_arch = "x86_64")]
+        if let pulp::Arch::V3(v3) = self.arch {
+            return pulp::Simd::vectorize(
+                v3,
+                ChunksV3 {
+                    v3,
+                    counts: &self.counts,
+                },
+            );
+        }
+        chunks_scalar(&self.counts)
     }
 }
 
-/// [`SlidingHistogram::chunk_totals`] as a unit of work for [`pulp::Arch::dispatch`] (vector
-/// code: AVX2 where the CPU has it).
-struct ChunkTotals<'a>(&'a [u32; 256]);
+/// The chunks of a window's histogram, from one pass over its counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Chunks {
+    /// How many values lie below chunk `c`, for `c = 0..=CHUNKS` (the last is the population).
+    /// Below [`MAX_POP`], so a `u32`.
+    q: [u32; CHUNKS + 1],
+    /// Their sum (below 255·[`MAX_POP`] < 2^30).
+    m: [u32; CHUNKS + 1],
+    /// Bit `c`: chunk `c` holds a value.
+    occupied: u32,
+}
 
-impl pulp::WithSimd for ChunkTotals<'_> {
-    type Output = ([u32; CHUNKS], [u32; CHUNKS]);
+impl Chunks {
+    /// The prefix state before chunk `c`.
+    #[inline]
+    fn at(&self, c: usize) -> Option<Prefix> {
+        Some(Prefix {
+            q: u64::from(*self.q.get(c)?),
+            m: u64::from(*self.m.get(c)?),
+        })
+    }
+}
+
+/// Each chunk's count and the sum of its values' offsets in the chunk, from the counts stored
+/// by bin within chunk: `Σ_b b·n_b = Σ_{b ≥ 1} (values in bins b..BINS)`, running sums from
+/// the top row down.
+#[inline(always)]
+fn chunk_totals(counts: &[u32; 256]) -> ([u32; CHUNKS], [u32; CHUNKS]) {
+    // Fixed-size rows keep both sums in registers (a zip over the flat array compiled to a
+    // loop through the stack).
+    let (rows, _) = counts.as_chunks::<CHUNKS>();
+    let (mut above, mut rel) = ([0u32; CHUNKS], [0u32; CHUNKS]);
+    for row in rows.iter().skip(1).rev() {
+        for l in 0..CHUNKS {
+            above[l] = above[l].wrapping_add(row[l]);
+            rel[l] = rel[l].wrapping_add(above[l]);
+        }
+    }
+    if let Some(row) = rows.first() {
+        for l in 0..CHUNKS {
+            above[l] = above[l].wrapping_add(row[l]);
+        }
+    }
+    (above, rel)
+}
+
+/// [`SlidingHistogram::chunks`] on any CPU.
+#[inline(always)]
+fn chunks_scalar(counts: &[u32; 256]) -> Chunks {
+    let (count, rel) = chunk_totals(counts);
+    let mut ch = Chunks {
+        q: [0; CHUNKS + 1],
+        m: [0; CHUNKS + 1],
+        occupied: 0,
+    };
+    for (c, (&n, &r)) in count.iter().zip(&rel).enumerate() {
+        #[allow(clippy::cast_possible_truncation)]
+        let base = (c * BINS) as u32;
+        ch.q[c + 1] = ch.q[c].wrapping_add(n);
+        ch.m[c + 1] = ch.m[c].wrapping_add(r).wrapping_add(base.wrapping_mul(n));
+        ch.occupied |= u32::from(n != 0) << c;
+    }
+    ch
+}
+
+/// [`SlidingHistogram::chunks`] in AVX2 lanes: the totals as in [`chunk_totals`], then the
+/// prefixes over the 16 chunks by lane shifts (two registers of 8), and the occupied chunks
+/// by one compare. Computed one chunk at a time, the prefixes and the mask took about 200
+/// scalar instructions per pixel, their values moved through the stack.
+#[cfg(target_arch = "x86_64")]
+struct ChunksV3<'a> {
+    v3: pulp::x86::V3,
+    counts: &'a [u32; 256],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for ChunksV3<'_> {
+    type Output = Chunks;
 
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-        // Σ_b b·n_b = Σ_{b ≥ 1} (values in bins b..BINS): running sums from the top row down.
-        let (mut above, mut rel) = ([0u32; CHUNKS], [0u32; CHUNKS]);
-        for row in self.0.chunks_exact(CHUNKS).skip(1).rev() {
-            for ((a, r), &n) in above.iter_mut().zip(&mut rel).zip(row) {
-                *a = a.wrapping_add(n);
-                *r = r.wrapping_add(*a);
-            }
-        }
-        for (a, &n) in above.iter_mut().zip(self.0) {
-            *a = a.wrapping_add(n);
-        }
-        (above, rel)
+    fn call(self) -> Chunks {
+        use core::arch::x86_64::__m256i;
+        let (v3, avx, avx2) = (self.v3, self.v3.avx, self.v3.avx2);
+        let (count, rel) = chunk_totals(self.counts);
+        let (n, r): ([__m256i; 2], [__m256i; 2]) =
+            (pulp::bytemuck::cast(count), pulp::bytemuck::cast(rel));
+        let base_lo = avx._mm256_setr_epi32(0, 16, 32, 48, 64, 80, 96, 112);
+        let base_hi = avx._mm256_setr_epi32(128, 144, 160, 176, 192, 208, 224, 240);
+        let sums = [
+            avx2._mm256_add_epi32(r[0], avx2._mm256_mullo_epi32(n[0], base_lo)),
+            avx2._mm256_add_epi32(r[1], avx2._mm256_mullo_epi32(n[1], base_hi)),
+        ];
+        let q: [u32; CHUNKS] = pulp::bytemuck::cast(prefix16(v3, n));
+        let m: [u32; CHUNKS] = pulp::bytemuck::cast(prefix16(v3, sums));
+        let zero = avx._mm256_setzero_si256();
+        let empty_lo =
+            avx._mm256_movemask_ps(avx._mm256_castsi256_ps(avx2._mm256_cmpeq_epi32(n[0], zero)));
+        let empty_hi =
+            avx._mm256_movemask_ps(avx._mm256_castsi256_ps(avx2._mm256_cmpeq_epi32(n[1], zero)));
+        #[allow(clippy::cast_sign_loss)]
+        let occupied = !(empty_lo | empty_hi << 8) as u32 & 0xFFFF;
+        let mut ch = Chunks {
+            q: [0; CHUNKS + 1],
+            m: [0; CHUNKS + 1],
+            occupied,
+        };
+        ch.q[1..].copy_from_slice(&q);
+        ch.m[1..].copy_from_slice(&m);
+        ch
     }
+}
+
+/// Inclusive prefix sums over 16 `u32` lanes held as [low 8, high 8]: within each 128-bit
+/// half by byte shifts, the half's last lane carried into the next half, the low register's
+/// last lane into the high one. A function, not a closure: closures are not inlined into
+/// the target-feature context, and each intrinsic became a call.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn prefix16(
+    v3: pulp::x86::V3,
+    x: [core::arch::x86_64::__m256i; 2],
+) -> [core::arch::x86_64::__m256i; 2] {
+    let (avx, avx2) = (v3.avx, v3.avx2);
+    let lo = prefix8(v3, x[0]);
+    let carry = avx2._mm256_permutevar8x32_epi32(lo, avx._mm256_set1_epi32(7));
+    [lo, avx2._mm256_add_epi32(prefix8(v3, x[1]), carry)]
+}
+
+/// Inclusive prefix sums over 8 `u32` lanes (see [`prefix16`]).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn prefix8(v3: pulp::x86::V3, x: core::arch::x86_64::__m256i) -> core::arch::x86_64::__m256i {
+    let avx2 = v3.avx2;
+    let x = avx2._mm256_add_epi32(x, avx2._mm256_slli_si256::<4>(x));
+    let x = avx2._mm256_add_epi32(x, avx2._mm256_slli_si256::<8>(x));
+    let carry = avx2._mm256_shuffle_epi32::<0xFF>(x);
+    avx2._mm256_add_epi32(x, avx2._mm256_permute2x128_si256::<0x08>(carry, carry))
 }
 
 impl Window for SlidingHistogram {
@@ -138,23 +265,18 @@ impl Window for SlidingHistogram {
     /// gives the first running maximum: the `σ` of the last occupied bin at or below it.
     #[inline]
     fn otsu(&self, seed: u8, min_gap: u8) -> (u8, bool) {
-        let (count, rel) = self.chunk_totals();
-        let mut pre = [Prefix { q: 0, m: 0 }; CHUNKS + 1];
-        for (c, (&n, &rel)) in count.iter().zip(&rel).enumerate() {
-            let (n, rel) = (u64::from(n), u64::from(rel));
-            pre[c + 1] = Prefix {
-                q: pre[c].q + n,
-                m: pre[c].m + rel + (c * BINS) as u64 * n,
-            };
-        }
-        let Prefix { q: pop, m: mu } = pre[CHUNKS];
+        let ch = self.chunks();
+        let (pop, mu) = (u64::from(ch.q[CHUNKS]), u64::from(ch.m[CHUNKS]));
         if pop == 0 {
             return (0, min_gap == 0);
         }
         let ctx = Ctx::new(pop, mu);
         let mut scan = OtsuScan::new(pop, mu, u64::from(self.count(0, 0)));
         let sc = usize::from(seed >> CHUNK_BITS);
-        let at_seed = self.advance(pre[sc], sc * BINS, usize::from(seed) % BINS + 1);
+        let Some(start) = ch.at(sc) else {
+            return (0, min_gap == 0);
+        };
+        let at_seed = self.advance(start, sc * BINS, usize::from(seed) % BINS + 1);
         // Its state is that of the last occupied bin ≤ seed, a scored bin when that bin is
         // above 0 (m > 0) and not the last (q < pop).
         if at_seed.m > 0 && at_seed.q < pop {
@@ -162,24 +284,22 @@ impl Window for SlidingHistogram {
         }
         // The seed's chunk first, unconditionally: it most often holds the maximum, which then
         // tightens every other chunk's test.
-        if let (Some(&lo), Some(&hi)) = (pre.get(sc), pre.get(sc + 1))
-            && hi.q != lo.q
-        {
-            self.scan_chunk(&ctx, &mut scan, sc, lo);
+        if ch.occupied >> sc & 1 != 0 {
+            self.scan_chunk(&ctx, &mut scan, sc, start);
         }
         // Then the seed's neighbours one by one, and the chunks beyond them as one run each
         // side (mostly sparse tails, pruned together), halved while their bound reaches the
         // maximum. The order of the visits does not matter (see `OtsuScan::add`'s ties).
         for c in sc.checked_sub(1).into_iter().chain(Some(sc + 1)) {
-            if let (Some(&lo), Some(&hi)) = (pre.get(c), pre.get(c + 1))
-                && hi.q != lo.q
+            if let (Some(lo), Some(hi)) = (ch.at(c), ch.at(c + 1))
+                && ch.occupied >> c & 1 != 0
                 && ctx.may_reach(lo, hi, c * BINS, c * BINS + BINS - 1, scan.max_sigma())
             {
                 self.scan_chunk(&ctx, &mut scan, c, lo);
             }
         }
-        self.scan_runs(&ctx, &mut scan, &pre, 0, sc.saturating_sub(1));
-        self.scan_runs(&ctx, &mut scan, &pre, (sc + 2).min(CHUNKS), CHUNKS);
+        self.scan_runs(&ctx, &mut scan, &ch, 0, sc.saturating_sub(1));
+        self.scan_runs(&ctx, &mut scan, &ch, (sc + 2).min(CHUNKS), CHUNKS);
         finish(&scan, min_gap)
     }
 }
@@ -188,34 +308,32 @@ impl SlidingHistogram {
     /// Scores the chunks `lo..hi` (prefixes `pre`) that may hold a bin above the running
     /// maximum: the run's empty end chunks are dropped (they hold no candidate and loosen the
     /// bound), and a run whose bound reaches the maximum is halved down to single chunks.
-    fn scan_runs(
-        &self,
-        ctx: &Ctx,
-        scan: &mut OtsuScan,
-        pre: &[Prefix; CHUNKS + 1],
-        lo: usize,
-        hi: usize,
-    ) {
-        let (mut lo, mut hi) = (lo, hi.min(CHUNKS));
-        let q = |c: usize| pre.get(c).map_or(0, |p| p.q);
-        while lo < hi && q(lo + 1) == q(lo) {
-            lo += 1;
+    fn scan_runs(&self, ctx: &Ctx, scan: &mut OtsuScan, ch: &Chunks, lo: usize, hi: usize) {
+        // The run's occupied chunks, from the first to the last.
+        let below = |c: usize| {
+            1u32.checked_shl(u32::try_from(c).unwrap_or(u32::MAX))
+                .map_or(u32::MAX, |b| b - 1)
+        };
+        let held = ch.occupied & below(hi) & !below(lo);
+        if held == 0 {
+            return;
         }
-        while hi > lo && q(hi - 1) == q(hi) {
-            hi -= 1;
-        }
-        let (Some(&p_lo), Some(&p_hi)) = (pre.get(lo), pre.get(hi)) else {
+        let (lo, hi) = (
+            held.trailing_zeros() as usize,
+            (32 - held.leading_zeros()) as usize,
+        );
+        let (Some(p_lo), Some(p_hi)) = (ch.at(lo), ch.at(hi)) else {
             return;
         };
-        if lo >= hi || !ctx.may_reach(p_lo, p_hi, lo * BINS, hi * BINS - 1, scan.max_sigma()) {
+        if !ctx.may_reach(p_lo, p_hi, lo * BINS, hi * BINS - 1, scan.max_sigma()) {
             return;
         }
         if hi - lo == 1 {
             self.scan_chunk(ctx, scan, lo, p_lo);
         } else {
             let mid = (lo + hi) / 2;
-            self.scan_runs(ctx, scan, pre, lo, mid);
-            self.scan_runs(ctx, scan, pre, mid, hi);
+            self.scan_runs(ctx, scan, ch, lo, mid);
+            self.scan_runs(ctx, scan, ch, mid, hi);
         }
     }
 
@@ -232,26 +350,27 @@ impl SlidingHistogram {
         p
     }
 
-    /// Scores chunk `c` (prefix `p` before it): each scored bin (occupied, above 0, not the
-    /// last) whose `t²` reaches the running maximum's `σ·q1·(pop − q1)` goes through
-    /// [`OtsuScan::add`]; the others are below the maximum by more than rounding.
+    /// Scores chunk `c` (prefix `p` before it): each occupied bin above 0 whose `t²` reaches
+    /// the running maximum's `σ·q1·(pop − q1)` goes through [`OtsuScan::add`] (which drops the
+    /// last occupied bin); the others are below the maximum by more than rounding.
     #[inline]
     fn scan_chunk(&self, ctx: &Ctx, scan: &mut OtsuScan, c: usize, p: Prefix) {
         let mut p = p;
+        let mut reach = scan.max_sigma() * MARGIN;
         for b in 0..BINS {
             let (i, n) = (c * BINS + b, self.count(c, b));
             let before = p;
             p.q += u64::from(n);
             p.m += i as u64 * u64::from(n);
             // The compiler branches on each condition. This CPU predicts them well: a
-            // branch-free form (the bound forced to +∞ by bit operations) was no faster.
-            let candidate = (n != 0)
-                & (i != 0)
-                & (p.q < ctx.pop)
-                & (ctx.t(p).powi(2) >= scan.max_sigma() * ctx.d(p.q) * MARGIN);
+            // branch-free form (the bound forced to +∞ by bit operations) was no faster. At
+            // the last occupied bin (q = pop) both sides are 0, so it passes, and
+            // `OtsuScan::add` drops it.
+            let candidate = (n != 0) & (i != 0) & (ctx.t(p).powi(2) >= reach * ctx.d(p.q));
             if candidate {
                 scan.resume(before.q, before.m);
                 let _ = scan.add(i, u64::from(n));
+                reach = scan.max_sigma() * MARGIN;
             }
         }
     }
@@ -387,6 +506,44 @@ mod tests {
             h.add(SlidingHistogram::key(v));
         }
         h
+    }
+
+    #[test]
+    fn chunk_prefixes_equal_a_plain_sum_on_every_path() {
+        let mut rng = Lcg(11);
+        for case in 0..200 {
+            let mut h = SlidingHistogram::new();
+            // Sparse to dense, with empty chunks, and near the largest window.
+            let (n, spread) = (rng.below(5000), 1 + rng.below(256));
+            let centre = rng.below(256);
+            for _ in 0..n {
+                let v = (centre + rng.below(spread))
+                    .saturating_sub(spread / 2)
+                    .min(255);
+                h.add(SlidingHistogram::key(u8::try_from(v).unwrap()));
+            }
+            if case == 0 {
+                h.counts = [u32::try_from(MAX_POP / 256 - 1).unwrap(); 256];
+            }
+            let mut want = Chunks {
+                q: [0; CHUNKS + 1],
+                m: [0; CHUNKS + 1],
+                occupied: 0,
+            };
+            for v in 0..256usize {
+                let (c, n) = (
+                    v / BINS,
+                    h.counts[usize::from(SlidingHistogram::key(u8::try_from(v).unwrap()))],
+                );
+                for later in c + 1..=CHUNKS {
+                    want.q[later] += n;
+                    want.m[later] += u32::try_from(v).unwrap() * n;
+                }
+                want.occupied |= u32::from(n != 0) << c;
+            }
+            assert_eq!(chunks_scalar(&h.counts), want, "scalar, case {case}");
+            assert_eq!(h.chunks(), want, "dispatched, case {case}");
+        }
     }
 
     #[test]
