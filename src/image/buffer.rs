@@ -69,6 +69,30 @@ impl<T: Copy> ImageBuf<T> {
         img
     }
 
+    /// As [`Self::from_rows_par`], by blocks of `rows` rows (the last may be shorter):
+    /// `fill_rows(y, block)` writes rows `y..` of the block.
+    pub fn from_row_blocks_par(
+        width: u32,
+        height: u32,
+        rows: usize,
+        init: T,
+        fill_rows: impl Fn(usize, &mut [T]) + Sync,
+    ) -> Self
+    where
+        T: Send + Sync,
+    {
+        use rayon::prelude::*;
+        let mut img = Self::filled(width, height, init);
+        let rows = rows.max(1);
+        if width > 0 {
+            img.data
+                .par_chunks_mut(width as usize * rows)
+                .enumerate()
+                .for_each(|(i, block)| fill_rows(i * rows, block));
+        }
+        img
+    }
+
     /// Width in pixels.
     #[must_use]
     pub fn width(&self) -> u32 {

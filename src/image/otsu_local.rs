@@ -86,7 +86,10 @@ fn otsu_image(gray: &ImageBuf<u8>, radius_px: u32, min_gap: u8) -> ImageBuf<(u8,
 }
 
 /// Every row's thresholds, in parallel, from the image's keys ([`Window::key`], once per
-/// pixel rather than once per update).
+/// pixel rather than once per update). Each task slides two rows' windows in step: the first
+/// row's chunk sums read counts that its moves just wrote, and the second row's moves between
+/// the two give those writes time to land (a vector load of values just stored one by one
+/// waits for the stores).
 fn otsu_rows<H: Window>(
     gray: &ImageBuf<u8>,
     half: &[usize],
@@ -94,83 +97,121 @@ fn otsu_rows<H: Window>(
     new: impl Fn() -> H + Sync,
 ) -> ImageBuf<(u8, bool)> {
     let keys = gray.map(H::key);
-    ImageBuf::from_rows_par(gray.width(), gray.height(), (0, false), |y, row_out| {
-        otsu_row(&mut new(), &keys, y, half, min_gap, row_out);
+    let w = gray.width() as usize;
+    ImageBuf::from_row_blocks_par(gray.width(), gray.height(), 2, (0, false), |y, out| {
+        let (first, second) = out.split_at_mut(w.min(out.len()));
+        let mut a = RowWindow::new(new(), &keys, y, half, min_gap);
+        if second.is_empty() {
+            for (x, o) in first.iter_mut().enumerate() {
+                a.slide(x);
+                *o = a.otsu();
+            }
+            return;
+        }
+        let mut b = RowWindow::new(new(), &keys, y + 1, half, min_gap);
+        for (x, (oa, ob)) in first.iter_mut().zip(second.iter_mut()).enumerate() {
+            a.slide(x);
+            b.slide(x);
+            *oa = a.otsu();
+            *ob = b.otsu();
+        }
     })
 }
 
-/// Row `y` of the thresholds from the keys `keys`: the histogram starts at `x = 0` and slides
-/// right.
-fn otsu_row<H: Window>(
-    hist: &mut H,
-    keys: &ImageBuf<u8>,
-    y: usize,
-    half: &[usize],
+/// The window of row `y` of the thresholds, over the keys `keys`: it starts at `x = 0` and
+/// slides right.
+struct RowWindow<'a, H> {
+    hist: H,
+    src: &'a [u8],
+    w: usize,
+    r: usize,
+    /// The disk's rows that fall inside the image: (start of the source row in `src`,
+    /// half-width).
+    rows: Vec<(usize, usize)>,
+    /// In the interior, each disk row's removed and added values lie at these flat indices
+    /// plus `x`: one index pair per disk row and update.
+    ends: Vec<(usize, usize)>,
+    /// The current block's leaving and entering values (see [`load_edges`]).
+    edges: Vec<[[u8; BLOCK]; 2]>,
+    seed: u8,
     min_gap: u8,
-    out: &mut [(u8, bool)],
-) {
-    let (w, src) = (keys.width() as usize, keys.as_slice());
-    let r = half.len() / 2;
-    // The disk's rows that fall inside the image: (start of the source row in `src`,
-    // half-width).
-    let rows: Vec<(usize, usize)> = half
-        .iter()
-        .enumerate()
-        .filter_map(|(i, &hw)| {
-            let start = (y + i).checked_sub(r)? * w;
-            (start + w <= src.len()).then_some((start, hw))
-        })
-        .collect();
-    // In the interior, each disk row's removed and added values lie at these flat indices
-    // plus `x`: one index pair per disk row and update (the `get`s below never fail there).
-    let ends: Vec<(usize, usize)> = rows
-        .iter()
-        .map(|&(start, hw)| (start.wrapping_sub(1 + hw), start + hw))
-        .collect();
-    let row_of = |start: usize| src.get(start..start + w).unwrap_or_default();
-    for &(start, hw) in &rows {
-        for &v in row_of(start).iter().take(hw + 1) {
-            hist.add(v);
-        }
-    }
-    let mut seed = 0u8;
-    // The interior is `r < x < w − r`; in it the window moves a block of pixels at a time.
-    let interior_end = w.saturating_sub(r);
-    let mut edges = vec![[[0u8; BLOCK]; 2]; ends.len()];
-    let mut x = 0;
-    while x < w {
-        if x > r
-            && x + BLOCK <= interior_end
-            && let Some(block) = out.get_mut(x..x + BLOCK)
-        {
-            load_edges(&mut edges, src, &ends, x);
-            for (k, o) in block.iter_mut().enumerate() {
-                slide_block(hist, &edges, k);
-                *o = hist.otsu(seed, min_gap);
-                seed = o.0;
+}
+
+impl<'a, H: Window> RowWindow<'a, H> {
+    fn new(hist: H, keys: &'a ImageBuf<u8>, y: usize, half: &[usize], min_gap: u8) -> Self {
+        let (w, src) = (keys.width() as usize, keys.as_slice());
+        let r = half.len() / 2;
+        let rows: Vec<(usize, usize)> = half
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &hw)| {
+                let start = (y + i).checked_sub(r)? * w;
+                (start + w <= src.len()).then_some((start, hw))
+            })
+            .collect();
+        let ends: Vec<(usize, usize)> = rows
+            .iter()
+            .map(|&(start, hw)| (start.wrapping_sub(1 + hw), start + hw))
+            .collect();
+        let mut window = Self {
+            hist,
+            src,
+            w,
+            r,
+            edges: vec![[[0u8; BLOCK]; 2]; ends.len()],
+            rows,
+            ends,
+            seed: 0,
+            min_gap,
+        };
+        for &(start, hw) in &window.rows {
+            for &v in window.row_of(start).iter().take(hw + 1) {
+                window.hist.add(v);
             }
-            x += BLOCK;
-            continue;
         }
-        if x > r && x + r < w {
-            // Interior: both column ends of every disk row are inside the image.
-            slide(hist, src, &ends, x);
+        window
+    }
+
+    fn row_of(&self, start: usize) -> &'a [u8] {
+        self.src.get(start..start + self.w).unwrap_or_default()
+    }
+
+    /// Moves the window to `x` (from `x − 1`; at 0 it is where [`Self::new`] put it). The
+    /// interior is `r < x < w − r`; in it the window moves by blocks of [`BLOCK`] pixels
+    /// from copied edge values, except in a last, shorter block.
+    #[inline(always)]
+    fn slide(&mut self, x: usize) {
+        let (r, w) = (self.r, self.w);
+        let interior_end = w.saturating_sub(r);
+        if x > r && x < interior_end {
+            let k = (x - r - 1) % BLOCK;
+            if x - k + BLOCK <= interior_end {
+                if k == 0 {
+                    load_edges(&mut self.edges, self.src, &self.ends, x);
+                }
+                slide_block(&mut self.hist, &self.edges, k);
+            } else {
+                slide(&mut self.hist, self.src, &self.ends, x);
+            }
         } else if x > 0 {
-            for &(start, hw) in &rows {
-                let row = row_of(start);
+            for &(start, hw) in &self.rows {
+                let row = self.row_of(start);
                 if let Some(&v) = (x - 1).checked_sub(hw).and_then(|i| row.get(i)) {
-                    hist.remove(v);
+                    self.hist.remove(v);
                 }
                 if let Some(&v) = row.get(x + hw) {
-                    hist.add(v);
+                    self.hist.add(v);
                 }
             }
         }
-        if let Some(o) = out.get_mut(x) {
-            *o = hist.otsu(seed, min_gap);
-            seed = o.0;
-        }
-        x += 1;
+    }
+
+    /// The threshold at the window's place, and the next pixel's seed.
+    #[inline(always)]
+    fn otsu(&mut self) -> (u8, bool) {
+        let o = self.hist.otsu(self.seed, self.min_gap);
+        self.seed = o.0;
+        o
     }
 }
 
@@ -334,16 +375,8 @@ mod tests {
         });
         for r in [0, 2, 6, 20] {
             let half = disk_half_widths(r);
-            let (w, h) = (img.width() as usize, img.height() as usize);
-            let mut wide = vec![(0u8, false); w * h];
-            for (y, row) in wide.chunks_mut(w).enumerate() {
-                otsu_row(&mut WideHistogram([0; 256]), &img, y, &half, 20, row);
-            }
-            assert_eq!(
-                wide,
-                local_otsu_bimodal(&img, r, 20).as_slice(),
-                "radius {r}"
-            );
+            let wide = otsu_rows(&img, &half, 20, || WideHistogram([0; 256]));
+            assert_eq!(wide, local_otsu_bimodal(&img, r, 20), "radius {r}");
         }
     }
 }

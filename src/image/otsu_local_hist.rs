@@ -426,7 +426,7 @@ impl Ctx {
     /// (a nonnegative convex function over a concave positive one), so the bound
     /// `min(u, v)⁺²/(q·(pop − q))` is largest at an end or where the lines `u` and `v` cross
     /// (on either side of it, it is one of the two).
-    #[inline]
+    #[inline(always)]
     fn may_reach(&self, lo: Prefix, hi: Prefix, a: usize, last: usize, sigma: f64) -> bool {
         let q_lo = lo.q + 1;
         let q_hi = hi.q.min(self.pop - 1);
