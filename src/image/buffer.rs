@@ -58,15 +58,7 @@ impl<T: Copy> ImageBuf<T> {
     where
         T: Send + Sync,
     {
-        use rayon::prelude::*;
-        let mut img = Self::filled(width, height, init);
-        if width > 0 {
-            img.data
-                .par_chunks_mut(width as usize)
-                .enumerate()
-                .for_each(|(y, row)| fill_row(y, row));
-        }
-        img
+        Self::from_row_blocks_par(width, height, 1, init, fill_row)
     }
 
     /// As [`Self::from_rows_par`], by blocks of `rows` rows (the last may be shorter):
@@ -86,7 +78,7 @@ impl<T: Copy> ImageBuf<T> {
         let rows = rows.max(1);
         if width > 0 {
             img.data
-                .par_chunks_mut(width as usize * rows)
+                .par_chunks_mut((width as usize).saturating_mul(rows))
                 .enumerate()
                 .for_each(|(i, block)| fill_rows(i * rows, block));
         }

@@ -7,8 +7,8 @@
 //! uniform window). The histogram slides along each row: moving right removes the disk's left
 //! column ends and adds its right ones, `2·(2r + 1)` updates, so the cost per pixel grows with
 //! the disk's perimeter and not with its area; the Otsu scan is pruned by chunk bounds (see
-//! `otsu_local_hist`). Rows are independent and run in parallel; the output does not depend
-//! on the thread count.
+//! `otsu_local_hist`). Rows are independent: pairs of rows run in parallel, each pair's two
+//! windows sliding in step; the output does not depend on the thread count.
 
 use super::ImageBuf;
 use super::otsu_local_hist::{MAX_POP, SlidingHistogram, Window, finish};
