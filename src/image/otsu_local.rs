@@ -226,7 +226,8 @@ const BLOCK: usize = 16;
 fn load_edges(edges: &mut [[[u8; BLOCK]; 2]], src: &[u8], ends: &[(usize, usize)], x: usize) {
     let block = |at: usize| src.get(at..).and_then(<[u8]>::first_chunk::<BLOCK>);
     for (e, &(lo, hi)) in edges.iter_mut().zip(ends) {
-        // Never `None` in the interior; zeros would remove and re-add key 0, a no-op.
+        // Never `None` in the interior: both ends of every disk row lie inside the image for
+        // the whole block there.
         *e = match (block(lo.wrapping_add(x)), block(hi + x)) {
             (Some(&gone), Some(&new)) => [gone, new],
             _ => [[0; BLOCK]; 2],

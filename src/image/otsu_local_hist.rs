@@ -305,7 +305,7 @@ impl Window for SlidingHistogram {
 }
 
 impl SlidingHistogram {
-    /// Scores the chunks `lo..hi` (prefixes `pre`) that may hold a bin above the running
+    /// Scores the chunks `lo..hi` (prefixes in `ch`) that may hold a bin above the running
     /// maximum: the run's empty end chunks are dropped (they hold no candidate and loosen the
     /// bound), and a run whose bound reaches the maximum is halved down to single chunks.
     fn scan_runs(&self, ctx: &Ctx, scan: &mut OtsuScan, ch: &Chunks, lo: usize, hi: usize) {
