@@ -8,6 +8,7 @@ mod buffer;
 mod gray;
 mod gray_f32;
 mod otsu_local;
+mod otsu_local_chunks;
 mod otsu_local_hist;
 mod remap;
 mod remap_u16;
