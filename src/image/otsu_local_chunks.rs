@@ -83,8 +83,9 @@ fn chunks_scalar(counts: &[u32; 256]) -> Chunks {
 
 /// [`chunks_of`] in AVX2 lanes: the totals as in [`chunk_totals`], then the
 /// prefixes over the 16 chunks by lane shifts (two registers of 8), and the occupied chunks
-/// by one compare. Computed one chunk at a time, the prefixes and the mask took about 200
-/// scalar instructions per pixel, their values moved through the stack.
+/// by one compare. Computed one chunk at a time, the prefixes and the mask took 207 more
+/// instructions per pixel (cachegrind, a 1242×375 street photo), their values moved through
+/// the stack.
 #[cfg(target_arch = "x86_64")]
 struct ChunksV3<'a> {
     v3: pulp::x86::V3,

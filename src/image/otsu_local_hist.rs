@@ -124,9 +124,11 @@ impl Window for SlidingHistogram {
         }
         let ctx = Ctx::new(pop, mu);
         let mut scan = OtsuScan::new(pop, mu, u64::from(self.count(0, 0)));
+        // A `u8` seed's chunk is at most 15: its prefix always exists.
         let sc = usize::from(seed >> CHUNK_BITS);
-        let Some(start) = ch.at(sc) else {
-            return (0, min_gap == 0);
+        let start = Prefix {
+            q: u64::from(ch.q[sc]),
+            m: u64::from(ch.m[sc]),
         };
         let at_seed = self.advance(start, sc * BINS, usize::from(seed) % BINS + 1);
         // Its state is that of the last occupied bin ≤ seed, a scored bin when that bin is
@@ -162,10 +164,9 @@ impl SlidingHistogram {
     /// bound), and a run whose bound reaches the maximum is halved down to single chunks.
     fn scan_runs(&self, ctx: &Ctx, scan: &mut OtsuScan, ch: &Chunks, lo: usize, hi: usize) {
         // The run's occupied chunks, from the first to the last.
-        let below = |c: usize| {
-            1u32.checked_shl(u32::try_from(c).unwrap_or(u32::MAX))
-                .map_or(u32::MAX, |b| b - 1)
-        };
+        // Only the 16 low bits are chunks, so `c` is clamped to 16 (and the shift stays in
+        // range).
+        let below = |c: usize| (1u32 << c.min(CHUNKS)) - 1;
         let held = ch.occupied & below(hi) & !below(lo);
         if held == 0 {
             return;

@@ -202,13 +202,10 @@ impl<K: Key4, V: Lane4> pulp::WithSimd for KeepWhere<'_, K, V> {
             out,
         } = self;
         let n = keys.len().min(vals.len());
-        let (k_fours, v_fours) = (keys[..n].chunks_exact(4), vals[..n].chunks_exact(4));
-        let (k_tail, v_tail) = (k_fours.remainder(), v_fours.remainder());
+        let ((k_fours, k_tail), (v_fours, v_tail)) =
+            (keys[..n].as_chunks::<4>(), vals[..n].as_chunks::<4>());
         let mut len = 0usize;
-        for (k, v) in k_fours.zip(v_fours) {
-            let (Ok(&k), Ok(&v)) = (<&[K; 4]>::try_from(k), <&[V; 4]>::try_from(v)) else {
-                continue;
-            };
+        for (&k, &v) in k_fours.iter().zip(v_fours) {
             let m = K::mask4(v3, k, t);
             let packed = V::pack4(v3, v, m);
             let kept = m.count_ones() as usize;
